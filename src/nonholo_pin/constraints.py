@@ -58,9 +58,9 @@ def rolling_jacobian(model: pin.Model, data: pin.Data, wheels: list[Wheel], q: n
         J6 = pin.getJointJacobian(model, data, w.joint_id, pin.LOCAL_WORLD_ALIGNED)
         Jv, Jw = J6[:3], J6[3:]
         r = w.radius
-        # v_contact = v_c + w x (-r e_z) = v_c + r (w_y, -w_x, 0)
-        Jc_x = Jv[0] + r * Jw[1]
-        Jc_y = Jv[1] - r * Jw[0]
+        # v_contact = v_c + w x (-r e_z) = v_c + r (-w_y, w_x, 0)
+        Jc_x = Jv[0] - r * Jw[1]
+        Jc_y = Jv[1] + r * Jw[0]
         _, e_long, e_lat = _directions(w, data.oMi[w.joint_id].rotation)
         rows[2 * k] = e_long[0] * Jc_x + e_long[1] * Jc_y
         rows[2 * k + 1] = e_lat[0] * Jc_x + e_lat[1] * Jc_y + e_lat[2] * Jv[2]

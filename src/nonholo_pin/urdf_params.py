@@ -100,14 +100,21 @@ def _joint_transform(joint, position: float) -> np.ndarray:
     return T
 
 
+def root_link(urdf: yourdfpy.URDF) -> str:
+    """The link that is no joint's child."""
+    children = {j.child for j in urdf.robot.joints}
+    return next(link.name for link in urdf.robot.links if link.name not in children)
+
+
 def link_poses(urdf: yourdfpy.URDF, positions: dict[str, float] | None = None) -> dict[str, np.ndarray]:
     """Pose (4x4) of every link in the root link's frame, by forward kinematics over the URDF tree."""
     positions = positions or {}
     children: dict[str, list] = {}
     for j in urdf.robot.joints:
         children.setdefault(j.parent, []).append(j)
-    poses = {urdf.base_link: np.eye(4)}
-    stack = [urdf.base_link]
+    top = root_link(urdf)
+    poses = {top: np.eye(4)}
+    stack = [top]
     while stack:
         parent = stack.pop()
         for j in children.get(parent, []):
@@ -134,7 +141,8 @@ def rigid_links_in_root(urdf: yourdfpy.URDF) -> set[str]:
     children: dict[str, list] = {}
     for j in urdf.robot.joints:
         children.setdefault(j.parent, []).append(j)
-    out, stack = {urdf.base_link}, [urdf.base_link]
+    top = root_link(urdf)
+    out, stack = {top}, [top]
     while stack:
         for j in children.get(stack.pop(), []):
             if j.type == "fixed":
