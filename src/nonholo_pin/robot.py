@@ -84,6 +84,11 @@ class Robot:
         self.constraint_labels = [labels[i] for i in kept]
         self.dropped_rows = [labels[i] for i in range(len(labels)) if i not in kept]
         self._rows = kept
+        spin = set(self.spin_indices)
+        self._free_joint_ids = [
+            j for j in range(1, self.model.njoints)
+            if self.model.joints[j].idx_v >= 3 and self.model.joints[j].idx_v not in spin
+        ]
         # Wheels on the base: J is constant in body-frame base coordinates (it equals J at th = 0).
         self._J_body = J_all[kept].copy()
         self._J_body.flags.writeable = False
@@ -180,6 +185,70 @@ class Robot:
         if self.root == "xyyaw":
             return np.array(q, dtype=float), np.array(v, dtype=float)
         return planar_to_xyyaw(self.model, q, v)
+
+    def free_positions(self, q: np.ndarray) -> np.ndarray:
+        """Positions (rad or m) of the free joints (``free_indices`` order); angles of unbounded joints by atan2."""
+        return np.array([self._free_position(q, j) for j in self._free_joint_ids])
+
+    def _free_position(self, q, j):
+        jm = self.model.joints[j]
+        return np.arctan2(q[jm.idx_q + 1], q[jm.idx_q]) if jm.nq == 2 else q[jm.idx_q]
+
+    def set_free_positions(self, q: np.ndarray, positions: np.ndarray) -> np.ndarray:
+        """Copy of q with the free joints at ``positions``."""
+        q = np.array(q, dtype=float)
+        for j, p in zip(self._free_joint_ids, positions):
+            jm = self.model.joints[j]
+            if jm.nq == 2:
+                q[jm.idx_q : jm.idx_q + 2] = np.cos(p), np.sin(p)
+            else:
+                q[jm.idx_q] = p
+        return q
+
+    # ------------------------------------------------------------------ body-frame base coordinates
+    # The controller works in body-frame base coordinates, where J and R are constant: v_b = T^T v
+    # with T = blockdiag(Rot(th), 1, I) for the x-y-yaw root and T = I for the planar root.
+    def body_velocity(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """v_b = T(q)^T v."""
+        if self.root == "planar":
+            return v
+        vb = np.array(v, dtype=float)
+        c, s = np.cos(q[2]), np.sin(q[2])
+        vb[0], vb[1] = c * v[0] + s * v[1], -s * v[0] + c * v[1]
+        return vb
+
+    def body_force(self, q: np.ndarray, f: np.ndarray) -> np.ndarray:
+        """f_b = T(q)^T f (a generalized force in body-frame base coordinates)."""
+        return self.body_velocity(q, f)
+
+    def model_velocity(self, q: np.ndarray, v_b: np.ndarray) -> np.ndarray:
+        """v = T(q) v_b."""
+        if self.root == "planar":
+            return v_b
+        v = np.array(v_b, dtype=float)
+        c, s = np.cos(q[2]), np.sin(q[2])
+        v[0], v[1] = c * v_b[0] - s * v_b[1], s * v_b[0] + c * v_b[1]
+        return v
+
+    def model_acceleration(self, q: np.ndarray, v_b: np.ndarray, a_b: np.ndarray) -> np.ndarray:
+        """v' = T a_b + T' v_b for the body-frame acceleration a_b at body-frame velocity v_b."""
+        if self.root == "planar":
+            return a_b
+        a = self.model_velocity(q, a_b)
+        c, s, w = np.cos(q[2]), np.sin(q[2]), v_b[2]
+        a[0] += w * (-s * v_b[0] - c * v_b[1])
+        a[1] += w * (c * v_b[0] - s * v_b[1])
+        return a
+
+    @property
+    def J_body(self) -> np.ndarray:
+        """Constant J in body-frame base coordinates, shape (m, nv) (read-only)."""
+        return self._J_body
+
+    @property
+    def R_body(self) -> np.ndarray:
+        """Constant R in body-frame base coordinates, shape (nv, nv - m) (read-only)."""
+        return self._R_body
 
     # ------------------------------------------------------------------ dynamics terms
     def mass_matrix(self, q: np.ndarray) -> np.ndarray:

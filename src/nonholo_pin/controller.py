@@ -1,0 +1,256 @@
+"""The paper's motion/force tracking controller: chained form + cascaded virtual law + backstepping.
+
+One control step (DESIGN.md section 5), in body-frame base coordinates where J and R are constant:
+
+    s = vehicle state,  nu = R^+ v_b,  u = Omega1(s)^-1 nu,  x = Psi(s),  y = x - x_d
+    (u_c, u_c') = cascaded virtual law (analytic),  z = u - u_c
+    nu'_des = Omega1 (u_c' - Kz z) + Omega1' u,   q''_des = R nu'_des (+ T' v_b for the x-y-yaw root)
+    w = rnea(q, q', q''_des)                       <- the one inverse-dynamics call
+    B tau = w - J^T lambda_d  (motion rows exactly, force rows as far as B allows; actuation module)
+    lambda = (J J^T)^-1 J (w - B tau)              (what the constrained dynamics produce)
+
+With this law z' = -Kz z exactly (the plant's projected dynamics M u' + N u + Gbar = Bbar tau are
+inverted, not approximated), and z -> 0 drives the cascade as a vanishing perturbation. Free joints
+(an arm on the base) have the joint-space virtual law u_c = q_d' - K (q - q_d) in the same RNEA.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from .actuation import ForceAllocation, actuation_matrix
+from .cascade import CascadeGains, gains_from_poles, virtual_control
+from .chained import wrap_angle
+from .errors import GainError, StateError
+
+__all__ = ["MotionForceController", "ControlOutput", "JointTarget", "DEFAULT_POLES", "DEFAULT_KZ"]
+
+#: Double pole at -1.5 in s-time (c = (3, 2.25)) for n = 3.
+DEFAULT_POLES = (-1.5, -1.5)
+#: Backstepping gain, 1/s.
+DEFAULT_KZ = 10.0
+#: Joint-space gain of free joints, 1/s.
+DEFAULT_KQ = 5.0
+
+
+@dataclass
+class ControlOutput:
+    """Everything one control step computed (SI units).
+
+    tau (r,) N m; lam, lam_d (m,) N; x, x_d, y (n,) chained state, reference, error;
+    u, u_c, z (k,) actual input, virtual input, backstepping error (k = 2 + free joints).
+    """
+
+    tau: np.ndarray
+    lam: np.ndarray
+    lam_d: np.ndarray
+    x: np.ndarray
+    x_d: np.ndarray
+    y: np.ndarray
+    u: np.ndarray
+    u_c: np.ndarray
+    z: np.ndarray
+
+
+class JointTarget:
+    """Joint-space reference of the free joints: q_d(t), q_d'(t), q_d''(t), each shape (nf,).
+
+    Parameters
+    ----------
+    fn : callable or None
+        ``t -> (q_d, qd_d, qdd_d)``; None holds the joints at ``hold`` (set on the first step).
+    """
+
+    def __init__(self, fn=None, hold: np.ndarray | None = None):
+        self.fn = fn
+        self.hold = None if hold is None else np.asarray(hold, dtype=float)
+
+    def __call__(self, t: float, nf: int):
+        if self.fn is not None:
+            return self.fn(t)
+        z = np.zeros(nf)
+        return self.hold, z, z
+
+
+class MotionForceController:
+    """tau = f(t, q, v): the cascaded-backstepping motion/force tracking law.
+
+    Parameters
+    ----------
+    robot : Robot
+    reference : Circle, SinePath or UserReference
+        Chained-form reference (it carries its transform).
+    gains : CascadeGains, optional
+        Virtual-law gains; default poles ``DEFAULT_POLES`` (extended with -1.5 for larger n), k1 = 1.
+    Kz : float or sequence of float
+        Backstepping gain(s), 1/s (> 0).
+    actuated : sequence of str, "all" or None
+        Actuated joints (see :func:`nonholo_pin.actuation.actuation_matrix`); "all" is B = I.
+    force_reference : callable, optional
+        ``t -> lambda_d`` (m,) in newtons, used when B can assign constraint forces.
+    joint_target : JointTarget, optional
+        Free joints' reference; default: hold them where they are at the first step.
+    Kq : float
+        Free joints' position gain, 1/s.
+    """
+
+    def __init__(
+        self,
+        robot,
+        reference,
+        gains: CascadeGains | None = None,
+        Kz=DEFAULT_KZ,
+        actuated=None,
+        force_reference=None,
+        joint_target: JointTarget | None = None,
+        Kq: float = DEFAULT_KQ,
+    ):
+        self.robot = robot
+        self.reference = reference
+        self.transform = reference.transform
+        n = self.transform.n
+        if gains is None:
+            gains = gains_from_poles(list(DEFAULT_POLES) + [-1.5] * (n - 3), 1.0)
+        if gains.n != n:
+            raise GainError(f"gains are for a chained system of dimension {gains.n}, the reference has n = {n}")
+        self.gains = gains
+        self.nf = len(robot.free_indices)
+        k = 2 + self.nf
+        Kz = np.broadcast_to(np.asarray(Kz, dtype=float), (k,)).copy()
+        if not np.all(np.isfinite(Kz)) or np.any(Kz <= 0):
+            raise GainError(f"Kz must be positive (1/s), got {Kz.tolist()}")
+        if not np.isfinite(Kq) or Kq <= 0:
+            raise GainError(f"Kq must be positive (1/s), got {Kq}")
+        self.Kz, self.Kq = Kz, float(Kq)
+        u1d0 = reference.evaluate(0.0)[1][0]
+        self.sigma = 1.0 if u1d0 >= 0 else -1.0
+        self.B, self.actuator_names = actuation_matrix(robot, actuated)
+        self._B_moves_base = bool(np.any(self.B[:3]))
+        self.allocation = ForceAllocation(robot.R_body, robot.J_body, self.B)
+        self._varying_allocation = robot.root != "planar" and self._B_moves_base
+        self.force_reference = force_reference
+        self.joint_target = joint_target or JointTarget()
+        self._R = robot.R_body
+        self._R_pinv = np.linalg.pinv(robot.R_body)
+        self._model, self._data = robot.model, robot.model.createData()
+        self._nu_dot = np.zeros(k)
+        self._m = robot.m
+
+    # ------------------------------------------------------------------
+    def _allocation_at(self, q):
+        if not self._varying_allocation:
+            return self.allocation
+        return ForceAllocation(self.robot.R_body, self.robot.J_body, self.robot.body_force(q, self.B))
+
+    def step(self, t: float, q: np.ndarray, v: np.ndarray) -> ControlOutput:
+        """One control step at time t (s) and state (q, v) in the model's coordinates.
+
+        Raises
+        ------
+        StateError
+            Non-finite state, or a state near the chained transform's singularity.
+        """
+        if not np.isfinite(np.sum(q) + np.sum(v)):  # one NaN/inf anywhere makes the sum non-finite
+            raise StateError(
+                f"t = {t:.6g} s: the state is not finite (q has {np.count_nonzero(~np.isfinite(q))}, "
+                f"v has {np.count_nonzero(~np.isfinite(v))} NaN/inf entries); check the initial state, "
+                "the time step and the gains"
+            )
+        robot, tr = self.robot, self.transform
+        s = robot.vehicle_pose(q)
+        why = tr.singularity(s)
+        if why is not None:
+            raise StateError(f"t = {t:.6g} s: {why}")
+        v_b = robot.body_velocity(q, v)
+        nu = self._R_pinv @ v_b
+        u = tr.u_from_nu(s, nu)
+        x = tr.psi(s)
+        x_d, u_d, u_d_dot = self.reference.evaluate(t)
+        y = x - x_d
+        if tr.angle_coordinate is not None:
+            y[tr.angle_coordinate] = wrap_angle(y[tr.angle_coordinate])
+        u_c, u_c_dot = virtual_control(self.gains, self.sigma, x, y, u, u_d, u_d_dot)
+        z2 = u - u_c
+        nu_dot = self._nu_dot
+        nu_dot[:2] = tr.nu_from_u(s, u_c_dot - self.Kz[:2] * z2) + tr.omega1_dot_u(s, u)
+        if self.nf:
+            qf, qfd = robot.free_positions(q), nu[2:]
+            if self.joint_target.fn is None and self.joint_target.hold is None:
+                self.joint_target.hold = qf.copy()
+            q_d, qd_d, qdd_d = self.joint_target(t, self.nf)
+            uc_f = qd_d - self.Kq * (qf - q_d)
+            uc_f_dot = qdd_d - self.Kq * (qfd - qd_d)
+            z_f = qfd - uc_f
+            nu_dot[2:] = uc_f_dot - self.Kz[2:] * z_f
+            u_full = np.concatenate((u, qfd))
+            uc_full = np.concatenate((u_c, uc_f))
+            z = np.concatenate((z2, z_f))
+        else:
+            u_full, uc_full, z = u, u_c, z2
+        a = robot.model_acceleration(q, v_b, self._R @ nu_dot)
+        w = pin.rnea(self._model, self._data, q, v, a)
+        lam_d = self.force_reference(t) if self.force_reference is not None else None
+        tau, lam = self._allocation_at(q).solve(robot.body_force(q, w), lam_d)
+        return ControlOutput(
+            tau=tau,
+            lam=lam,
+            lam_d=np.full(self._m, np.nan) if lam_d is None else np.asarray(lam_d, dtype=float),
+            x=x,
+            x_d=x_d,
+            y=y,
+            u=u_full,
+            u_c=uc_full,
+            z=z,
+        )
+
+    def __call__(self, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        return self.step(t, q, v).tau
+
+    # ------------------------------------------------------------------
+    def reference_state(self, t: float, q_template: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(q_d, v_d, a_d) of the reference at t in the model's coordinates.
+
+        Joints the reference does not fix (wheel angles) are taken from ``q_template``; free joints
+        follow the joint target.
+        """
+        robot, tr = self.robot, self.transform
+        x_d, u_d, u_d_dot = self.reference.evaluate(t)
+        s = tr.state_from_x(x_d)
+        q_d = robot.configuration(*s, q_joints=q_template)
+        nu = np.zeros(2 + self.nf)
+        nu_dot = np.zeros(2 + self.nf)
+        nu[:2] = tr.nu_from_u(s, u_d)
+        nu_dot[:2] = tr.nu_from_u(s, u_d_dot) + tr.omega1_dot_u(s, u_d)
+        if self.nf:
+            qf_d, qfd_d, qfdd_d = self.joint_target(t, self.nf)
+            q_d = robot.set_free_positions(q_d, qf_d)
+            nu[2:], nu_dot[2:] = qfd_d, qfdd_d
+        v_b = self._R @ nu
+        return q_d, robot.model_velocity(q_d, v_b), robot.model_acceleration(q_d, v_b, self._R @ nu_dot)
+
+
+class ConstraintForceAlongReference:
+    """lambda_d(t): the constraint force of the constrained inverse dynamics along the reference.
+
+    For a robot that actuates only its n - m motion directions (wheel torques), lambda cannot be
+    assigned; it follows from the motion, and tracking the motion makes lambda -> lambda_d.
+    Costs one RNEA per call (a reference signal, not part of the torque law).
+    """
+
+    def __init__(self, controller: MotionForceController, q_template: np.ndarray):
+        self.c = controller
+        self.q_template = np.array(q_template, dtype=float)
+        self._alloc = ForceAllocation(controller.robot.R_body, controller.robot.J_body, controller.B)
+        self._data = controller.robot.model.createData()
+
+    def __call__(self, t: float) -> np.ndarray:
+        robot = self.c.robot
+        q_d, v_d, a_d = self.c.reference_state(t, self.q_template)
+        w = pin.rnea(robot.model, self._data, q_d, v_d, a_d)
+        B_b = robot.body_force(q_d, self.c.B)
+        alloc = self._alloc if not self.c._varying_allocation else ForceAllocation(robot.R_body, robot.J_body, B_b)
+        _, lam = alloc.solve(robot.body_force(q_d, w), None)
+        return lam
