@@ -78,7 +78,7 @@ def gains_from_poles(poles, k1: float = 1.0) -> CascadeGains:
         bad = [complex(z) for z in p if z.real >= 0]
         raise GainError(
             f"poles {bad} are not in the open left half-plane: the polynomial is not Hurwitz; "
-            "give poles with negative real parts, e.g. --poles -1.5,-1.5"
+            "give poles with negative real parts, e.g. poles (-1.5, -1.5) (CLI: --poles -1.5 -1.5)"
         )
     coeffs = np.poly(p)
     if np.abs(coeffs.imag).max() > 1e-9 * np.abs(coeffs).max():

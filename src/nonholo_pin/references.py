@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .chained import Heading, XAligned
+from .chained import Heading, XAligned, wrap_angle
 from .errors import TrajectoryError
 
 __all__ = ["Circle", "SinePath", "UserReference", "ReferenceCheck", "check_reference", "U1_MIN"]
@@ -52,19 +52,20 @@ class Circle:
         """rad/s."""
         return (1.0 if self.ccw else -1.0) * self.speed / self.radius
 
-    def evaluate(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(x_d, u_d, u_d') at time t (s); shapes (3,), (2,), (2,)."""
+    def evaluate(self, t):
+        """(x_d, u_d, u_d') at time t (s); shapes (3,), (2,), (2,), or (3, N), (2, N), (2, N) for N times."""
         w = self.yaw_rate
-        kappa = self.speed / w if w != 0 else np.inf
+        kappa = self.radius if self.ccw else -self.radius  # = speed / yaw rate
         cx, cy = self.center
-        th = self.heading0 + w * t
+        th = self.heading0 + w * np.asarray(t, dtype=float)
         c, s = np.cos(th), np.sin(th)
+        one = np.ones_like(th)
         x2 = cx * c + cy * s
         x3 = cx * s - cy * c + kappa
         return (
-            np.array([th, x2, x3]),
-            np.array([w, -w * (cx * s - cy * c)]),
-            np.array([0.0, -w * w * x2]),
+            np.stack([th, x2, x3]),
+            np.stack([w * one, -w * (cx * s - cy * c)]),
+            np.stack([0.0 * one, -w * w * x2]),
         )
 
 
@@ -92,15 +93,17 @@ class SinePath:
     transform: XAligned = field(default_factory=XAligned)
     name: str = "sine"
 
-    def evaluate(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(x_d, u_d, u_d') at time t (s); shapes (3,), (2,), (2,)."""
+    def evaluate(self, t):
+        """(x_d, u_d, u_d') at time t (s); shapes (3,), (2,), (2,), or (3, N), (2, N), (2, N) for N times."""
         A, k, V = self.amplitude, self.wavenumber, self.speed
+        t = np.asarray(t, dtype=float)
         ph = k * V * t
         c, s = np.cos(ph), np.sin(ph)
+        one = np.ones_like(t)
         return (
-            np.array([self.x0 + V * t, A * k * c, self.y0 + A * s]),
-            np.array([V, -A * k * k * s * V]),
-            np.array([0.0, -A * k**3 * c * V * V]),
+            np.stack([self.x0 + V * t, A * k * c, self.y0 + A * s]),
+            np.stack([V * one, -A * k * k * s * V]),
+            np.stack([0.0 * one, -A * k**3 * c * V * V]),
         )
 
 
@@ -149,56 +152,67 @@ def _chain_rhs(x, u):
     return rhs
 
 
+def _grid(reference, times):
+    """x_d (N, n), u_d (N, 2), u_d' (N, 2) on the time grid (vectorised when the reference allows)."""
+    if isinstance(reference, (Circle, SinePath)):
+        X, U, UD = reference.evaluate(times)
+        return X.T, U.T, UD.T
+    rows = [reference.evaluate(t) for t in times]
+    n = reference.transform.n
+    for t, (x, u, ud) in zip(times, rows):
+        if np.shape(x) != (n,) or np.shape(u) != (2,) or np.shape(ud) != (2,):
+            raise TrajectoryError(
+                f"reference {reference.name!r} at t = {t:.6g} s returned shapes {np.shape(x)}, {np.shape(u)}, "
+                f"{np.shape(ud)}; expected ({n},), (2,), (2,) for the {reference.transform.name} transform"
+            )
+    return (np.array([r[0] for r in rows]), np.array([r[1] for r in rows]), np.array([r[2] for r in rows]))
+
+
 def check_reference(reference, duration: float, dt: float, *, u1_min: float = U1_MIN, fd_tol: float = 1e-6) -> ReferenceCheck:
     """Check Assumptions 1 and 2 (and consistency with (8)) at every instant k dt of [0, duration].
 
     Raises
     ------
     TrajectoryError
-        With the first failing time and value: u1d changes sign or comes within ``u1_min`` of zero
-        (Assumption 1), a non-finite value (Assumption 2), a pose near the transform's singularity,
+        With the first failing time and value: a non-finite value (Assumption 2), u1d changing sign
+        or coming within ``u1_min`` of zero (Assumption 1), a pose near the transform's singularity,
         or (user references) x_d' from finite differences disagreeing with (8).
     """
     tr = reference.transform
-    n = tr.n
+    name = reference.name
     times = np.arange(int(round(duration / dt)) + 1) * dt
-    u1 = np.empty(times.size)
-    sign0 = None
-    check_fd = isinstance(reference, UserReference)
-    h = 1e-5
-    for i, t in enumerate(times):
-        x_d, u_d, u_dd = reference.evaluate(t)
-        if x_d.shape != (n,) or u_d.shape != (2,) or u_dd.shape != (2,):
-            raise TrajectoryError(
-                f"reference {reference.name!r} at t = {t:.6g} s returned shapes {x_d.shape}, {u_d.shape}, "
-                f"{u_dd.shape}; expected ({n},), (2,), (2,) for the {tr.name} transform"
-            )
-        if not (np.all(np.isfinite(x_d)) and np.all(np.isfinite(u_d)) and np.all(np.isfinite(u_dd))):
-            raise TrajectoryError(
-                f"reference {reference.name!r} is not finite at t = {t:.6g} s (x_d = {x_d}, u_d = {u_d}, "
-                f"u_d' = {u_dd}): Assumption 2 needs bounded x_d and derivatives"
-            )
-        if sign0 is None:
-            sign0 = np.sign(u_d[0])
-        if abs(u_d[0]) < u1_min or np.sign(u_d[0]) != sign0:
-            raise TrajectoryError(
-                f"reference {reference.name!r} violates Assumption 1 at t = {t:.6g} s: u1d = {u_d[0]:.6g} "
-                f"(u1d(0) = {u1[0] if i else u_d[0]:.6g}); u1d must keep one sign and stay at least {u1_min:g} "
-                f"away from zero ({'keep turning' if tr.name == 'heading' else 'keep moving along x'}, "
-                "e.g. a nonzero speed)"
-            )
-        u1[i] = u_d[0]
-        why = tr.singularity(tr.state_from_x(x_d))
-        if why is not None:
-            raise TrajectoryError(f"reference {reference.name!r} at t = {t:.6g} s: {why}")
-        if check_fd and (i % max(1, len(times) // 200) == 0):
+    X, U, UD = _grid(reference, times)
+    bad = ~(np.isfinite(X).all(axis=1) & np.isfinite(U).all(axis=1) & np.isfinite(UD).all(axis=1))
+    if bad.any():
+        i = int(np.argmax(bad))
+        raise TrajectoryError(
+            f"reference {name!r} is not finite at t = {times[i]:.6g} s (x_d = {X[i]}, u_d = {U[i]}, "
+            f"u_d' = {UD[i]}): Assumption 2 needs bounded x_d and derivatives"
+        )
+    u1 = U[:, 0]
+    sign0 = np.sign(u1[0])
+    bad = (np.abs(u1) < u1_min) | (np.sign(u1) != sign0)
+    if bad.any():
+        i = int(np.argmax(bad))
+        raise TrajectoryError(
+            f"reference {name!r} violates Assumption 1 at t = {times[i]:.6g} s: u1d = {u1[i]:.6g} "
+            f"(u1d(0) = {u1[0]:.6g}); u1d must keep one sign and stay at least {u1_min:g} away from zero "
+            f"({'keep turning' if tr.name == 'heading' else 'keep moving along x'}, e.g. a nonzero speed)"
+        )
+    S = tr.state_from_x(X.T).T
+    for i in np.flatnonzero(np.abs(wrap_angle(S[:, 2])) > getattr(tr, "max_heading", np.inf))[:1]:
+        raise TrajectoryError(f"reference {name!r} at t = {times[i]:.6g} s: {tr.singularity(S[i])}")
+    if isinstance(reference, UserReference):
+        h = 1e-5
+        for i in range(0, len(times), max(1, len(times) // 200)):
+            t = times[i]
             xp, up, _ = reference.evaluate(t + h)
             xm, um, _ = reference.evaluate(t - h)
-            err_x = np.abs((xp - xm) / (2 * h) - _chain_rhs(x_d, u_d)).max()
-            err_u = np.abs((up - um) / (2 * h) - u_dd).max()
-            if max(err_x, err_u) > fd_tol * max(1.0, np.abs(u_d).max(), np.abs(u_dd).max()):
+            err_x = np.abs((xp - xm) / (2 * h) - _chain_rhs(X[i], U[i])).max()
+            err_u = np.abs((up - um) / (2 * h) - UD[i]).max()
+            if not max(err_x, err_u) <= fd_tol * max(1.0, np.abs(U[i]).max(), np.abs(UD[i]).max()):
                 raise TrajectoryError(
-                    f"reference {reference.name!r} is not consistent with the chained form (8) at t = {t:.6g} s: "
+                    f"reference {name!r} is not consistent with the chained form (8) at t = {t:.6g} s: "
                     f"|x_d' - f(x_d, u_d)| = {err_x:.3g}, |d/dt u_d - u_d'| = {err_u:.3g} (finite differences)"
                 )
     lo, hi = float(u1.min()), float(u1.max())

@@ -1,0 +1,196 @@
+"""A tracking scenario end to end: reference check, controller, simulation, logged arrays, summary.
+
+The layers meet here and only here: the scenario builds the controller and the plant, hands the
+controller to the simulator as a plain callable (recording each control step on the way), and turns
+the logs into arrays and a summary with units in every name.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .chained import wrap_angle
+from .controller import ConstraintForceAlongReference, MotionForceController
+from .errors import NonholoError
+from .references import Circle, SinePath, check_reference
+from .simulator import ConstrainedPlant, check_timing, simulate
+
+__all__ = ["TrackingRun", "make_reference", "initial_state", "run_tracking", "REFERENCES"]
+
+REFERENCES = ("circle", "sine")
+
+
+def make_reference(name: str, *, speed: float | None = None, radius: float | None = None,
+                   amplitude: float | None = None, wavenumber: float | None = None):
+    """A shipped reference by name: ``"circle"`` (heading transform) or ``"sine"`` (x-aligned)."""
+    if name == "circle":
+        kw = {k: v for k, v in (("speed", speed), ("radius", radius)) if v is not None}
+        if "radius" in kw and not kw["radius"] > 0:
+            raise NonholoError(f"circle radius must be positive (m), got {kw['radius']}")
+        return Circle(**kw)
+    if name == "sine":
+        kw = {k: v for k, v in (("speed", speed), ("amplitude", amplitude), ("wavenumber", wavenumber)) if v is not None}
+        return SinePath(**kw)
+    raise NonholoError(f"unknown reference {name!r}; choose one of {', '.join(REFERENCES)}")
+
+
+def initial_state(robot, reference, offset=(0.0, 0.5, 0.3)) -> tuple[np.ndarray, np.ndarray]:
+    """Start at the reference pose at t = 0 plus ``offset`` = (dx m, dy m, dth rad), world frame, at rest."""
+    x_d, _, _ = reference.evaluate(0.0)
+    s = reference.transform.state_from_x(x_d)
+    dx, dy, dth = offset
+    q0 = robot.configuration(s[0] + dx, s[1] + dy, s[2] + dth)
+    return q0, np.zeros(robot.nv)
+
+
+@dataclass
+class TrackingRun:
+    """A finished run: arrays at the instants t_k (see :func:`run_tracking`) and a summary dict."""
+
+    arrays: dict[str, np.ndarray]
+    summary: dict
+    robot: object = field(repr=False)
+    controller: object = field(repr=False)
+
+
+def run_tracking(
+    robot,
+    reference,
+    *,
+    duration: float = 25.0,
+    dt: float = 1e-3,
+    offset=(0.0, 0.5, 0.3),
+    gains=None,
+    Kz=10.0,
+    actuated=None,
+    force_reference=None,
+    joint_target=None,
+    baumgarte: float = 10.0,
+    progress=None,
+    q0: np.ndarray | None = None,
+) -> TrackingRun:
+    """Run the paper's controller on the constrained simulation.
+
+    Parameters
+    ----------
+    robot : Robot
+    reference : Circle, SinePath or UserReference
+    duration, dt : float
+        s.
+    offset : (float, float, float)
+        Start = reference pose at t = 0 plus (dx m, dy m, dth rad), world frame, at rest
+        (ignored when ``q0`` is given).
+    gains, Kz, actuated, force_reference, joint_target
+        See :class:`nonholo_pin.controller.MotionForceController`. Without ``force_reference`` the
+        logged lambda_d is the constraint force along the reference (constrained inverse dynamics).
+    baumgarte : float
+        Simulator's k_b, 1/s.
+    progress : callable, optional
+        ``progress(k, N)`` after each step.
+
+    Returns
+    -------
+    TrackingRun
+        ``arrays``: t (N+1,) s; q (N+1, nq); v (N+1, nv); tau (N+1, r) N m; generalized_force
+        (N+1, nv) = B tau in the model's v coordinates; lam, lam_controller, lam_d (N+1, m) N
+        (simulator's, controller's, desired); x, x_d, y (N+1, n); z (N+1, k); pose, pose_d (N+1, 3)
+        (x m, y m, th rad); position_error (N+1,) m; heading_error (N+1,) rad;
+        constraint_violation (N+1,) m/s = |J v|.
+    """
+    check_timing(duration, dt)
+    ref_check = check_reference(reference, duration, dt)
+    controller = MotionForceController(
+        robot, reference, gains=gains, Kz=Kz, actuated=actuated, force_reference=force_reference,
+        joint_target=joint_target,
+    )
+    if q0 is None:
+        q0, v0 = initial_state(robot, reference, offset)
+    else:
+        v0 = np.zeros(robot.nv)
+    lam_d_of_t = force_reference or ConstraintForceAlongReference(controller, q0)
+    plant = ConstrainedPlant(robot, controller.B, baumgarte)
+    outputs = []
+
+    def control(t, q, v):
+        out = controller.step(t, q, v)
+        outputs.append(out)
+        return out.tau
+
+    start = time.perf_counter()
+    log = simulate(plant, control, q0, v0, duration, dt, progress=progress)
+    arrays = _arrays(robot, reference, controller, log, outputs, lam_d_of_t)
+    wall = time.perf_counter() - start
+    summary = _summary(robot, reference, controller, arrays, ref_check, duration, dt, offset, wall)
+    return TrackingRun(arrays=arrays, summary=summary, robot=robot, controller=controller)
+
+
+def _arrays(robot, reference, controller, log, outputs, lam_d_of_t) -> dict[str, np.ndarray]:
+    tr = reference.transform
+    stack = lambda name: np.array([getattr(o, name) for o in outputs])  # noqa: E731
+    x_d = stack("x_d")
+    pose = np.array([robot.vehicle_pose(q) for q in log.q])
+    pose_d = np.array([tr.state_from_x(xd) for xd in x_d])
+    lam_d = np.array([lam_d_of_t(t) for t in log.t])
+    return {
+        "t": log.t,
+        "q": log.q,
+        "v": log.v,
+        "tau": log.tau,
+        "generalized_force": log.tau @ controller.B.T,
+        "lam": log.lam,
+        "lam_controller": stack("lam"),
+        "lam_d": lam_d,
+        "x": stack("x"),
+        "x_d": x_d,
+        "y": stack("y"),
+        "z": stack("z"),
+        "u": stack("u"),
+        "u_c": stack("u_c"),
+        "pose": pose,
+        "pose_d": pose_d,
+        "position_error": np.hypot(pose[:, 0] - pose_d[:, 0], pose[:, 1] - pose_d[:, 1]),
+        "heading_error": wrap_angle(pose[:, 2] - pose_d[:, 2]),
+        "constraint_violation": np.linalg.norm(log.jv, axis=1),
+    }
+
+
+def _summary(robot, reference, controller, a, ref_check, duration, dt, offset, wall) -> dict:
+    N = a["t"].size
+    last_quarter = slice(int(0.75 * (N - 1)), N)
+    g = controller.gains
+    return {
+        "robot": str(robot.source.path),
+        "root": robot.root,
+        "vehicle": robot.vehicle.name,
+        "reference": reference.name,
+        "transform": reference.transform.name,
+        "chained_dim": reference.transform.n,
+        "duration_s": duration,
+        "dt_s": dt,
+        "steps": N - 1,
+        "offset": list(map(float, offset)),
+        "k1_per_s": g.k1,
+        "poles_s_time": [float(p) for p in np.real(g.poles)],
+        "c": [float(c) for c in g.c],
+        "Kz_per_s": [float(k) for k in controller.Kz],
+        "actuators": controller.actuator_names,
+        "force_case": controller.allocation.case,
+        "assumption1_D": ref_check.D,
+        "assumption1_T": ref_check.T,
+        "designed_slowest_rate_per_s": g.slowest_rate(abs(ref_check.D) - ref_check.T),
+        "final_position_error_m": float(a["position_error"][-1]),
+        "final_heading_error_rad": float(abs(a["heading_error"][-1])),
+        "rms_position_error_m": float(np.sqrt(np.mean(a["position_error"] ** 2))),
+        "final_chained_error_norm": float(np.linalg.norm(a["y"][-1])),
+        "final_z_norm": float(np.linalg.norm(a["z"][-1])),
+        "max_force_error_N": float(np.abs(a["lam"][last_quarter] - a["lam_d"][last_quarter]).max()),
+        "max_lambda_mismatch_N": float(np.abs(a["lam"] - a["lam_controller"]).max()),
+        "max_constraint_violation": float(a["constraint_violation"].max()),
+        "peak_torque_Nm": float(np.abs(a["tau"]).max()),
+        "constraint_labels": robot.constraint_labels,
+        "wall_time_s": wall,
+        "realtime_factor": duration / wall,
+    }

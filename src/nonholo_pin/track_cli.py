@@ -1,0 +1,141 @@
+"""``nonholo-pin track``: run a tracking scenario end to end and save it."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+__all__ = ["add_track_parser", "cmd_track", "format_summary"]
+
+
+def _floats(count: int | None = None):
+    def parse(text: str) -> list[float]:
+        try:
+            vals = [float(t) for t in text.replace(" ", "").split(",") if t]
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected numbers separated by commas, got {text!r}") from None
+        if count is not None and len(vals) != count:
+            raise argparse.ArgumentTypeError(f"expected {count} numbers separated by commas, got {text!r}")
+        return vals
+
+    return parse
+
+
+def add_track_parser(sub, add_robot_options) -> None:
+    p = sub.add_parser(
+        "track",
+        help="run the motion/force tracking controller on the constrained simulation",
+        description="Track a reference with the cascaded-backstepping controller and save the run. "
+        "Values starting with '-' go after '=' (e.g. --offset=-0.2,0.5,0.3).",
+    )
+    p.add_argument("--robot", default="diffdrive", help="robot name or URDF path (default: diffdrive)")
+    add_robot_options(p)
+    p.add_argument("--reference", choices=("circle", "sine"), default="circle", help="reference (default circle)")
+    p.add_argument("--speed", type=float, default=None, help="reference speed, m/s (circle: along the path; sine: along x)")
+    p.add_argument("--radius", type=float, default=None, help="circle radius, m (default 1)")
+    p.add_argument("--amplitude", type=float, default=None, help="sine amplitude, m (default 0.5)")
+    p.add_argument("--wavenumber", type=float, default=None, help="sine wavenumber, rad/m (default 0.5)")
+    p.add_argument("--duration", type=float, default=25.0, metavar="S", help="simulated time, s (default 25)")
+    p.add_argument("--dt", type=float, default=1e-3, metavar="S", help="time step, s (default 0.001)")
+    p.add_argument("--offset", type=_floats(3), default=[0.0, 0.5, 0.3], metavar="DX,DY,DTHETA",
+                   help="start = reference pose at t=0 plus this (m, m, rad; world frame), at rest (default 0,0.5,0.3)")
+    p.add_argument("--poles", type=_floats(), nargs="+", default=None, metavar="P",
+                   help="Sigma2 poles in s-time, n-1 values with negative real part (default -1.5 -1.5)")
+    p.add_argument("--k1", type=float, default=1.0, help="Sigma1 gain, 1/s (default 1)")
+    p.add_argument("--kz", type=float, default=10.0, help="backstepping gain, 1/s (default 10)")
+    p.add_argument("--actuated", default=None, metavar="all|J1,J2,...",
+                   help="actuated joints; 'all' = B = I (fully actuated, lambda assignable); default: wheels + free joints")
+    p.add_argument("--lambda-d", type=_floats(), default=None, metavar="N,...",
+                   help="constant desired constraint force per constraint row, N (with --actuated all)")
+    p.add_argument("--out", default="runs/track", metavar="DIR", help="output directory (default runs/track)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar, no table")
+    p.set_defaults(func=cmd_track)
+
+
+def format_summary(summary: dict) -> str:
+    """Summary table (quantity, value, unit)."""
+    rows = [
+        ("robot", summary["robot"], ""),
+        ("reference / transform", f"{summary['reference']} / {summary['transform']} (n = {summary['chained_dim']})", ""),
+        ("duration / dt", f"{summary['duration_s']:g} / {summary['dt_s']:g}", "s"),
+        ("final position error", f"{summary['final_position_error_m']:.3e}", "m"),
+        ("final heading error", f"{summary['final_heading_error_rad']:.3e}", "rad"),
+        ("rms position error", f"{summary['rms_position_error_m']:.3e}", "m"),
+        ("max |lambda - lambda_d| (last quarter)", f"{summary['max_force_error_N']:.3e}", "N"),
+        ("max |lambda ctrl - lambda sim|", f"{summary['max_lambda_mismatch_N']:.3e}", "N"),
+        ("max |J v|", f"{summary['max_constraint_violation']:.3e}", "m/s"),
+        ("peak torque", f"{summary['peak_torque_Nm']:.3f}", "N m"),
+        ("force case", summary["force_case"], ""),
+        ("wall time", f"{summary['wall_time_s']:.2f}", "s"),
+        ("realtime factor", f"{summary['realtime_factor']:.2f}", "x"),
+    ]
+    w = max(len(r[0]) for r in rows)
+    return "\n".join(f"{name:<{w}}  {value} {unit}".rstrip() for name, value, unit in rows)
+
+
+def _progress_bar(enabled: bool):
+    if not enabled:
+        return None, None
+    from tqdm import tqdm
+
+    bar = None
+
+    def progress(k, N):
+        nonlocal bar
+        if bar is None:
+            # delay: the bar appears only on runs longer than about 2 s of wall time
+            bar = tqdm(total=N, unit="step", delay=2.0, file=sys.stderr, dynamic_ncols=True, leave=False)
+        bar.update(1)
+
+    def close():
+        if bar is not None:
+            bar.close()
+
+    return progress, close
+
+
+def cmd_track(args) -> int:
+    from .cascade import gains_from_poles
+    from .results import save_run
+    from .robot import load_robot
+    from .scenario import make_reference, run_tracking
+
+    robot = load_robot(args.robot, root=args.root, wheels=args.wheels, wheel_radius=args.wheel_radius,
+                       vehicle=args.vehicle)
+    reference = make_reference(args.reference, speed=args.speed, radius=args.radius, amplitude=args.amplitude,
+                               wavenumber=args.wavenumber)
+    poles = [p for group in args.poles for p in group] if args.poles else [-1.5] * (reference.transform.n - 1)
+    gains = gains_from_poles(poles, args.k1)
+    actuated = None
+    if args.actuated:
+        actuated = "all" if args.actuated == "all" else [s.strip() for s in args.actuated.split(",") if s.strip()]
+    force_reference = None
+    if args.lambda_d is not None:
+        import numpy as np
+
+        from .errors import NonholoError
+
+        if len(args.lambda_d) != robot.m:
+            raise NonholoError(
+                f"--lambda-d needs {robot.m} values, one per constraint row ({', '.join(robot.constraint_labels)})"
+            )
+        lam_d = np.array(args.lambda_d)
+        force_reference = lambda t: lam_d  # noqa: E731
+    progress, close = _progress_bar(not args.quiet and sys.stdout.isatty())
+    try:
+        run = run_tracking(robot, reference, duration=args.duration, dt=args.dt, offset=tuple(args.offset),
+                           gains=gains, Kz=args.kz, actuated=actuated, force_reference=force_reference,
+                           progress=progress)
+    finally:
+        if close:
+            close()
+    out = Path(args.out)
+    npz, js = save_run(run, out)
+    extra = getattr(args, "after_run", None)
+    if extra is not None:
+        extra(args, run)
+    if not args.quiet:
+        print(format_summary(run.summary))
+        print(f"wrote {npz} and {js}")
+    return 0

@@ -1,0 +1,88 @@
+"""References: analytic x_d, u_d, u_d' consistent with (8); Assumptions 1 and 2 checked."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import nonholo_pin as nh
+from nonholo_pin.chained import Heading, XAligned
+from nonholo_pin.references import Circle, SinePath, UserReference, check_reference
+
+from .test_chained import chain_rhs
+
+
+@pytest.mark.parametrize(
+    "ref",
+    [Circle(), Circle(radius=2.0, speed=0.8, center=(0.5, -1.0), ccw=False, heading0=0.4), SinePath(),
+     SinePath(amplitude=1.0, wavenumber=0.8, speed=-0.4, x0=1.0, y0=-0.5)],
+    ids=["circle", "circle-cw-offcentre", "sine", "sine-reverse"],
+)
+def test_reference_is_consistent_with_the_chained_ode(ref):
+    h = 1e-5
+    for t in np.linspace(0, 30, 61):
+        x, u, ud = ref.evaluate(t)
+        xp, up, _ = ref.evaluate(t + h)
+        xm, um, _ = ref.evaluate(t - h)
+        assert np.abs((xp - xm) / (2 * h) - chain_rhs(x, u)).max() <= 1e-8
+        assert np.abs((up - um) / (2 * h) - ud).max() <= 1e-8
+
+
+def test_circle_is_a_circle():
+    ref = Circle(radius=1.5, speed=0.6, center=(1.0, 2.0))
+    for t in np.linspace(0, 20, 21):
+        s = ref.transform.state_from_x(ref.evaluate(t)[0])
+        assert np.hypot(s[0] - 1.0, s[1] - 2.0) == pytest.approx(1.5, abs=1e-12)
+        assert s[2] == pytest.approx(0.6 / 1.5 * t, abs=1e-12)
+
+
+def test_sine_path_lies_on_y_equals_A_sin_kx():
+    ref = SinePath(amplitude=0.5, wavenumber=0.5, speed=0.5)
+    for t in np.linspace(0, 20, 21):
+        s = ref.transform.state_from_x(ref.evaluate(t)[0])
+        assert s[1] == pytest.approx(0.5 * np.sin(0.5 * s[0]), abs=1e-12)
+        assert np.tan(s[2]) == pytest.approx(0.25 * np.cos(0.5 * s[0]), abs=1e-12)
+
+
+def test_shipped_references_pass_the_checks():
+    c = check_reference(Circle(), 60.0, 1e-3)
+    assert c.u1_range == pytest.approx((0.5, 0.5)) and abs(c.D) > c.T > 0
+    s = check_reference(SinePath(), 60.0, 1e-3)
+    assert abs(s.D) > s.T > 0
+
+
+def _user(u1):
+    # x1 = integral of u1, x2 = x3 = 0 exactly (u2 = 0): consistent with (8)
+    return UserReference(
+        transform=Heading(),
+        x_d=lambda t: np.array([0.5 * t - 0.05 * t * t if u1 == "ramp" else 0.5 * t, 0.0, 1.0]),
+        u_d=lambda t: np.array([0.5 - 0.1 * t if u1 == "ramp" else 0.5, -0.5 * 0.0]),
+        u_d_dot=lambda t: np.array([-0.1 if u1 == "ramp" else 0.0, 0.0]),
+    )
+
+
+def test_assumption_1_violation_names_first_failing_time():
+    with pytest.raises(nh.TrajectoryError, match=r"Assumption 1 at t = 4\.99\d* s: u1d = 0\.001"):
+        check_reference(_user("ramp"), 10.0, 1e-3)
+    with pytest.raises(nh.TrajectoryError, match=r"Assumption 1 at t = 0 s"):
+        check_reference(Circle(speed=0.0), 10.0, 1e-3)
+
+
+def test_user_reference_inconsistent_with_the_chained_form_is_refused():
+    bad = UserReference(Heading(), lambda t: np.array([0.5 * t, 0.1 * t, 1.0]),
+                        lambda t: np.array([0.5, 0.0]), lambda t: np.zeros(2))
+    with pytest.raises(nh.TrajectoryError, match="not consistent with the chained form"):
+        check_reference(bad, 5.0, 1e-2)
+    assert check_reference(_user("const"), 5.0, 1e-2).u1_range == (0.5, 0.5)
+
+
+def test_reference_near_x_aligned_singularity_is_refused():
+    with pytest.raises(nh.TrajectoryError, match=r"t = 0 s: heading 1\.4\d+ rad .*singularity"):
+        check_reference(SinePath(amplitude=2.0, wavenumber=3.0), 10.0, 1e-3)
+
+
+def test_non_finite_reference_is_refused():
+    bad = UserReference(XAligned(), lambda t: np.array([t, 0.0, np.inf if t > 1.005 else 0.0]),
+                        lambda t: np.array([1.0, 0.0]), lambda t: np.zeros(2))
+    with pytest.raises(nh.TrajectoryError, match=r"not finite at t = 1\.01 s"):
+        check_reference(bad, 5.0, 1e-2)

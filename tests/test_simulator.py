@@ -1,0 +1,87 @@
+"""Simulator: our KKT solve vs pin.forwardDynamics, RK4 order on the Lie group, Baumgarte decay."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import nonholo_pin as nh
+from nonholo_pin.actuation import actuation_matrix
+from nonholo_pin.simulator import ConstrainedPlant, constrained_forward_dynamics, simulate
+
+
+@pytest.mark.parametrize("name,root", [("diffdrive", "planar"), ("diffdrive", "xyyaw"), ("tiago_no_hand", "planar")])
+def test_kkt_equals_pinocchio_forward_dynamics(name, root):
+    robot = nh.load_robot(name, root=root)
+    data = robot.model.createData()
+    rng = np.random.default_rng(40)
+    for _ in range(50):
+        q = robot.random_configuration(rng)
+        v = rng.normal(size=robot.nv)
+        f = rng.normal(scale=5.0, size=robot.nv)
+        J = robot.constraint_jacobian(q)
+        gamma = robot.constraint_drift(q, v) + 10.0 * J @ v
+        a, lam = constrained_forward_dynamics(robot.model, data, q, v, f, J, gamma)
+        a_ref = pin.forwardDynamics(robot.model, robot.model.createData(), q, v, f, J, gamma)
+        d2 = robot.model.createData()
+        pin.forwardDynamics(robot.model, d2, q, v, f, J, gamma)
+        assert np.abs(a - a_ref).max() <= 1e-9 * max(1.0, np.abs(a_ref).max())
+        assert np.abs(lam - d2.lambda_c).max() <= 1e-9 * max(1.0, np.abs(d2.lambda_c).max())
+        # and the solution satisfies both KKT rows
+        assert np.abs(robot.mass_matrix(q) @ a + robot.nonlinear_effects(q, v) - f - J.T @ lam).max() <= 1e-9 * max(1, np.abs(f).max())
+        assert np.abs(J @ a + gamma).max() <= 1e-9
+
+
+def _open_loop(robot, dt, T=3.0):
+    B, _ = actuation_matrix(robot)
+    plant = ConstrainedPlant(robot, B)
+    q0 = robot.configuration(0.1, -0.2, 0.3)
+    v0 = robot.R_body @ np.array([0.6, 0.8])
+    tau = np.array([0.4, -0.15])
+    log = simulate(plant, lambda t, q, v: tau, q0, v0, T, dt)
+    return log.q[-1], log.v[-1]
+
+
+def test_rk4_is_fourth_order_on_the_lie_group():
+    robot = nh.load_robot("diffdrive")
+    q_ref, v_ref = _open_loop(robot, 0.0025)
+    errs = []
+    for dt in (0.04, 0.02, 0.01):
+        q, v = _open_loop(robot, dt)
+        errs.append(np.linalg.norm(np.concatenate((pin.difference(robot.model, q_ref, q), v - v_ref))))
+    ratios = [errs[0] / errs[1], errs[1] / errs[2]]
+    assert all(12.0 <= r <= 20.0 for r in ratios), (errs, ratios)
+
+
+def test_baumgarte_pulls_a_violated_constraint_back():
+    robot = nh.load_robot("diffdrive")
+    B, _ = actuation_matrix(robot)
+    plant = ConstrainedPlant(robot, B, baumgarte=10.0)
+    q0 = robot.configuration(0.0, 0.0, 0.0)
+    v0 = robot.R_body @ np.array([0.5, 0.2])
+    v0[1] += 1e-3  # 1 mm/s of lateral slip
+    log = simulate(plant, lambda t, q, v: np.zeros(2), q0, v0, 1.0, 1e-3)
+    jv = np.abs(log.jv).max(axis=1)
+    assert jv[0] == pytest.approx(1e-3, rel=1e-9)
+    assert jv[-1] / jv[0] == pytest.approx(np.exp(-10.0), rel=1e-3)
+
+
+def test_bad_timing_is_refused():
+    robot = nh.load_robot("diffdrive")
+    B, _ = actuation_matrix(robot)
+    plant = ConstrainedPlant(robot, B)
+    q0, v0 = robot.neutral(), np.zeros(robot.nv)
+    for dur, dt, what in [(1.0, 0.0, "time step"), (1.0, -1e-3, "time step"), (0.0, 1e-3, "duration"),
+                          (-2.0, 1e-3, "duration"), (1.0, np.nan, "time step")]:
+        with pytest.raises(nh.SimulationError, match=what):
+            simulate(plant, lambda t, q, v: np.zeros(2), q0, v0, dur, dt)
+
+
+def test_non_finite_state_is_named_with_its_step():
+    robot = nh.load_robot("diffdrive")
+    B, _ = actuation_matrix(robot)
+    plant = ConstrainedPlant(robot, B)
+    q0, v0 = robot.neutral(), np.zeros(robot.nv)
+    with pytest.raises(nh.SimulationError, match=r"step 3 \(t = 0\.003 s\).*controller returned"):
+        simulate(plant, lambda t, q, v: np.full(2, np.nan) if t > 0.0025 else np.zeros(2), q0, v0, 1.0, 1e-3)
