@@ -39,6 +39,8 @@ def test_psi_omega1_give_the_chained_ode(tr):
         assert np.abs(x_dot - chain_rhs(tr.psi(s), u)).max() <= 1e-7
         om_dot = (tr.omega1(s + h * sd) - tr.omega1(s - h * sd)) / (2 * h)
         assert np.abs(om_dot @ u - tr.omega1_dot_u(s, u)).max() <= 1e-7
+        du = rng.normal(size=2)
+        assert tr.nu_dot(s, u, du) == pytest.approx(tr.omega1(s) @ du + tr.omega1_dot_u(s, u), abs=1e-12)
 
 
 @pytest.mark.parametrize("tr", TRANSFORMS, ids=lambda t: t.name)

@@ -100,6 +100,9 @@ class ForceAllocation:
         self.N = Vt[rank:].T  # (r, r - k)
         self.L = np.linalg.solve(J @ J.T, J)  # (m, nv): lambda = L (w - B tau)
         self.LB = self.L @ B
+        # [tau_0; lambda_0] = K w in one product
+        self._K = np.vstack((self.P0, self.L - self.LB @ self.P0))
+        self._r = B.shape[1]
         if self.N.shape[1]:
             G = self.LB @ self.N
             self.G = G
@@ -116,8 +119,8 @@ class ForceAllocation:
 
         lambda is what the constrained dynamics make of tau (exact once the motion rows hold).
         """
-        tau = self.P0 @ w
-        lam = self.L @ w - self.LB @ tau
+        tl = self._K @ w
+        tau, lam = tl[: self._r], tl[self._r :]
         if self.G is not None and lam_d is not None:
             xi = self.G_pinv @ (lam - lam_d)
             tau = tau + self.N @ xi

@@ -47,6 +47,10 @@ class CascadeGains:
     def n(self) -> int:
         return len(self.c) + 1
 
+    def weights(self, sigma: float) -> np.ndarray:
+        """(c_j sigma^j)_{j=2..n}: the weights of y_2..y_n in u_c2."""
+        return self.c * sigma ** np.arange(2, self.n + 1)
+
     def slowest_rate(self, u1d_abs: float) -> float:
         """Slowest designed decay rate in 1/s for a reference with |u1d| = u1d_abs."""
         return min(self.k1, float(np.min(-self.poles.real)) * u1d_abs)
@@ -102,6 +106,7 @@ def virtual_control(
     u: np.ndarray,
     u_d: np.ndarray,
     u_d_dot: np.ndarray,
+    weights: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Virtual law u_c and its time derivative u_c'.
 
@@ -114,23 +119,29 @@ def virtual_control(
         Chained state and its error x - x_d.
     u, u_d, u_d_dot : ndarray, shape (2,)
         Actual input, reference input and its derivative.
+    weights : ndarray, shape (n - 1,), optional
+        ``g.weights(sigma)``, precomputed by callers in a loop.
 
     Returns
     -------
     u_c, u_c_dot : ndarray, shape (2,)
     """
-    c = g.c
-    n = len(y)
-    du1 = u[0] - u_d[0]
-    # y' from (10) with the actual u
-    y_dot = np.empty(n)
-    y_dot[0] = du1
-    y_dot[1] = u[1] - u_d[1]
-    y_dot[2:] = u_d[0] * y[1:-1] + x[1:-1] * du1
-    sig = sigma ** np.arange(2, n + 1)
-    S = np.dot(c * sig, y[1:])
-    S_dot = np.dot(c * sig, y_dot[1:])
-    a = abs(u_d[0])
-    u_c = np.array([u_d[0] - g.k1 * y[0], u_d[1] - a * S])
-    u_c_dot = np.array([u_d_dot[0] - g.k1 * du1, u_d_dot[1] - sigma * u_d_dot[0] * S - a * S_dot])
-    return u_c, u_c_dot
+    cw = (g.weights(sigma) if weights is None else weights).tolist()
+    # Plain floats: n is small (3..6) and this runs every control step.
+    xl, yl = x.tolist(), y.tolist()
+    u1, u2 = float(u[0]), float(u[1])
+    u1d, u2d = float(u_d[0]), float(u_d[1])
+    du1 = u1 - u1d
+    # y' from (10) with the actual u: y2' = u2 - u2d, y_i' = u1d y_(i-1) + x_(i-1) (u1 - u1d)
+    S = 0.0
+    S_dot = cw[0] * (u2 - u2d)
+    for j in range(len(cw)):
+        S += cw[j] * yl[j + 1]
+        if j:
+            S_dot += cw[j] * (u1d * yl[j] + du1 * xl[j])
+    a = abs(u1d)
+    ud1_dot, ud2_dot = float(u_d_dot[0]), float(u_d_dot[1])
+    return (
+        np.array([u1d - g.k1 * yl[0], u2d - a * S]),
+        np.array([ud1_dot - g.k1 * du1, ud2_dot - sigma * ud1_dot * S - a * S_dot]),
+    )

@@ -19,6 +19,7 @@ Transforms for the differential drive (n = 3):
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -30,6 +31,8 @@ __all__ = ["XAligned", "Heading", "TRANSFORMS", "make_transform", "wrap_angle"]
 
 def wrap_angle(a):
     """Angle(s) wrapped to [-pi, pi)."""
+    if isinstance(a, float):
+        return (a + math.pi) % (2 * math.pi) - math.pi
     return (np.asarray(a) + np.pi) % (2 * np.pi) - np.pi
 
 
@@ -50,7 +53,7 @@ class XAligned:
 
     def psi(self, s: np.ndarray) -> np.ndarray:
         """x = Psi(s), shape (3,): (m, 1, m)."""
-        return np.array([s[0], np.tan(s[2]), s[1]])
+        return np.array([s[0], math.tan(s[2]), s[1]])
 
     def state_from_x(self, x: np.ndarray) -> np.ndarray:
         """s = Psi^-1(x) (th in (-pi/2, pi/2))."""
@@ -58,23 +61,31 @@ class XAligned:
 
     def omega1(self, s: np.ndarray) -> np.ndarray:
         """Omega1(s), shape (2, 2): nu = Omega1 u."""
-        c = np.cos(s[2])
+        c = math.cos(s[2])
         return np.array([[1.0 / c, 0.0], [0.0, c * c]])
 
     def u_from_nu(self, s: np.ndarray, nu: np.ndarray) -> np.ndarray:
         """u = Omega1^-1 nu = (v cos th, omega / cos^2 th)."""
-        c = np.cos(s[2])
+        c = math.cos(s[2])
         return np.array([nu[0] * c, nu[1] / (c * c)])
 
     def nu_from_u(self, s: np.ndarray, u: np.ndarray) -> np.ndarray:
-        c = np.cos(s[2])
+        """nu = Omega1 u."""
+        c = math.cos(s[2])
         return np.array([u[0] / c, u[1] * c * c])
 
     def omega1_dot_u(self, s: np.ndarray, u: np.ndarray) -> np.ndarray:
         """(d/dt Omega1) u along the motion with input u (th' = omega = u2 cos^2 th)."""
-        c, sn = np.cos(s[2]), np.sin(s[2])
+        c, sn = math.cos(s[2]), math.sin(s[2])
         omega = u[1] * c * c
         return np.array([sn / (c * c) * omega * u[0], -2.0 * c * sn * omega * u[1]])
+
+    def nu_dot(self, s: np.ndarray, u: np.ndarray, u_dot: np.ndarray) -> np.ndarray:
+        """nu' = Omega1 u' + (d/dt Omega1) u, in one pass (the control loop's hot path)."""
+        c, sn = math.cos(s[2]), math.sin(s[2])
+        c2 = c * c
+        omega = u[1] * c2
+        return np.array([u_dot[0] / c + sn / c2 * omega * u[0], u_dot[1] * c2 - 2.0 * c * sn * omega * u[1]])
 
     def singularity(self, s: np.ndarray) -> str | None:
         """Why s is too near the singularity |th| = pi/2, or None."""
@@ -98,7 +109,7 @@ class Heading:
 
     def psi(self, s: np.ndarray) -> np.ndarray:
         """x = Psi(s), shape (3,): (rad, m, m)."""
-        c, sn = np.cos(s[2]), np.sin(s[2])
+        c, sn = math.cos(s[2]), math.sin(s[2])
         return np.array([s[2], s[0] * c + s[1] * sn, s[0] * sn - s[1] * c])
 
     def state_from_x(self, x: np.ndarray) -> np.ndarray:
@@ -106,21 +117,30 @@ class Heading:
         return np.array([x[1] * c + x[2] * sn, x[1] * sn - x[2] * c, x[0]])
 
     def omega1(self, s: np.ndarray) -> np.ndarray:
-        x3 = s[0] * np.sin(s[2]) - s[1] * np.cos(s[2])
+        """Omega1(s), shape (2, 2): nu = Omega1 u."""
+        x3 = s[0] * math.sin(s[2]) - s[1] * math.cos(s[2])
         return np.array([[x3, 1.0], [1.0, 0.0]])
 
     def u_from_nu(self, s: np.ndarray, nu: np.ndarray) -> np.ndarray:
-        x3 = s[0] * np.sin(s[2]) - s[1] * np.cos(s[2])
+        """u = Omega1^-1 nu = (omega, v - x3 omega)."""
+        x3 = s[0] * math.sin(s[2]) - s[1] * math.cos(s[2])
         return np.array([nu[1], nu[0] - x3 * nu[1]])
 
     def nu_from_u(self, s: np.ndarray, u: np.ndarray) -> np.ndarray:
-        x3 = s[0] * np.sin(s[2]) - s[1] * np.cos(s[2])
+        """nu = Omega1 u."""
+        x3 = s[0] * math.sin(s[2]) - s[1] * math.cos(s[2])
         return np.array([x3 * u[0] + u[1], u[0]])
 
     def omega1_dot_u(self, s: np.ndarray, u: np.ndarray) -> np.ndarray:
         """(d/dt Omega1) u = (x3' u1, 0) with x3' = x2 u1 on the rolling manifold."""
-        x2 = s[0] * np.cos(s[2]) + s[1] * np.sin(s[2])
+        x2 = s[0] * math.cos(s[2]) + s[1] * math.sin(s[2])
         return np.array([x2 * u[0] * u[0], 0.0])
+
+    def nu_dot(self, s: np.ndarray, u: np.ndarray, u_dot: np.ndarray) -> np.ndarray:
+        """nu' = Omega1 u' + (d/dt Omega1) u, in one pass (the control loop's hot path)."""
+        c, sn = math.cos(s[2]), math.sin(s[2])
+        x2, x3 = s[0] * c + s[1] * sn, s[0] * sn - s[1] * c
+        return np.array([x3 * u_dot[0] + u_dot[1] + x2 * u[0] * u[0], u_dot[0]])
 
     def singularity(self, s: np.ndarray) -> str | None:
         """The heading transform is global: never singular."""

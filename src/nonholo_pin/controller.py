@@ -16,6 +16,7 @@ inverted, not approximated), and z -> 0 drives the cascade as a vanishing pertur
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -138,6 +139,9 @@ class MotionForceController:
         self._model, self._data = robot.model, robot.model.createData()
         self._nu_dot = np.zeros(k)
         self._m = robot.m
+        self._weights = gains.weights(self.sigma)
+        self._no_lam_d = np.full(robot.m, np.nan)
+        self._no_lam_d.flags.writeable = False
 
     # ------------------------------------------------------------------
     def _allocation_at(self, q):
@@ -153,7 +157,7 @@ class MotionForceController:
         StateError
             Non-finite state, or a state near the chained transform's singularity.
         """
-        if not np.isfinite(np.sum(q) + np.sum(v)):  # one NaN/inf anywhere makes the sum non-finite
+        if not math.isfinite(q.dot(q) + v.dot(v)):  # one NaN/inf anywhere makes it non-finite
             raise StateError(
                 f"t = {t:.6g} s: the state is not finite (q has {np.count_nonzero(~np.isfinite(q))}, "
                 f"v has {np.count_nonzero(~np.isfinite(v))} NaN/inf entries); check the initial state, "
@@ -171,11 +175,11 @@ class MotionForceController:
         x_d, u_d, u_d_dot = self.reference.evaluate(t)
         y = x - x_d
         if tr.angle_coordinate is not None:
-            y[tr.angle_coordinate] = wrap_angle(y[tr.angle_coordinate])
-        u_c, u_c_dot = virtual_control(self.gains, self.sigma, x, y, u, u_d, u_d_dot)
+            y[tr.angle_coordinate] = wrap_angle(float(y[tr.angle_coordinate]))
+        u_c, u_c_dot = virtual_control(self.gains, self.sigma, x, y, u, u_d, u_d_dot, self._weights)
         z2 = u - u_c
         nu_dot = self._nu_dot
-        nu_dot[:2] = tr.nu_from_u(s, u_c_dot - self.Kz[:2] * z2) + tr.omega1_dot_u(s, u)
+        nu_dot[:2] = tr.nu_dot(s, u, u_c_dot - self.Kz[:2] * z2)
         if self.nf:
             qf, qfd = robot.free_positions(q), nu[2:]
             if self.joint_target.fn is None and self.joint_target.hold is None:
@@ -197,7 +201,7 @@ class MotionForceController:
         return ControlOutput(
             tau=tau,
             lam=lam,
-            lam_d=np.full(self._m, np.nan) if lam_d is None else np.asarray(lam_d, dtype=float),
+            lam_d=self._no_lam_d if lam_d is None else np.asarray(lam_d, dtype=float),
             x=x,
             x_d=x_d,
             y=y,

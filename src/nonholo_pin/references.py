@@ -8,6 +8,7 @@ own is a :class:`UserReference` of three callables, checked against (8) before u
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -57,6 +58,15 @@ class Circle:
         w = self.yaw_rate
         kappa = self.radius if self.ccw else -self.radius  # = speed / yaw rate
         cx, cy = self.center
+        if isinstance(t, float | int):  # the control loop's case: scalar math, no array machinery
+            th = self.heading0 + w * t
+            c, s = math.cos(th), math.sin(th)
+            x2 = cx * c + cy * s
+            return (
+                np.array([th, x2, cx * s - cy * c + kappa]),
+                np.array([w, -w * (cx * s - cy * c)]),
+                np.array([0.0, -w * w * x2]),
+            )
         th = self.heading0 + w * np.asarray(t, dtype=float)
         c, s = np.cos(th), np.sin(th)
         one = np.ones_like(th)
@@ -96,6 +106,14 @@ class SinePath:
     def evaluate(self, t):
         """(x_d, u_d, u_d') at time t (s); shapes (3,), (2,), (2,), or (3, N), (2, N), (2, N) for N times."""
         A, k, V = self.amplitude, self.wavenumber, self.speed
+        if isinstance(t, float | int):
+            ph = k * V * t
+            c, s = math.cos(ph), math.sin(ph)
+            return (
+                np.array([self.x0 + V * t, A * k * c, self.y0 + A * s]),
+                np.array([V, -A * k * k * s * V]),
+                np.array([0.0, -A * k**3 * c * V * V]),
+            )
         t = np.asarray(t, dtype=float)
         ph = k * V * t
         c, s = np.cos(ph), np.sin(ph)

@@ -7,6 +7,7 @@ element (x, y, cos th, sin th, ...) and v = (vx_body, vy_body, omega, joint rate
 
 from __future__ import annotations
 
+import math
 import os
 from collections.abc import Sequence
 
@@ -71,6 +72,7 @@ class Robot:
 
         self.wheels: list[Wheel] = find_wheels(self.model, wheel_names, radii, self.root_joint_id, radius_from_urdf)
         self.vehicle = make_vehicle(vehicle, self.wheels)
+        self._offset = tuple(float(o) for o in self.vehicle.offset)
         if not all(w.on_base for w in self.wheels):
             raise VehicleError(
                 f"vehicle class {vehicle!r} needs wheels mounted on the base (no joint between), but "
@@ -136,15 +138,18 @@ class Robot:
     def base_pose(self, q: np.ndarray) -> np.ndarray:
         """(x m, y m, th rad) of the root link frame in the world."""
         if self.root == "planar":
-            return np.array([q[0], q[1], np.arctan2(q[3], q[2])])
+            return np.array([q[0], q[1], math.atan2(q[3], q[2])])
         return np.array([q[0], q[1], q[2]])
 
     def vehicle_pose(self, q: np.ndarray) -> np.ndarray:
         """(x m, y m, th rad) of the vehicle frame (axle midpoint, heading) in the world."""
-        x, y, th = self.base_pose(q)
-        ox, oy, oth = self.vehicle.offset
-        c, s = np.cos(th), np.sin(th)
-        return np.array([x + c * ox - s * oy, y + s * ox + c * oy, th + oth])
+        if self.root == "planar":
+            c, s, th = q[2], q[3], math.atan2(q[3], q[2])
+        else:
+            th = q[2]
+            c, s = math.cos(th), math.sin(th)
+        ox, oy, oth = self._offset
+        return np.array([q[0] + c * ox - s * oy, q[1] + s * ox + c * oy, th + oth])
 
     def configuration(self, x: float, y: float, th: float, q_joints: np.ndarray | None = None) -> np.ndarray:
         """q with the vehicle frame at (x, y, th) and the other joints at ``q_joints`` (default neutral)."""

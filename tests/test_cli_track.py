@@ -1,0 +1,87 @@
+"""`nonholo-pin track`: outputs, summary, bad input (message, non-zero exit, no traceback, no files)."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def run_cli(*args, timeout=300):
+    return subprocess.run([sys.executable, "-m", "nonholo_pin", *args], capture_output=True, text=True, timeout=timeout)
+
+
+@pytest.fixture(scope="module")
+def short_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("track") / "out"
+    res = run_cli("track", "--duration", "3", "--out", str(out))
+    return res, out
+
+
+def test_track_writes_arrays_and_summary(short_run):
+    res, out = short_run
+    assert res.returncode == 0, res.stderr
+    assert "final position error" in res.stdout and "realtime factor" in res.stdout
+    data = np.load(out / "run.npz")
+    N = 3001
+    shapes = {"t": (N,), "q": (N, 8), "v": (N, 5), "tau": (N, 2), "generalized_force": (N, 5), "lam": (N, 3),
+              "lam_d": (N, 3), "x": (N, 3), "x_d": (N, 3), "y": (N, 3), "z": (N, 2), "constraint_violation": (N,)}
+    for key, shape in shapes.items():
+        assert data[key].shape == shape, key
+    assert data["t"][-1] == pytest.approx(3.0)
+    # generalized force = B tau: the two wheel torques sit at the wheels' velocity indices (3, 4)
+    gf = np.zeros((N, 5))
+    gf[:, 3:5] = data["tau"]
+    assert np.array_equal(data["generalized_force"], gf)
+    summary = json.loads((out / "summary.json").read_text())
+    for key in ("final_position_error_m", "final_heading_error_rad", "rms_position_error_m", "max_force_error_N",
+                "max_constraint_violation", "peak_torque_Nm", "wall_time_s", "realtime_factor"):
+        assert isinstance(summary[key], float), key
+    assert summary["final_position_error_m"] == pytest.approx(
+        np.hypot(*(data["pose"][-1, :2] - data["pose_d"][-1, :2])), rel=1e-12)
+    assert summary["peak_torque_Nm"] == pytest.approx(np.abs(data["tau"]).max())
+    assert not list(out.glob(".*.tmp"))
+
+
+def test_console_script_behaves_like_python_m(tmp_path):
+    exe = shutil.which("nonholo-pin")
+    if exe is None:
+        pytest.skip("console script not installed (source checkout without pip install)")
+    res = subprocess.run([exe, "info", "diffdrive"], capture_output=True, text=True, timeout=120)
+    assert res.returncode == 0 and res.stdout == run_cli("info", "diffdrive").stdout
+
+
+@pytest.mark.parametrize(
+    "args,message",
+    [
+        (["--poles", "1.0", "-1.0"], "not Hurwitz"),
+        (["--speed", "0"], "violates Assumption 1 at t = 0 s"),
+        (["--reference", "sine", "--offset", "0,0,1.5"], "singularity"),
+        (["--offset", "nan,0,0"], "not finite"),
+        (["--dt", "0"], "time step dt must be a positive"),
+        (["--duration=-1"], "duration must be a positive"),
+    ],
+    ids=["non-hurwitz", "assumption-1", "x-aligned-singularity", "nan-state", "dt", "duration"],
+)
+def test_bad_input_exits_nonzero_with_message_and_no_files(tmp_path, args, message):
+    out = tmp_path / "out"
+    res = run_cli("track", "--duration", "2", "--out", str(out), *args)
+    assert res.returncode == 2, res.stdout + res.stderr
+    assert message in res.stderr
+    assert "Traceback" not in res.stderr
+    assert not out.exists()
+
+
+def test_example_script_runs():
+    res = subprocess.run([sys.executable, str(ROOT / "examples" / "track_circle.py"), "10"],
+                         capture_output=True, text=True, timeout=300)
+    assert res.returncode == 0, res.stderr
+    err = float(res.stdout.split("position error")[1].split()[0])
+    assert err < 0.02  # from 0.58 m at t = 0 (about 5e-3 m at 10 s)
