@@ -51,7 +51,8 @@ def test_track_writes_arrays_and_summary(short_run):
 
 
 def test_console_script_behaves_like_python_m(tmp_path):
-    exe = shutil.which("nonholo-pin")
+    exe = Path(sys.executable).with_name("nonholo-pin")
+    exe = str(exe) if exe.exists() else shutil.which("nonholo-pin")
     if exe is None:
         pytest.skip("console script not installed (source checkout without pip install)")
     res = subprocess.run([exe, "info", "diffdrive"], capture_output=True, text=True, timeout=120)

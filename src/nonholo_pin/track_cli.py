@@ -49,6 +49,9 @@ def add_track_parser(sub, add_robot_options) -> None:
     p.add_argument("--lambda-d", type=_floats(), default=None, metavar="N,...",
                    help="constant desired constraint force per constraint row, N (with --actuated all)")
     p.add_argument("--out", default="runs/track", metavar="DIR", help="output directory (default runs/track)")
+    p.add_argument("--html", default=None, metavar="FILE",
+                   help="also write a standalone HTML replay (meshcat, opens offline in a browser)")
+    p.add_argument("--plots", default=None, metavar="DIR", help="also write PNG figures into DIR")
     p.add_argument("--quiet", action="store_true", help="no progress bar, no table")
     p.set_defaults(func=cmd_track)
 
@@ -85,7 +88,7 @@ def _progress_bar(enabled: bool):
         nonlocal bar
         if bar is None:
             # delay: the bar appears only on runs longer than about 2 s of wall time
-            bar = tqdm(total=N, unit="step", delay=2.0, file=sys.stderr, dynamic_ncols=True, leave=False)
+            bar = tqdm(total=N, unit="step", delay=2.0, file=sys.stderr, leave=False)
         bar.update(1)
 
     def close():
@@ -131,11 +134,16 @@ def cmd_track(args) -> int:
         if close:
             close()
     out = Path(args.out)
-    npz, js = save_run(run, out)
-    extra = getattr(args, "after_run", None)
-    if extra is not None:
-        extra(args, run)
+    written = list(save_run(run, out))
+    if args.html:
+        from .replay import write_replay_html
+
+        written.append(write_replay_html(run, args.html))
+    if args.plots:
+        from .plots import write_plots
+
+        written.extend(write_plots(run, args.plots))
     if not args.quiet:
         print(format_summary(run.summary))
-        print(f"wrote {npz} and {js}")
+        print("wrote " + ", ".join(str(p) for p in written))
     return 0

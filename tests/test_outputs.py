@@ -1,0 +1,189 @@
+"""What users look at: the standalone HTML replay (in a real headless Chromium), plots, progress bar."""
+
+from __future__ import annotations
+
+import fcntl
+import os
+import pty
+import struct
+import termios
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import nonholo_pin as nh
+from nonholo_pin.plots import PLOT_FILES, write_plots
+from nonholo_pin.replay import REPLAY_FPS, write_replay_html
+from nonholo_pin.scenario import make_reference, run_tracking
+
+CHROMIUM = Path("/usr/bin/chromium")
+KNOWN_NOISE = ("_meshfile is deprecated", "GPU stall due to ReadPixels")
+
+
+@pytest.fixture(scope="module")
+def diffdrive_run():
+    return run_tracking(nh.load_robot("diffdrive"), make_reference("circle"), duration=6.0)
+
+
+@pytest.fixture(scope="module")
+def diffdrive_html(diffdrive_run, tmp_path_factory):
+    return write_replay_html(diffdrive_run, tmp_path_factory.mktemp("html") / "replay.html")
+
+
+def _children() -> list[int]:
+    me = str(os.getpid())
+    kids = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if fields[1] == me:
+            kids.append(int(stat.parent.name))
+    return kids
+
+
+def test_replay_is_one_standalone_file_and_starts_no_process(diffdrive_run, tmp_path):
+    before = set(_children())
+    path = write_replay_html(diffdrive_run, tmp_path / "r.html")
+    assert set(_children()) <= before
+    text = path.read_text(encoding="utf-8")
+    assert text.count("<script") == 2 and "MeshCat.Viewer" in text
+    assert "<script src" not in text and "<link" not in text  # the viewer JS is inlined
+    assert text.count("data:application/octet-binary;base64,") >= 5  # robot parts, paths, animation
+    assert list(tmp_path.iterdir()) == [path]
+
+
+def test_animation_is_downsampled_to_30_fps(diffdrive_run):
+    import umsgpack
+
+    from nonholo_pin.replay import build_replay
+
+    anim = umsgpack.unpackb(build_replay(diffdrive_run).tree.animation)
+    clips = anim["animations"]
+    assert clips and all(c["clip"]["fps"] == REPLAY_FPS for c in clips)
+    times = [k["time"] for k in clips[0]["clip"]["tracks"][0]["keys"]]
+    assert times == list(range(len(times)))  # one key per frame
+    assert len(times) == int(6.0 * REPLAY_FPS) + 1  # 30 frames per second of simulated time: real time
+    assert anim["options"]["play"] is True and anim["options"]["repetitions"] >= 1000
+
+
+def _browser_shots(html: Path, waits_ms=(1500, 4000)):
+    playwright = pytest.importorskip("playwright.sync_api")
+    if not CHROMIUM.exists():
+        pytest.skip("Debian chromium not installed (.ci/run installs it)")
+    errors, console, requests = [], [], []
+    shots = []
+    with playwright.sync_playwright() as p:
+        browser = p.chromium.launch(
+            executable_path=str(CHROMIUM), args=["--no-sandbox", "--disable-gpu", "--enable-unsafe-swiftshader"]
+        )
+        try:
+            page = browser.new_page(viewport={"width": 900, "height": 650})
+            page.on("pageerror", lambda e: errors.append(str(e)))
+            page.on("console", lambda m: console.append((m.type, m.text)))
+            page.on("request", lambda r: requests.append(r.url))
+            page.goto(html.as_uri())
+            elapsed = 0
+            for w in waits_ms:
+                page.wait_for_timeout(w - elapsed)
+                elapsed = w
+                shots.append(page.screenshot())
+        finally:
+            browser.close()
+    return errors, console, requests, shots
+
+
+def _pixels(png: bytes) -> np.ndarray:
+    import io
+
+    from PIL import Image
+
+    return np.asarray(Image.open(io.BytesIO(png)).convert("RGB"), dtype=float)
+
+
+def _scene_fraction(img: np.ndarray) -> float:
+    """Share of pixels that differ from their row's background (meshcat's background is a vertical gradient)."""
+    background = np.median(img, axis=1, keepdims=True)
+    return float((np.abs(img - background).max(axis=2) > 40).mean())
+
+
+def test_replay_renders_and_animates_in_headless_chromium(diffdrive_html):
+    errors, console, requests, (a, b) = _browser_shots(diffdrive_html)
+    assert errors == []
+    bad_console = [t for kind, t in console if kind == "error" and not any(n in t for n in KNOWN_NOISE)]
+    assert bad_console == []
+    assert all(u.startswith(("file://", "data:")) for u in requests), [u for u in requests if not u.startswith("data:")]
+    A, B = _pixels(a), _pixels(b)
+    assert A.std() > 10.0
+    assert _scene_fraction(A) > 0.01  # grid, paths and robot cover well over 1 % of the canvas
+    assert (np.abs(A - B).max(axis=2) > 30).mean() > 1e-3  # the robot moved between the two times
+
+
+def test_tiago_replay_loads_its_meshes(tmp_path):
+    robot = nh.load_robot("tiago")
+    run = run_tracking(robot, make_reference("circle"), duration=1.0)
+    html = write_replay_html(run, tmp_path / "tiago.html")
+    assert html.stat().st_size > 5e6  # STL/DAE meshes from example-robot-data are embedded
+    errors, console, requests, (a,) = _browser_shots(html, waits_ms=(6000,))
+    assert errors == []
+    assert all(u.startswith(("file://", "data:")) for u in requests)
+    assert _scene_fraction(_pixels(a)) > 0.01
+
+
+def test_plots_are_written_with_data(diffdrive_run, tmp_path):
+    from PIL import Image
+
+    paths = write_plots(diffdrive_run, tmp_path)
+    assert [p.name for p in paths] == list(PLOT_FILES)
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(PLOT_FILES)
+    for p in paths:
+        img = np.asarray(Image.open(p).convert("L"), dtype=float)
+        assert img.shape[0] > 300 and img.shape[1] > 500
+        assert (img < 200).mean() > 0.01, p.name  # lines, labels and ticks, not a blank canvas
+        assert img.std() > 10.0, p.name
+
+
+def _run_tty(args, timeout=300):
+    """Run the CLI with stdout on a pseudo-terminal; returns (returncode, stdout+stderr text)."""
+    master, slave = pty.openpty()
+    # a terminal 100 columns wide (a fresh pty reports 0 x 0, where tqdm draws nothing)
+    fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack("HHHH", 30, 100, 0, 0))
+    proc = subprocess.Popen([sys.executable, "-m", "nonholo_pin", *args], stdout=slave, stderr=slave, stdin=subprocess.DEVNULL)
+    os.close(slave)
+    chunks = []
+    while True:
+        try:
+            data = os.read(master, 4096)
+        except OSError:
+            break
+        if not data:
+            break
+        chunks.append(data)
+    proc.wait(timeout=timeout)
+    os.close(master)
+    return proc.returncode, b"".join(chunks).decode("utf-8", "replace")
+
+
+def test_progress_bar_on_a_terminal_only_and_not_with_quiet(tmp_path):
+    rc, text = _run_tty(["track", "--duration", "12", "--out", str(tmp_path / "a")])
+    assert rc == 0 and "step/s" in text and "%|" in text
+    rc, text = _run_tty(["track", "--duration", "12", "--quiet", "--out", str(tmp_path / "b")])
+    assert rc == 0 and "step/s" not in text and text.strip() == ""
+    res = subprocess.run([sys.executable, "-m", "nonholo_pin", "track", "--duration", "12", "--out", str(tmp_path / "c")],
+                         capture_output=True, text=True, timeout=300)
+    assert res.returncode == 0 and "step/s" not in res.stderr and "%|" not in res.stderr
+
+
+def test_cli_writes_html_and_plots(tmp_path):
+    res = subprocess.run(
+        [sys.executable, "-m", "nonholo_pin", "track", "--duration", "2", "--out", str(tmp_path / "run"),
+         "--html", str(tmp_path / "replay.html"), "--plots", str(tmp_path / "plots")],
+        capture_output=True, text=True, timeout=300,
+    )
+    assert res.returncode == 0, res.stderr
+    assert (tmp_path / "replay.html").stat().st_size > 8e5
+    assert sorted(p.name for p in (tmp_path / "plots").iterdir()) == sorted(PLOT_FILES)
