@@ -75,6 +75,32 @@ class JointTarget:
         z = np.zeros(nf)
         return self.hold, z, z
 
+    @classmethod
+    def sinusoids(cls, robot, q_center: np.ndarray, moves: dict[str, tuple[float, float]]) -> "JointTarget":
+        """q_d,j(t) = c_j + A_j sin(w_j t) for the named free joints, c_j for the others.
+
+        Parameters
+        ----------
+        robot : Robot
+        q_center : ndarray, shape (nq,)
+            Configuration whose free-joint positions are the centres c (rad or m).
+        moves : dict
+            ``joint name -> (amplitude A in rad or m, angular frequency w in rad/s)``.
+        """
+        names = [robot.model.names[j] for j in robot._free_joint_ids]
+        unknown = sorted(set(moves) - set(names))
+        if unknown:
+            raise GainError(f"joint target names {unknown} are not free joints; free joints: {', '.join(names)}")
+        c = robot.free_positions(q_center)
+        A = np.array([moves.get(n, (0.0, 0.0))[0] for n in names], dtype=float)
+        w = np.array([moves.get(n, (0.0, 0.0))[1] for n in names], dtype=float)
+
+        def fn(t):
+            sw, cw = np.sin(w * t), np.cos(w * t)
+            return c + A * sw, A * w * cw, -A * w * w * sw
+
+        return cls(fn)
+
 
 class MotionForceController:
     """tau = f(t, q, v): the cascaded-backstepping motion/force tracking law.

@@ -37,13 +37,40 @@ def make_reference(name: str, *, speed: float | None = None, radius: float | Non
     raise NonholoError(f"unknown reference {name!r}; choose one of {', '.join(REFERENCES)}")
 
 
-def initial_state(robot, reference, offset=(0.0, 0.5, 0.3)) -> tuple[np.ndarray, np.ndarray]:
-    """Start at the reference pose at t = 0 plus ``offset`` = (dx m, dy m, dth rad), world frame, at rest."""
+def initial_state(robot, reference, offset=(0.0, 0.5, 0.3), q_joints=None) -> tuple[np.ndarray, np.ndarray]:
+    """Start at the reference pose at t = 0 plus ``offset`` = (dx m, dy m, dth rad), world frame, at rest.
+
+    ``q_joints`` (nq,) places the other joints (default: neutral).
+    """
     x_d, _, _ = reference.evaluate(0.0)
     s = reference.transform.state_from_x(x_d)
     dx, dy, dth = offset
-    q0 = robot.configuration(s[0] + dx, s[1] + dy, s[2] + dth)
+    q0 = robot.configuration(s[0] + dx, s[1] + dy, s[2] + dth, q_joints)
     return q0, np.zeros(robot.nv)
+
+
+#: TIAGo's arm "home" pose (rad) and a smooth torso/arm motion (amplitude rad or m, frequency rad/s).
+TIAGO_HOME = {"torso_lift_joint": 0.15, "arm_1_joint": 0.2, "arm_2_joint": -1.34, "arm_3_joint": -0.2,
+              "arm_4_joint": 1.94, "arm_5_joint": -1.57, "arm_6_joint": 1.37, "arm_7_joint": 0.0}
+TIAGO_MOTION = {"torso_lift_joint": (0.05, 0.4), "arm_1_joint": (0.3, 0.5), "arm_2_joint": (0.2, 0.7),
+                "arm_4_joint": (0.3, 0.6), "arm_6_joint": (0.4, 0.9)}
+#: Joint presets of the named robots: (centre positions, moves). Data only; the controller is generic.
+JOINT_PRESETS = {"tiago": (TIAGO_HOME, TIAGO_MOTION), "tiago_no_hand": (TIAGO_HOME, TIAGO_MOTION),
+                 "tiago_dual": ({}, {})}
+
+
+def joint_preset(robot, name: str | None):
+    """(q_joints, JointTarget or None) for a named robot's preset arm motion; (None, None) if it has none."""
+    from .controller import JointTarget
+
+    if name not in JOINT_PRESETS or not robot.free_indices:
+        return None, None
+    centre, moves = JOINT_PRESETS[name]
+    q = robot.neutral()
+    for jn, val in centre.items():
+        jm = robot.model.joints[robot.model.getJointId(jn)]
+        q[jm.idx_q] = val
+    return q, JointTarget.sinusoids(robot, q, moves)
 
 
 @dataclass
@@ -71,6 +98,7 @@ def run_tracking(
     baumgarte: float = 10.0,
     progress=None,
     q0: np.ndarray | None = None,
+    q_joints: np.ndarray | None = None,
 ) -> TrackingRun:
     """Run the paper's controller on the constrained simulation.
 
@@ -90,6 +118,10 @@ def run_tracking(
         Simulator's k_b, 1/s.
     progress : callable, optional
         ``progress(k, N)`` after each step.
+    q0 : ndarray, optional
+        Initial configuration (at rest), instead of the reference pose plus ``offset``.
+    q_joints : ndarray, optional
+        Configuration giving the initial positions of the joints other than the base.
 
     Returns
     -------
@@ -107,7 +139,7 @@ def run_tracking(
         joint_target=joint_target,
     )
     if q0 is None:
-        q0, v0 = initial_state(robot, reference, offset)
+        q0, v0 = initial_state(robot, reference, offset, q_joints)
     else:
         v0 = np.zeros(robot.nv)
     lam_d_of_t = force_reference or ConstraintForceAlongReference(controller, q0)
@@ -134,6 +166,11 @@ def _arrays(robot, reference, controller, log, outputs, lam_d_of_t) -> dict[str,
     pose = np.array([robot.vehicle_pose(q) for q in log.q])
     pose_d = np.array([tr.state_from_x(xd) for xd in x_d])
     lam_d = np.array([lam_d_of_t(t) for t in log.t])
+    joint_error = np.zeros((len(log.t), 0))
+    if controller.nf:
+        qf = np.array([robot.free_positions(q) for q in log.q])
+        qf_d = np.array([controller.joint_target(t, controller.nf)[0] for t in log.t])
+        joint_error = qf - qf_d
     return {
         "t": log.t,
         "q": log.q,
@@ -154,6 +191,7 @@ def _arrays(robot, reference, controller, log, outputs, lam_d_of_t) -> dict[str,
         "position_error": np.hypot(pose[:, 0] - pose_d[:, 0], pose[:, 1] - pose_d[:, 1]),
         "heading_error": wrap_angle(pose[:, 2] - pose_d[:, 2]),
         "constraint_violation": np.linalg.norm(log.jv, axis=1),
+        "joint_error": joint_error,
     }
 
 
@@ -189,6 +227,7 @@ def _summary(robot, reference, controller, a, ref_check, duration, dt, offset, w
         "max_force_error_N": float(np.abs(a["lam"][last_quarter] - a["lam_d"][last_quarter]).max()),
         "max_lambda_mismatch_N": float(np.abs(a["lam"] - a["lam_controller"]).max()),
         "max_constraint_violation": float(a["constraint_violation"].max()),
+        "final_joint_error_max": float(np.abs(a["joint_error"][-1]).max()) if a["joint_error"].size else 0.0,
         "peak_torque_Nm": float(np.abs(a["tau"]).max()),
         "constraint_labels": robot.constraint_labels,
         "wall_time_s": wall,
