@@ -18,7 +18,8 @@ import pinocchio as pin
 
 import nonholo_pin as nh
 from nonholo_pin.controller import MotionForceController
-from nonholo_pin.references import Circle
+from nonholo_pin.chained import CarXAligned
+from nonholo_pin.references import Circle, SinePath
 from nonholo_pin.scenario import initial_state
 from nonholo_pin.simulator import ConstrainedPlant
 
@@ -42,12 +43,13 @@ def main() -> None:
     args = p.parse_args()
 
     robot = nh.load_robot(args.robot)
-    reference = Circle()
+    reference = Circle() if robot.vehicle.name == "diffdrive" else SinePath(transform=CarXAligned(robot.vehicle.wheelbase))
     ctrl = MotionForceController(robot, reference)
     plant = ConstrainedPlant(robot, ctrl.B)
     q, _ = initial_state(robot, reference)
     rng = np.random.default_rng(0)
-    v = robot.R_body @ rng.normal(size=robot.R_body.shape[1])
+    R = robot.null_space(q)
+    v = R @ rng.normal(size=R.shape[1])
     tau = ctrl(0.0, q, v)
     a = rng.normal(size=robot.nv)
     data = robot.model.createData()

@@ -19,10 +19,12 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
+from scipy.linalg.lapack import dgesv as _dgesv
+from scipy.linalg.lapack import dposv as _dposv
 
 from .errors import VehicleError
 
-__all__ = ["actuation_matrix", "ForceAllocation"]
+__all__ = ["actuation_matrix", "ForceAllocation", "allocate"]
 
 
 def actuation_matrix(robot, joints: Sequence[str] | str | None = None) -> tuple[np.ndarray, list[str]]:
@@ -33,7 +35,8 @@ def actuation_matrix(robot, joints: Sequence[str] | str | None = None) -> tuple[
     robot : Robot
     joints : sequence of str, "all", or None
         Actuated joint names; ``"all"`` actuates every coordinate, the base included (B = I);
-        None: the wheels and every free joint (an arm, a head), not the base.
+        None: the vehicle's driven wheels, its steering joints and every free joint (an arm, a
+        head), not the base.
 
     Returns
     -------
@@ -46,7 +49,8 @@ def actuation_matrix(robot, joints: Sequence[str] | str | None = None) -> tuple[
         idx = list(range(robot.nv))
     else:
         if joints is None:
-            names = [w.joint_name for w in robot.wheels] + [model.names[j] for j in robot._free_joint_ids]
+            names = ([robot.wheels[i].joint_name for i in robot.vehicle.driven_wheels] + list(robot.steering_joints)
+                     + [model.names[j] for j in robot._free_joint_ids])
         else:
             names = list(joints)
         idx = []
@@ -126,3 +130,33 @@ class ForceAllocation:
             tau = tau + self.N @ xi
             lam = lam - self.G @ xi
         return tau, lam
+
+
+def allocate(R: np.ndarray, J: np.ndarray, B: np.ndarray, w: np.ndarray, lam_d: np.ndarray | None):
+    """The same split as :class:`ForceAllocation` for matrices that change every step (steered wheels).
+
+    Solved directly instead of precomputing pseudo-inverses: with M = R^T B and A = L B,
+    L = (J J^T)^-1 J,
+
+        min |A tau - (L w - lambda_d)|^2  subject to  M tau = R^T w
+
+    through its KKT system [[A^T A, M^T], [M, 0]]; without lambda_d the minimum-norm tau meeting
+    the motion rows. Returns (tau, lambda).
+    """
+    M = R.T @ B
+    L = _dposv(J @ J.T, J)[1]  # (J J^T)^-1 J, Cholesky
+    Lw = L @ w
+    rhs_m = R.T @ w
+    if M.shape[0] == M.shape[1]:
+        tau = _dgesv(M, rhs_m)[2]
+    elif lam_d is None:
+        tau = M.T @ _dposv(M @ M.T, rhs_m)[1]
+    else:
+        A = L @ B
+        r, k = M.shape[1], M.shape[0]
+        K = np.zeros((r + k, r + k))
+        K[:r, :r] = A.T @ A
+        K[:r, r:] = M.T
+        K[r:, :r] = M
+        tau = _dgesv(K, np.concatenate((A.T @ (Lw - lam_d), rhs_m)))[2][:r]
+    return tau, Lw - L @ (B @ tau)

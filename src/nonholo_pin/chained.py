@@ -147,11 +147,85 @@ class Heading:
         return None
 
 
-TRANSFORMS = {"x-aligned": XAligned, "heading": Heading}
+@dataclass(frozen=True)
+class CarXAligned:
+    """Chained form of the car-like (rear-axle midpoint, wheelbase L, steering angle phi), n = 4.
+
+    x = (x, tan(phi) / (L cos^3 th), tan th, y),  u1 = v cos th,  u2 = x2'.
+    s = (x, y, th, phi), nu = (v, phi'). Then th' = v tan(phi) / L and
+
+        u2 = phi' / (L cos^2 phi cos^3 th) + 3 v tan^2(phi) sin th / (L^2 cos^4 th),
+
+    so nu = Omega1 u with Omega1 = [[1 / cos th, 0], [-3 sin^2 phi sin th / (L cos^2 th), L cos^2 phi cos^3 th]].
+    Singular at |th| = pi/2 and |phi| = pi/2: states beyond ``max_heading`` / ``max_steering`` are refused.
+    """
+
+    wheelbase: float = 0.5
+    max_heading: float = np.deg2rad(80.0)
+    max_steering: float = np.deg2rad(60.0)
+    name: str = "car-x-aligned"
+    n: int = 4
+    angle_coordinate: int | None = None
+
+    def psi(self, s: np.ndarray) -> np.ndarray:
+        """x = Psi(s), shape (4,): (m, 1/m, 1, m)."""
+        c = math.cos(s[2])
+        return np.array([s[0], math.tan(s[3]) / (self.wheelbase * c**3), math.tan(s[2]), s[1]])
+
+    def state_from_x(self, x: np.ndarray) -> np.ndarray:
+        """s = Psi^-1(x) = (x1, x4, atan x3, atan(L x2 cos^3 th)); works on (4,) or (4, N)."""
+        th = np.arctan(x[2])
+        return np.array([x[0], x[3], th, np.arctan(self.wheelbase * x[1] * np.cos(th) ** 3)])
+
+    def omega1(self, s: np.ndarray) -> np.ndarray:
+        """Omega1(s), shape (2, 2): nu = Omega1 u."""
+        L, c, sn = self.wheelbase, math.cos(s[2]), math.sin(s[2])
+        sp, cp = math.sin(s[3]), math.cos(s[3])
+        return np.array([[1.0 / c, 0.0], [-3.0 * sp * sp * sn / (L * c * c), L * cp * cp * c**3]])
+
+    def u_from_nu(self, s: np.ndarray, nu: np.ndarray) -> np.ndarray:
+        """u = Omega1^-1 nu."""
+        L, c, sn = self.wheelbase, math.cos(s[2]), math.sin(s[2])
+        tp, cp = math.tan(s[3]), math.cos(s[3])
+        return np.array([nu[0] * c, nu[1] / (L * cp * cp * c**3) + 3.0 * nu[0] * tp * tp * sn / (L * L * c**4)])
+
+    def nu_from_u(self, s: np.ndarray, u: np.ndarray) -> np.ndarray:
+        return self.omega1(s) @ u
+
+    def omega1_dot_u(self, s: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """(d/dt Omega1) u along the motion nu = Omega1 u (th' = v tan phi / L, phi' = nu2)."""
+        L, c, sn = self.wheelbase, math.cos(s[2]), math.sin(s[2])
+        sp, cp = math.sin(s[3]), math.cos(s[3])
+        v = u[0] / c
+        phi_dot = -3.0 * sp * sp * sn / (L * c * c) * u[0] + L * cp * cp * c**3 * u[1]
+        th_dot = v * sp / (cp * L)
+        d11 = sn / (c * c) * th_dot
+        d21 = (-3.0 * sp * sp / L * (c * c + 2.0 * sn * sn) / c**3 * th_dot
+               - 6.0 * sp * cp * sn / (L * c * c) * phi_dot)
+        d22 = -3.0 * L * cp * cp * c * c * sn * th_dot - 2.0 * L * c**3 * cp * sp * phi_dot
+        return np.array([d11 * u[0], d21 * u[0] + d22 * u[1]])
+
+    def nu_dot(self, s: np.ndarray, u: np.ndarray, u_dot: np.ndarray) -> np.ndarray:
+        """nu' = Omega1 u' + (d/dt Omega1) u."""
+        return self.omega1(s) @ u_dot + self.omega1_dot_u(s, u)
+
+    def singularity(self, s: np.ndarray) -> str | None:
+        th, phi = float(wrap_angle(float(s[2]))), float(s[3])
+        if abs(th) > self.max_heading:
+            return (f"heading {th:.4f} rad is beyond {self.max_heading:.4f} rad, near the car chained form's "
+                    "singularity |th| = pi/2; use a path whose slope stays small or a smaller heading offset")
+        if abs(phi) > self.max_steering:
+            return (f"steering angle {phi:.4f} rad is beyond {self.max_steering:.4f} rad, near the car chained "
+                    "form's singularity |phi| = pi/2; use a path of smaller curvature or softer gains")
+        return None
 
 
-def make_transform(name: str):
+TRANSFORMS = {"x-aligned": XAligned, "heading": Heading, "car-x-aligned": CarXAligned}
+
+
+def make_transform(name: str, **params):
+    """A transform by name (``params`` such as ``wheelbase`` go to its constructor)."""
     try:
-        return TRANSFORMS[name]()
+        return TRANSFORMS[name](**params)
     except KeyError:
         raise NonholoError(f"unknown chained transform {name!r}; choose one of {list(TRANSFORMS)}") from None

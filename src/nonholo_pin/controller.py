@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from .actuation import ForceAllocation, actuation_matrix
+from .actuation import ForceAllocation, actuation_matrix, allocate
 from .cascade import CascadeGains, gains_from_poles, virtual_control
 from .chained import wrap_angle
 from .errors import GainError, StateError
@@ -156,12 +156,12 @@ class MotionForceController:
         self.sigma = 1.0 if u1d0 >= 0 else -1.0
         self.B, self.actuator_names = actuation_matrix(robot, actuated)
         self._B_moves_base = bool(np.any(self.B[:3]))
-        self.allocation = ForceAllocation(robot.R_body, robot.J_body, self.B)
-        self._varying_allocation = robot.root != "planar" and self._B_moves_base
+        q0 = robot.neutral()
+        # checked once at the neutral configuration (actuators must move every motion direction)
+        self.allocation = ForceAllocation(robot.null_space_body(q0), robot.constraint_jacobian_body(q0), self.B)
+        self._varying_allocation = not robot.constant or (robot.root != "planar" and self._B_moves_base)
         self.force_reference = force_reference
         self.joint_target = joint_target or JointTarget()
-        self._R = robot.R_body
-        self._R_pinv = np.linalg.pinv(robot.R_body)
         self._model, self._data = robot.model, robot.model.createData()
         self._nu_dot = np.zeros(k)
         self._m = robot.m
@@ -170,10 +170,12 @@ class MotionForceController:
         self._no_lam_d.flags.writeable = False
 
     # ------------------------------------------------------------------
-    def _allocation_at(self, q):
+    def allocate(self, q: np.ndarray, w_b: np.ndarray, lam_d) -> tuple[np.ndarray, np.ndarray]:
+        """(tau, lambda) for the body-frame generalized force w_b at q (see the actuation module)."""
         if not self._varying_allocation:
-            return self.allocation
-        return ForceAllocation(self.robot.R_body, self.robot.J_body, self.robot.body_force(q, self.B))
+            return self.allocation.solve(w_b, lam_d)
+        r = self.robot
+        return allocate(r.null_space_body(q), r.constraint_jacobian_body(q), r.body_force(q, self.B), w_b, lam_d)
 
     def step(self, t: float, q: np.ndarray, v: np.ndarray) -> ControlOutput:
         """One control step at time t (s) and state (q, v) in the model's coordinates.
@@ -190,12 +192,12 @@ class MotionForceController:
                 "the time step and the gains"
             )
         robot, tr = self.robot, self.transform
-        s = robot.vehicle_pose(q)
+        s = robot.vehicle_state(q)
         why = tr.singularity(s)
         if why is not None:
             raise StateError(f"t = {t:.6g} s: {why}")
         v_b = robot.body_velocity(q, v)
-        nu = self._R_pinv @ v_b
+        nu = robot.inputs_from_velocity(q, v_b)
         u = tr.u_from_nu(s, nu)
         x = tr.psi(s)
         x_d, u_d, u_d_dot = self.reference.evaluate(t)
@@ -220,10 +222,10 @@ class MotionForceController:
             z = np.concatenate((z2, z_f))
         else:
             u_full, uc_full, z = u, u_c, z2
-        a = robot.model_acceleration(q, v_b, self._R @ nu_dot)
+        a = robot.model_acceleration(q, v_b, robot.body_acceleration(q, v_b, nu, nu_dot))
         w = pin.rnea(self._model, self._data, q, v, a)
         lam_d = self.force_reference(t) if self.force_reference is not None else None
-        tau, lam = self._allocation_at(q).solve(robot.body_force(q, w), lam_d)
+        tau, lam = self.allocate(q, robot.body_force(q, w), lam_d)
         return ControlOutput(
             tau=tau,
             lam=lam,
@@ -249,17 +251,18 @@ class MotionForceController:
         robot, tr = self.robot, self.transform
         x_d, u_d, u_d_dot = self.reference.evaluate(t)
         s = tr.state_from_x(x_d)
-        q_d = robot.configuration(*s, q_joints=q_template)
+        q_d = robot.configuration_from_state(s, q_joints=q_template)
         nu = np.zeros(2 + self.nf)
         nu_dot = np.zeros(2 + self.nf)
         nu[:2] = tr.nu_from_u(s, u_d)
-        nu_dot[:2] = tr.nu_from_u(s, u_d_dot) + tr.omega1_dot_u(s, u_d)
+        nu_dot[:2] = tr.nu_dot(s, u_d, u_d_dot)
         if self.nf:
             qf_d, qfd_d, qfdd_d = self.joint_target(t, self.nf)
             q_d = robot.set_free_positions(q_d, qf_d)
             nu[2:], nu_dot[2:] = qfd_d, qfdd_d
-        v_b = self._R @ nu
-        return q_d, robot.model_velocity(q_d, v_b), robot.model_acceleration(q_d, v_b, self._R @ nu_dot)
+        v_b = robot.null_space_body(q_d) @ nu
+        a_b = robot.body_acceleration(q_d, v_b, nu, nu_dot)
+        return q_d, robot.model_velocity(q_d, v_b), robot.model_acceleration(q_d, v_b, a_b)
 
 
 class ConstraintForceAlongReference:
@@ -273,14 +276,11 @@ class ConstraintForceAlongReference:
     def __init__(self, controller: MotionForceController, q_template: np.ndarray):
         self.c = controller
         self.q_template = np.array(q_template, dtype=float)
-        self._alloc = ForceAllocation(controller.robot.R_body, controller.robot.J_body, controller.B)
         self._data = controller.robot.model.createData()
 
     def __call__(self, t: float) -> np.ndarray:
         robot = self.c.robot
         q_d, v_d, a_d = self.c.reference_state(t, self.q_template)
         w = pin.rnea(robot.model, self._data, q_d, v_d, a_d)
-        B_b = robot.body_force(q_d, self.c.B)
-        alloc = self._alloc if not self.c._varying_allocation else ForceAllocation(robot.R_body, robot.J_body, B_b)
-        _, lam = alloc.solve(robot.body_force(q_d, w), None)
+        _, lam = self.c.allocate(q_d, robot.body_force(q_d, w), None)
         return lam

@@ -20,21 +20,21 @@ def _omega_full(transform, s, nf):
 
 def chained_null_space(robot, transform, q: np.ndarray) -> np.ndarray:
     """R2(q) = R(q) blockdiag(Omega1(s), I), shape (nv, 2 + nf): v = R2 u."""
-    s = robot.vehicle_pose(q)
+    s = robot.vehicle_state(q)
     return robot.null_space(q) @ _omega_full(transform, s, len(robot.free_indices))
 
 
 def chained_null_space_dot_u(robot, transform, q: np.ndarray, u: np.ndarray) -> np.ndarray:
     """(d/dt R2) u along the motion v = R2(q) u, shape (nv,).
 
-    = R' nu + R Omega1' u with nu = Omega1 u; R' nu is the rotation of the base block for the
-    x-y-yaw root (T' R_b nu) and zero for the planar root.
+    = R' nu + R Omega1' u with nu = Omega1 u; R' nu holds the rotation of the base block for the
+    x-y-yaw root (T' R_b nu) and, for a steered vehicle, the change of R_b with the steering angle.
     """
-    s = robot.vehicle_pose(q)
+    s = robot.vehicle_state(q)
     nf = len(robot.free_indices)
     nu = _omega_full(transform, s, nf) @ u
     d_omega_u = np.zeros(2 + nf)
     d_omega_u[:2] = transform.omega1_dot_u(s, u[:2])
-    v_b = robot.R_body @ nu
-    # model_acceleration(q, v_b, a_b) = T a_b + T' v_b: with a_b = R_b Omega1' u it is R2' u.
-    return robot.model_acceleration(q, v_b, robot.R_body @ d_omega_u)
+    v_b = robot.null_space_body(q) @ nu
+    # v' = R nu' + R' nu; with u' = 0, nu' = Omega1' u, so v' = R Omega1' u + R' Omega1 u = R2' u.
+    return robot.model_acceleration(q, v_b, robot.body_acceleration(q, v_b, nu, d_omega_u))

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .chained import Heading, XAligned, wrap_angle
+from .chained import CarXAligned, Heading, XAligned, wrap_angle
 from .errors import TrajectoryError
 
 __all__ = ["Circle", "SinePath", "UserReference", "ReferenceCheck", "check_reference", "U1_MIN"]
@@ -81,7 +81,12 @@ class Circle:
 
 @dataclass(frozen=True)
 class SinePath:
-    """Path y = y0 + A sin(k (x - x0)) at constant forward progress x' = speed, in x-aligned form.
+    """Path y = y0 + A sin(k (x - x0)) at constant forward progress x' = speed, in an x-aligned form.
+
+    For a chained form of dimension n with x1 = x and x_n = y, (8) makes x_i the (n - i)-th
+    derivative of the path y(x): x_(n-1) = y' (= tan th), x_(n-2) = y'' (car: tan(phi) / (L cos^3 th)),
+    and u2 = y^(n-1) x', u2' = y^(n) x'^2. Works with :class:`XAligned` (n = 3) and
+    :class:`CarXAligned` (n = 4).
 
     Attributes
     ----------
@@ -100,28 +105,36 @@ class SinePath:
     speed: float = 0.5
     x0: float = 0.0
     y0: float = 0.0
-    transform: XAligned = field(default_factory=XAligned)
+    transform: object = field(default_factory=XAligned)
     name: str = "sine"
 
+    def _derivative(self, order: int, ph):
+        """d^order/dx^order of A sin(ph), ph = k (x - x0)."""
+        A, k = self.amplitude, self.wavenumber
+        trig = (np.sin, np.cos, lambda z: -np.sin(z), lambda z: -np.cos(z))[order % 4]
+        return A * k**order * trig(ph)
+
     def evaluate(self, t):
-        """(x_d, u_d, u_d') at time t (s); shapes (3,), (2,), (2,), or (3, N), (2, N), (2, N) for N times."""
-        A, k, V = self.amplitude, self.wavenumber, self.speed
-        if isinstance(t, float | int):
+        """(x_d, u_d, u_d') at time t (s); shapes (n,), (2,), (2,), or (n, N), (2, N), (2, N) for N times."""
+        V, n = self.speed, self.transform.n
+        if isinstance(t, float | int):  # the control loop's case: scalar math, no array machinery
+            A, k = self.amplitude, self.wavenumber
             ph = k * V * t
-            c, s = math.cos(ph), math.sin(ph)
-            return (
-                np.array([self.x0 + V * t, A * k * c, self.y0 + A * s]),
-                np.array([V, -A * k * k * s * V]),
-                np.array([0.0, -A * k**3 * c * V * V]),
-            )
+            d = (A * math.sin(ph), A * k * math.cos(ph))  # y - y0, y'
+            der = [d[0], d[1], -k * k * d[0], -k * k * d[1]]  # derivatives cycle with period 4
+            dk = [der[j % 4] * (k ** (j - j % 4)) for j in range(n + 1)]
+            x = [self.x0 + V * t] + [dk[n - i] for i in range(2, n + 1)]
+            x[-1] += self.y0
+            return np.array(x), np.array([V, dk[n - 1] * V]), np.array([0.0, dk[n] * V * V])
         t = np.asarray(t, dtype=float)
-        ph = k * V * t
-        c, s = np.cos(ph), np.sin(ph)
+        ph = self.wavenumber * V * t
         one = np.ones_like(t)
+        x = [self.x0 + V * t] + [self._derivative(n - i, ph) for i in range(2, n + 1)]
+        x[-1] = x[-1] + self.y0
         return (
-            np.stack([self.x0 + V * t, A * k * c, self.y0 + A * s]),
-            np.stack([V * one, -A * k * k * s * V]),
-            np.stack([0.0 * one, -A * k**3 * c * V * V]),
+            np.stack(x),
+            np.stack([V * one, self._derivative(n - 1, ph) * V]),
+            np.stack([0.0 * one, self._derivative(n, ph) * V * V]),
         )
 
 

@@ -25,10 +25,14 @@ from .wheels import Wheel, find_wheels
 
 __all__ = ["Robot", "load_robot", "DEFAULT_WHEELS"]
 
-#: Wheel joints looked for when none are named (the shipped robots and tiago use these).
+#: Wheel joints looked for when none are named (the shipped diffdrive and tiago use these).
 DEFAULT_WHEELS = ("wheel_left_joint", "wheel_right_joint")
+#: What a named robot needs besides its URDF (data only; the mechanism is the same for all).
+ROBOT_DEFAULTS = {
+    "carlike": {"wheels": ("wheel_left_joint", "wheel_right_joint", "front_wheel_joint"),
+                "steering": ("steering_joint",), "vehicle": "carlike"},
+}
 
-_NULL_TOL = 1e-12
 
 
 def _rot(th: float) -> np.ndarray:
@@ -47,15 +51,17 @@ class Robot:
     root : str
         ``"planar"`` or ``"xyyaw"``.
     wheels : list of Wheel
-    vehicle : DifferentialDrive
-        The vehicle class (frame offset, track, input names).
+    vehicle : DifferentialDrive or CarLike
+        The vehicle class (frame offset, geometry, input names).
     constraint_labels : list of str
         Physical meaning of each kept constraint row (``"<wheel joint>:longitudinal|lateral"``).
     dropped_rows : list of str
         Rolling rows removed as dependent on the kept ones.
+    constant : bool
+        J and R are constant in body-frame base coordinates (every wheel on the base).
     """
 
-    def __init__(self, source: UrdfSource, root: str, wheel_names, radii, vehicle: str):
+    def __init__(self, source: UrdfSource, root: str, wheel_names, radii, vehicle: str, steering_names=()):
         import xml.etree.ElementTree as ET
 
         self.source = source
@@ -71,13 +77,11 @@ class Robot:
             return wheel_radius(self.urdf, name, self.urdf.joint_map[name].axis)
 
         self.wheels: list[Wheel] = find_wheels(self.model, wheel_names, radii, self.root_joint_id, radius_from_urdf)
-        self.vehicle = make_vehicle(vehicle, self.wheels)
+        steering = self._steering_info(list(steering_names))
+        self.steering_joints = [st[0] for st in steering]
+        self.vehicle = make_vehicle(vehicle, self.wheels, steering)
         self._offset = tuple(float(o) for o in self.vehicle.offset)
-        if not all(w.on_base for w in self.wheels):
-            raise VehicleError(
-                f"vehicle class {vehicle!r} needs wheels mounted on the base (no joint between), but "
-                f"{[w.joint_name for w in self.wheels if not w.on_base]} hang on other joints"
-            )
+        self.constant = bool(self.vehicle.constant and all(w.on_base for w in self.wheels))
 
         q0 = self.neutral()
         J_all = rolling_jacobian(self.model, self.data, self.wheels, q0)
@@ -86,16 +90,92 @@ class Robot:
         self.constraint_labels = [labels[i] for i in kept]
         self.dropped_rows = [labels[i] for i in range(len(labels)) if i not in kept]
         self._rows = kept
-        spin = set(self.spin_indices)
+        taken = set(self.spin_indices) | {st[2] for st in steering}
         self._free_joint_ids = [
             j for j in range(1, self.model.njoints)
-            if self.model.joints[j].idx_v >= 3 and self.model.joints[j].idx_v not in spin
+            if self.model.joints[j].idx_v >= 3 and self.model.joints[j].idx_v not in taken
         ]
-        # Wheels on the base: J is constant in body-frame base coordinates (it equals J at th = 0).
+        self._spin = self.spin_indices
+        self._others = [i for i in range(self.nv) if i not in set(self._spin)]
+        # At th = 0 the model's J is the body-frame J, for both roots.
         self._J_body = J_all[kept].copy()
         self._J_body.flags.writeable = False
-        self._R_body = self._build_null_space()
+        k = 2 + len(self.free_indices)
+        if self.nv - self.m != k:
+            raise VehicleError(
+                f"the wheels {[w.joint_name for w in self.wheels]} give {self.m} independent rolling "
+                f"constraints on nv = {self.nv}, leaving {self.nv - self.m} motion directions, but a "
+                f"{self.vehicle.name} has {k} (2 + {len(self.free_indices)} free joints): these wheels cannot form it"
+            )
+        self._steered = self._steered_rows(J_all, kept, steering)
+        self._cache_J = self._cache_R = (None, None)
+        self._Jspin_pinv = np.linalg.pinv(self._J_body[:, self._spin])  # spin columns do not depend on q
+        self._R_body = self._null_space_from(self._J_body, self.vehicle_state(q0))
+        residual = np.abs(self._J_body @ self._R_body).max()
+        if residual > 1e-9:
+            raise VehicleError(
+                f"the wheels {[w.joint_name for w in self.wheels]} cannot roll as a {self.vehicle.name}: "
+                f"|J R| = {residual:.3g} (the wheels' lateral constraints disagree with its motion)"
+            )
         self._R_body.flags.writeable = False
+        self._R_pinv = np.linalg.pinv(self._R_body)
+
+    def _steered_rows(self, J_all, kept, steering):
+        """Rows of wheels on a steering joint, as functions of the steering angle phi.
+
+        A wheel whose steering axis is vertical and passes through its centre has its contact point
+        on that axis: steering turns its rolling directions, e(phi) = Rot(phi) e(0), and moves no
+        contact point. So its rows are  long(phi) = cos phi L0 + sin phi T0 + S,
+        lat(phi) = -sin phi L0 + cos phi T0  (L0, T0: rows at phi = 0 without the spin column S),
+        and d/dt of them is phi' times their rotation by 90 degrees. Exact; the generic frame-Jacobian
+        rows are the reference tests compare against.
+        """
+        by_jid = {st[0]: st for st in steering}
+        out = []
+        for k, w in enumerate(self.wheels):
+            if w.on_base:
+                continue
+            parent = self.model.names[self.model.parents[w.joint_id]]
+            st = by_jid.get(parent)
+            if st is None:
+                raise VehicleError(
+                    f"wheel {w.joint_name!r} hangs on joint {parent!r}, which is not a steering joint; name it "
+                    "with steering=[...] (--steering) or mount the wheel on the base"
+                )
+            _, iq, iv, axis, centre, _ = st
+            if abs(abs(axis[2]) - 1.0) > 1e-6 or np.linalg.norm(centre[:2] - w.centre_base[:2]) > 1e-6:
+                raise VehicleError(
+                    f"wheel {w.joint_name!r}: its steering joint {parent!r} must have a vertical axis through the "
+                    "wheel's centre (then steering moves no contact point)"
+                )
+            long0, lat0 = J_all[2 * k].copy(), J_all[2 * k + 1].copy()
+            S = np.zeros(self.nv)
+            S[w.idx_v] = long0[w.idx_v]
+            L0 = long0 - S
+            pos = [kept.index(i) if i in kept else None for i in (2 * k, 2 * k + 1)]
+            out.append((pos[0], pos[1], L0, lat0, S, iq, iv, float(np.sign(axis[2]))))
+        return out
+
+    def _steering_info(self, names):
+        """[(name, idx_q, idx_v, axis (3,), centre (3,), is the last wheel's parent)] at the neutral configuration."""
+        out = []
+        if not names:
+            return out
+        data = self.model.createData()
+        pin.computeJointJacobians(self.model, data, self.neutral())
+        for name in names:
+            if not self.model.existJointName(name):
+                raise VehicleError(
+                    f"steering joint {name!r} not found; the model's joints are: {', '.join(self.joint_names())}"
+                )
+            jid = self.model.getJointId(name)
+            jm = self.model.joints[jid]
+            if jm.nq != 1 or jm.nv != 1:
+                raise VehicleError(f"steering joint {name!r} ({jm.shortname()}) must be a revolute joint with limits")
+            col = pin.getJointJacobian(self.model, data, jid, pin.LOCAL_WORLD_ALIGNED)[:, jm.idx_v]
+            parent_of_last = bool(self.wheels) and self.model.parents[self.wheels[-1].joint_id] == jid
+            out.append((name, jm.idx_q, jm.idx_v, col[3:].copy(), data.oMi[jid].translation.copy(), parent_of_last))
+        return out
 
     # ------------------------------------------------------------------ sizes and layout
     @property
@@ -117,10 +197,14 @@ class Robot:
         return [w.idx_v for w in self.wheels]
 
     @property
+    def steering_indices(self) -> list[int]:
+        """Velocity indices of the steering joints."""
+        return [iv for iv, _ in self.vehicle.steering_columns]
+
+    @property
     def free_indices(self) -> list[int]:
-        """Velocity indices of joints that are neither base nor wheel spin (an arm, a head...)."""
-        taken = {0, 1, 2, *self.spin_indices}
-        return [i for i in range(self.nv) if i not in taken]
+        """Velocity indices of joints that are neither base, wheel spin nor steering (an arm, a head...)."""
+        return [self.model.joints[j].idx_v for j in self._free_joint_ids]
 
     @property
     def total_mass(self) -> float:
@@ -150,6 +234,17 @@ class Robot:
             c, s = math.cos(th), math.sin(th)
         ox, oy, oth = self._offset
         return np.array([q[0] + c * ox - s * oy, q[1] + s * ox + c * oy, th + oth])
+
+    def vehicle_state(self, q: np.ndarray) -> np.ndarray:
+        """The chained transform's input s: (x, y, th) (+ steering angle phi for a car-like vehicle)."""
+        return self.vehicle.state(self.vehicle_pose(q), q)
+
+    def configuration_from_state(self, s: np.ndarray, q_joints: np.ndarray | None = None) -> np.ndarray:
+        """q with the vehicle state s (pose, and steering angle for a car-like vehicle)."""
+        q = self.configuration(s[0], s[1], s[2], q_joints)
+        if len(s) > 3:
+            q[self.vehicle.steering_idx_q] = s[3]
+        return q
 
     def configuration(self, x: float, y: float, th: float, q_joints: np.ndarray | None = None) -> np.ndarray:
         """q with the vehicle frame at (x, y, th) and the other joints at ``q_joints`` (default neutral)."""
@@ -247,13 +342,104 @@ class Robot:
 
     @property
     def J_body(self) -> np.ndarray:
-        """Constant J in body-frame base coordinates, shape (m, nv) (read-only)."""
+        """Constant J in body-frame base coordinates, shape (m, nv) (read-only); only when ``constant``."""
+        self._require_constant("J_body")
         return self._J_body
 
     @property
     def R_body(self) -> np.ndarray:
-        """Constant R in body-frame base coordinates, shape (nv, nv - m) (read-only)."""
+        """Constant R in body-frame base coordinates, shape (nv, nv - m) (read-only); only when ``constant``."""
+        self._require_constant("R_body")
         return self._R_body
+
+    def _require_constant(self, what):
+        if not self.constant:
+            raise VehicleError(f"{what}: J and R of a {self.vehicle.name} depend on q; call the (q)-methods")
+
+    def _steering_key(self, q):
+        return tuple(float(q[st[5]]) for st in self._steered)
+
+    def constraint_jacobian_body(self, q: np.ndarray) -> np.ndarray:
+        """J in body-frame base coordinates at q, shape (m, nv); depends on the steering angles only."""
+        if self.constant:
+            return self._J_body
+        key = self._steering_key(q)
+        if self._cache_J[0] == key:  # the control step asks several times at one q
+            return self._cache_J[1]
+        J = self._J_body.copy()
+        for pos_long, pos_lat, L0, T0, S, iq, _, sign in self._steered:
+            c, s = math.cos(sign * q[iq]), math.sin(sign * q[iq])
+            if pos_long is not None:
+                J[pos_long] = c * L0 + s * T0 + S
+            if pos_lat is not None:
+                J[pos_lat] = c * T0 - s * L0
+        J.flags.writeable = False
+        self._cache_J = (key, J)
+        return J
+
+    def constraint_drift_body(self, q: np.ndarray, v_b: np.ndarray) -> np.ndarray:
+        """(d/dt J_body) v_b, shape (m,), m/s^2 (zero when ``constant``)."""
+        out = np.zeros(self.m)
+        for pos_long, pos_lat, L0, T0, _, iq, iv, sign in self._steered:
+            c, s = math.cos(sign * q[iq]), math.sin(sign * q[iq])
+            rate = sign * v_b[iv]
+            l0, t0 = float(L0 @ v_b), float(T0 @ v_b)
+            if pos_long is not None:
+                out[pos_long] = rate * (c * t0 - s * l0)
+            if pos_lat is not None:
+                out[pos_lat] = -rate * (c * l0 + s * t0)
+        return out
+
+    def null_space_body(self, q: np.ndarray) -> np.ndarray:
+        """R in body-frame base coordinates at q, shape (nv, nv - m): v_b = R_b nu."""
+        if self.constant:
+            return self._R_body
+        key = self._steering_key(q)
+        if self._cache_R[0] != key:  # R_b depends on the steering angles only
+            R = self._null_space_from(self.constraint_jacobian_body(q), self.vehicle_state(q))
+            R.flags.writeable = False
+            self._cache_R = (key, R)
+        return self._cache_R[1]
+
+    def _null_space_from(self, J: np.ndarray, s: np.ndarray) -> np.ndarray:
+        nv, spin, others = self.nv, self._spin, self._others
+        R = np.zeros((nv, 2 + len(self._free_joint_ids)))
+        R[:3, :2] = self.vehicle.base_map(s)
+        for iv, col in self.vehicle.steering_columns:
+            R[iv, col] = 1.0
+        for col, i in enumerate(self.free_indices):
+            R[i, 2 + col] = 1.0
+        R[spin] = -self._Jspin_pinv @ (J[:, others] @ R[others])
+        return R
+
+    def inputs_from_velocity(self, q: np.ndarray, v_b: np.ndarray) -> np.ndarray:
+        """nu = R_b^+ v_b: the vehicle's physical velocities and the free joints' rates."""
+        if self.constant:
+            return self._R_pinv @ v_b
+        nu = np.empty(2 + len(self._free_joint_ids))
+        nu[:2] = self.vehicle.inputs_from_body_velocity(self.vehicle_state(q), v_b)
+        nu[2:] = v_b[self.free_indices]
+        return nu
+
+    def body_acceleration(self, q: np.ndarray, v_b: np.ndarray, nu: np.ndarray, nu_dot: np.ndarray) -> np.ndarray:
+        """v_b' = R_b nu' + R_b' nu for v_b = R_b nu, analytic.
+
+        Base and steering rows come from the vehicle class (``base_map``, ``base_map_dot``); the wheel
+        spin rows are what the rolling constraints leave: J_spin a_spin = -(J' v_b + J_rest a_rest).
+        """
+        if self.constant:
+            return self._R_body @ nu_dot
+        s = self.vehicle_state(q)
+        a = np.zeros(self.nv)
+        a[:3] = self.vehicle.base_map(s) @ nu_dot[:2] + self.vehicle.base_map_dot(s, nu)
+        for iv, col in self.vehicle.steering_columns:
+            a[iv] = nu_dot[col]
+        for col, i in enumerate(self.free_indices):
+            a[i] = nu_dot[2 + col]
+        J = self.constraint_jacobian_body(q)
+        rhs = self.constraint_drift_body(q, v_b) + J[:, self._others] @ a[self._others]
+        a[self._spin] = -self._Jspin_pinv @ rhs
+        return a
 
     # ------------------------------------------------------------------ dynamics terms
     def mass_matrix(self, q: np.ndarray) -> np.ndarray:
@@ -284,26 +470,31 @@ class Robot:
     def constraint_jacobian(self, q: np.ndarray) -> np.ndarray:
         """J(q), shape (m, nv), full row rank; J v is the kept contact velocities in m/s.
 
-        Planar root: constant (read-only array). x-y-yaw root: J_body Rot(th)^T on the base columns.
+        Planar root: J_body (constant when the wheels sit on the base; read-only then).
+        x-y-yaw root: J_body Rot(th)^T on the base columns.
         """
+        Jb = self.constraint_jacobian_body(q)
         if self.root == "planar":
-            return self._J_body
-        J = self._J_body.copy()
-        J[:, :2] = self._J_body[:, :2] @ _rot(q[2]).T
+            return Jb
+        J = Jb.copy()
+        J[:, :2] = Jb[:, :2] @ _rot(q[2]).T
         return J
 
     def constraint_drift(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         """(d/dt J) v, shape (m,), m/s^2: the gamma of DESIGN.md section 6 without Baumgarte.
 
-        Zero for the planar root (J constant); for the x-y-yaw root the rotation of the base columns.
+        Planar root: (d/dt J_body) v (zero when constant). x-y-yaw root: plus the rotation of the
+        base columns, J_body d/dt(Rot(th)^T) v.
         """
         if self.root == "planar":
-            return np.zeros(self.m)
+            return self.constraint_drift_body(q, v)
         th, w = q[2], v[2]
-        c, s = np.cos(th), np.sin(th)
-        # d/dt (Rot(th)^T) v_xy = w * (-s vx + c vy, -c vx - s vy)
+        c, s = math.cos(th), math.sin(th)
         d = w * np.array([-s * v[0] + c * v[1], -c * v[0] - s * v[1]])
-        return self._J_body[:, :2] @ d
+        out = self.constraint_jacobian_body(q)[:, :2] @ d
+        if not self.constant:
+            out = out + self.constraint_drift_body(q, self.body_velocity(q, v))
+        return out
 
     def constraint_jacobian_generic(self, q: np.ndarray) -> np.ndarray:
         """J(q) from the wheels' frame Jacobians at q (the reference the fast path is tested against)."""
@@ -313,36 +504,13 @@ class Robot:
         """(d/dt J) v from frame velocities and classical accelerations at q'' = 0 (reference)."""
         return rolling_drift(self.model, self.data, self.wheels, q, v)[self._rows]
 
-    def _build_null_space(self) -> np.ndarray:
-        nv, J = self.nv, self._J_body
-        spin, free = self.spin_indices, self.free_indices
-        k = 2 + len(free)
-        if nv - self.m != k:
-            raise VehicleError(
-                f"the wheels {[w.joint_name for w in self.wheels]} give {self.m} independent rolling "
-                f"constraints on nv = {nv}, leaving {nv - self.m} motion directions, but a "
-                f"{self.vehicle.name} has {k} (2 + {len(free)} free joints): these wheels cannot form it"
-            )
-        R = np.zeros((nv, k))
-        R[:3, :2] = self.vehicle.base_map()
-        for col, i in enumerate(free):
-            R[i, 2 + col] = 1.0
-        others = [i for i in range(nv) if i not in spin]
-        R[spin] = -np.linalg.lstsq(J[:, spin], J[:, others] @ R[others], rcond=None)[0]
-        residual = np.abs(J @ R).max()
-        if residual > 1e-9:
-            raise VehicleError(
-                f"the wheels {[w.joint_name for w in self.wheels]} cannot roll as a {self.vehicle.name}: "
-                f"|J R| = {residual:.3g} (the wheels' lateral constraints disagree with its motion)"
-            )
-        return R
-
     def null_space(self, q: np.ndarray) -> np.ndarray:
-        """R(q), shape (nv, nv - m), with J R = 0: q' (or v) = R (v_fwd, omega, free joint rates)."""
+        """R(q), shape (nv, nv - m), with J R = 0: v = R (inputs, free joint rates)."""
+        Rb = self.null_space_body(q)
         if self.root == "planar":
-            return self._R_body
-        R = self._R_body.copy()
-        R[:2] = _rot(q[2]) @ self._R_body[:2]
+            return Rb
+        R = Rb.copy()
+        R[:2] = _rot(q[2]) @ Rb[:2]
         return R
 
 
@@ -352,7 +520,8 @@ def load_robot(
     root: str = "planar",
     wheels: Sequence[str] | None = None,
     wheel_radius: float | Sequence[float] | None = None,
-    vehicle: str = "diffdrive",
+    vehicle: str | None = None,
+    steering: Sequence[str] | None = None,
     package_dirs: Sequence[str | os.PathLike] | None = None,
 ) -> Robot:
     """Load a wheeled robot.
@@ -370,8 +539,10 @@ def load_robot(
     wheel_radius : float or sequence of float, optional
         Radius in metres (one for all, or one per wheel); default read from each wheel link's
         cylinder geometry.
-    vehicle : str
-        Vehicle class, ``"diffdrive"``.
+    vehicle : {"diffdrive", "carlike"}, optional
+        Vehicle class; default ``"diffdrive"`` (``"carlike"`` for the shipped ``carlike`` robot).
+    steering : sequence of str, optional
+        Steering joint names (car-like: the front wheel's steering joint).
     package_dirs : sequence of path-like, optional
         Extra directories for ``package://`` URIs.
 
@@ -388,11 +559,15 @@ def load_robot(
     if root not in ROOTS:
         raise NonholoError(f"root must be one of {ROOTS}, got {root!r}")
     src = read_urdf(source, package_dirs)
-    names = tuple(wheels) if wheels is not None else DEFAULT_WHEELS
+    preset = ROBOT_DEFAULTS.get(os.fspath(source), {})
+    names = tuple(wheels) if wheels is not None else preset.get("wheels", DEFAULT_WHEELS)
+    vehicle = vehicle or preset.get("vehicle", "diffdrive")
+    if steering is None:
+        steering = preset.get("steering", ()) if vehicle == preset.get("vehicle") else ()
     if wheel_radius is None or np.isscalar(wheel_radius):
         radii = [wheel_radius] * len(names)
     else:
         radii = list(wheel_radius)
         if len(radii) != len(names):
             raise NonholoError(f"{len(radii)} wheel radii given for {len(names)} wheels {list(names)}")
-    return Robot(src, root, names, radii, vehicle)
+    return Robot(src, root, names, radii, vehicle, tuple(steering))

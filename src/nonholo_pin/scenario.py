@@ -43,10 +43,9 @@ def initial_state(robot, reference, offset=(0.0, 0.5, 0.3), q_joints=None) -> tu
     ``q_joints`` (nq,) places the other joints (default: neutral).
     """
     x_d, _, _ = reference.evaluate(0.0)
-    s = reference.transform.state_from_x(x_d)
-    dx, dy, dth = offset
-    q0 = robot.configuration(s[0] + dx, s[1] + dy, s[2] + dth, q_joints)
-    return q0, np.zeros(robot.nv)
+    s = np.array(reference.transform.state_from_x(x_d), dtype=float)
+    s[:3] += offset  # a steering angle, if any, starts at the reference's
+    return robot.configuration_from_state(s, q_joints), np.zeros(robot.nv)
 
 
 #: TIAGo's arm "home" pose (rad) and a smooth torso/arm motion (amplitude rad or m, frequency rad/s).
@@ -164,7 +163,7 @@ def _arrays(robot, reference, controller, log, outputs, lam_d_of_t) -> dict[str,
     stack = lambda name: np.array([getattr(o, name) for o in outputs])  # noqa: E731
     x_d = stack("x_d")
     pose = np.array([robot.vehicle_pose(q) for q in log.q])
-    pose_d = np.array([tr.state_from_x(xd) for xd in x_d])
+    pose_d = np.array([tr.state_from_x(xd)[:3] for xd in x_d])
     lam_d = np.array([lam_d_of_t(t) for t in log.t])
     joint_error = np.zeros((len(log.t), 0))
     if controller.nf:

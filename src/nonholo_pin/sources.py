@@ -34,7 +34,7 @@ EXAMPLE_ROBOT_DATA_ROBOTS = {
 }
 
 #: Robots shipped with nonholo_pin (``urdf/`` at the top of the repository).
-SHIPPED_ROBOTS = ("diffdrive",)
+SHIPPED_ROBOTS = ("diffdrive", "carlike")
 
 
 @dataclass(frozen=True)
