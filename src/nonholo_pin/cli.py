@@ -21,13 +21,17 @@ def _add_robot_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--wheels", type=_wheel_list, default=None, metavar="LEFT,RIGHT", help="wheel joint names")
     p.add_argument("--wheel-radius", type=float, default=None, metavar="M", help="wheel radius in metres")
     p.add_argument("--root", choices=("planar", "xyyaw"), default="planar", help="root joint model")
-    p.add_argument("--vehicle", default="diffdrive", help="vehicle class (diffdrive)")
+    p.add_argument("--vehicle", choices=("diffdrive", "carlike"), default=None,
+                   help="vehicle class (default: diffdrive; carlike for the shipped carlike robot)")
+    p.add_argument("--steering", type=_wheel_list, default=None, metavar="JOINT",
+                   help="steering joint of a car-like vehicle (default for the shipped carlike: steering_joint)")
 
 
 def cmd_info(args) -> int:
     from .robot import load_robot
 
-    robot = load_robot(args.robot, root=args.root, wheels=args.wheels, wheel_radius=args.wheel_radius, vehicle=args.vehicle)
+    robot = load_robot(args.robot, root=args.root, wheels=args.wheels, wheel_radius=args.wheel_radius,
+                       vehicle=args.vehicle, steering=args.steering)
     print(robot_summary(robot))
     return 0
 
@@ -41,7 +45,10 @@ def robot_summary(robot) -> str:
         f"nq / nv    {robot.nq} / {robot.nv}",
         f"mass       {robot.total_mass:.4f} kg",
         f"vehicle    {robot.vehicle.name}, chained dimension n = {robot.vehicle.chained_dim}, "
-        f"track {robot.vehicle.track:.4f} m",
+        f"track {robot.vehicle.track:.4f} m"
+        + (f", wheelbase {robot.vehicle.wheelbase:.4f} m, steering {', '.join(robot.steering_joints)}"
+           if robot.vehicle.name == "carlike" else ""),
+        f"inputs     {', '.join(robot.vehicle.inputs)}; chained transforms: {', '.join(robot.vehicle.transforms)}",
         "joints:",
     ]
     for j in range(1, m.njoints):

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .chained import wrap_angle
+from .chained import CarXAligned, wrap_angle
 from .controller import ConstraintForceAlongReference, MotionForceController
 from .errors import NonholoError
 from .references import Circle, SinePath, check_reference
@@ -24,8 +24,21 @@ REFERENCES = ("circle", "sine")
 
 
 def make_reference(name: str, *, speed: float | None = None, radius: float | None = None,
-                   amplitude: float | None = None, wavenumber: float | None = None):
-    """A shipped reference by name: ``"circle"`` (heading transform) or ``"sine"`` (x-aligned)."""
+                   amplitude: float | None = None, wavenumber: float | None = None, vehicle=None):
+    """A shipped reference by name, in the chained form of the vehicle class.
+
+    Differential drive (default): ``"circle"`` (heading transform) or ``"sine"`` (x-aligned).
+    Car-like: ``"sine"`` (car x-aligned form, n = 4); the circle needs the heading transform, which
+    exists for the unicycle only.
+    """
+    if vehicle is not None and vehicle.name == "carlike":
+        if name != "sine":
+            raise NonholoError(
+                f"a car-like vehicle tracks x-aligned references: use --reference sine (got {name!r}; the circle "
+                "needs the heading transform, which exists for the differential drive only)"
+            )
+        kw = {k: v for k, v in (("speed", speed), ("amplitude", amplitude), ("wavenumber", wavenumber)) if v is not None}
+        return SinePath(transform=CarXAligned(wheelbase=vehicle.wheelbase), **kw)
     if name == "circle":
         kw = {k: v for k, v in (("speed", speed), ("radius", radius)) if v is not None}
         if "radius" in kw and not kw["radius"] > 0:

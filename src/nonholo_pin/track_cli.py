@@ -29,9 +29,11 @@ def add_track_parser(sub, add_robot_options) -> None:
         description="Track a reference with the cascaded-backstepping controller and save the run. "
         "Values starting with '-' go after '=' (e.g. --offset=-0.2,0.5,0.3).",
     )
-    p.add_argument("--robot", default="diffdrive", help="robot name or URDF path (default: diffdrive)")
+    p.add_argument("--robot", default="diffdrive",
+                   help="diffdrive, carlike, tiago, tiago_no_hand, or a URDF path (default: diffdrive)")
     add_robot_options(p)
-    p.add_argument("--reference", choices=("circle", "sine"), default="circle", help="reference (default circle)")
+    p.add_argument("--reference", choices=("circle", "sine"), default=None,
+                   help="reference (default: circle; sine for a car-like vehicle)")
     p.add_argument("--speed", type=float, default=None, help="reference speed, m/s (circle: along the path; sine: along x)")
     p.add_argument("--radius", type=float, default=None, help="circle radius, m (default 1)")
     p.add_argument("--amplitude", type=float, default=None, help="sine amplitude, m (default 0.5)")
@@ -48,6 +50,8 @@ def add_track_parser(sub, add_robot_options) -> None:
                    help="actuated joints; 'all' = B = I (fully actuated, lambda assignable); default: wheels + free joints")
     p.add_argument("--lambda-d", type=_floats(), default=None, metavar="N,...",
                    help="constant desired constraint force per constraint row, N (with --actuated all)")
+    p.add_argument("--hold-joints", action="store_true",
+                   help="hold every free joint (an arm) still instead of the robot's preset joint motion")
     p.add_argument("--out", default="runs/track", metavar="DIR", help="output directory (default runs/track)")
     p.add_argument("--html", default=None, metavar="FILE",
                    help="also write a standalone HTML replay (meshcat, opens offline in a browser)")
@@ -104,10 +108,14 @@ def cmd_track(args) -> int:
     from .robot import load_robot
     from .scenario import make_reference, run_tracking
 
+    from .scenario import joint_preset
+
     robot = load_robot(args.robot, root=args.root, wheels=args.wheels, wheel_radius=args.wheel_radius,
-                       vehicle=args.vehicle)
-    reference = make_reference(args.reference, speed=args.speed, radius=args.radius, amplitude=args.amplitude,
-                               wavenumber=args.wavenumber)
+                       vehicle=args.vehicle, steering=args.steering)
+    ref_name = args.reference or ("sine" if robot.vehicle.name == "carlike" else "circle")
+    reference = make_reference(ref_name, speed=args.speed, radius=args.radius, amplitude=args.amplitude,
+                               wavenumber=args.wavenumber, vehicle=robot.vehicle)
+    q_joints, joint_target = (None, None) if args.hold_joints else joint_preset(robot, args.robot)
     poles = [p for group in args.poles for p in group] if args.poles else [-1.5] * (reference.transform.n - 1)
     gains = gains_from_poles(poles, args.k1)
     actuated = None
@@ -129,7 +137,7 @@ def cmd_track(args) -> int:
     try:
         run = run_tracking(robot, reference, duration=args.duration, dt=args.dt, offset=tuple(args.offset),
                            gains=gains, Kz=args.kz, actuated=actuated, force_reference=force_reference,
-                           progress=progress)
+                           joint_target=joint_target, q_joints=q_joints, progress=progress)
     finally:
         if close:
             close()
