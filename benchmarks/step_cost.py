@@ -63,9 +63,9 @@ def main() -> None:
     ]
     base = rows[0][1]
     print(f"robot {args.robot} (nv = {robot.nv}), numpy {np.__version__}, pinocchio {pin.__version__}, "
-          f"Python {platform.python_version()}, {args.repeat} batches of 20 calls, median")
+          f"Python {platform.python_version()}, {args.repeat} batches of 20 calls, median\n")
     print(f"| {'operation':<30} | {'median [us]':>11} | {'x rnea':>7} |")
-    print(f"|{'-' * 32}|{'-' * 13}:|{'-' * 8}:|")
+    print(f"|{'-' * 32}|{'-' * 12}:|{'-' * 8}:|")
     for name, us in rows:
         print(f"| {name:<30} | {us:>11.1f} | {us / base:>7.1f} |")
 

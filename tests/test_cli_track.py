@@ -86,3 +86,42 @@ def test_example_script_runs():
     assert res.returncode == 0, res.stderr
     err = float(res.stdout.split("position error")[1].split()[0])
     assert err < 0.02  # from 0.58 m at t = 0 (about 5e-3 m at 10 s)
+
+
+def test_info_shows_vehicle_class_and_chained_dimension():
+    out = run_cli("info", "carlike")
+    assert out.returncode == 0, out.stderr
+    assert "vehicle    carlike, chained dimension n = 4" in out.stdout and "wheelbase 0.5000 m" in out.stdout
+    assert "constraint rank m = 5" in out.stdout and "n - m = 2" in out.stdout
+    out = run_cli("info", "diffdrive")
+    assert "vehicle    diffdrive, chained dimension n = 3" in out.stdout
+
+
+def test_track_carlike_runs(tmp_path):
+    res = run_cli("track", "--robot", "carlike", "--duration", "2", "--out", str(tmp_path / "car"))
+    assert res.returncode == 0, res.stderr
+    summary = json.loads((tmp_path / "car" / "summary.json").read_text())
+    assert summary["vehicle"] == "carlike" and summary["chained_dim"] == 4
+    assert summary["force_case"] == "least-squares"
+    assert summary["actuators"] == ["wheel_left_joint", "wheel_right_joint", "steering_joint"]
+
+
+@pytest.mark.parametrize(
+    "args,message",
+    [
+        (["--robot", "tiago", "--vehicle", "carlike"], "car-like vehicle needs three wheel joints"),
+        (["--robot", "carlike", "--steering", "no_such_joint"], "steering joint 'no_such_joint' not found"),
+        (["--robot", "carlike", "--reference", "circle"], "car-like vehicle tracks x-aligned references"),
+        (["--robot", "carlike", "--vehicle", "diffdrive", "--wheels", "wheel_left_joint,front_wheel_joint"],
+         "a steered wheel needs --vehicle carlike"),
+        (["--robot", "diffdrive", "--vehicle", "carlike", "--wheels", "wheel_left_joint,wheel_right_joint,caster_joint"],
+         "wheel joint 'caster_joint'"),
+    ],
+    ids=["tiago-as-car", "missing-steering", "car-circle", "diffdrive-from-car-wheels", "fixed-joint-wheel"],
+)
+def test_bad_vehicle_combinations_are_refused(tmp_path, args, message):
+    out = tmp_path / "out"
+    res = run_cli("track", "--duration", "1", "--out", str(out), *args)
+    assert res.returncode == 2, res.stdout + res.stderr
+    assert message in res.stderr and "Traceback" not in res.stderr
+    assert not out.exists()

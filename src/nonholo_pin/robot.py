@@ -95,6 +95,8 @@ class Robot:
             j for j in range(1, self.model.njoints)
             if self.model.joints[j].idx_v >= 3 and self.model.joints[j].idx_v not in taken
         ]
+        one_coord = all(self.model.joints[j].nq == 1 for j in self._free_joint_ids)
+        self._free_idx_q = np.array([self.model.joints[j].idx_q for j in self._free_joint_ids], dtype=int) if one_coord else None
         self._spin = self.spin_indices
         self._others = [i for i in range(self.nv) if i not in set(self._spin)]
         # At th = 0 the model's J is the body-frame J, for both roots.
@@ -288,6 +290,8 @@ class Robot:
 
     def free_positions(self, q: np.ndarray) -> np.ndarray:
         """Positions (rad or m) of the free joints (``free_indices`` order); angles of unbounded joints by atan2."""
+        if self._free_idx_q is not None:  # all one-coordinate joints: one fancy index
+            return q[self._free_idx_q]
         return np.array([self._free_position(q, j) for j in self._free_joint_ids])
 
     def _free_position(self, q, j):
