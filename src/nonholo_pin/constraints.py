@@ -14,7 +14,10 @@ material point: with a_c, alpha the centre's classical linear and angular accele
 
     (J' q')_i = e_i . (a_c + alpha x p) + e_i' . v_contact,   a' = w x a,
 
-and no w x (w x p) term. The last term vanishes on the constraint manifold, not off it.
+and no w x (w x p) term. The last term vanishes on the constraint manifold, not off it. (DESIGN.md
+writes it (w x e_i) . v_contact; with a' = w x a the derivative of e_long = a x e_z is (w x a) x e_z,
+which differs from w x e_long by spin * e_z, whose product with v_contact is zero for motion in the
+ground plane. The form here is the exact derivative and is what the finite-difference tests check.)
 These generic builders are the reference; :mod:`nonholo_pin.robot` uses the constant-J structure when
 the wheels sit on the base.
 """

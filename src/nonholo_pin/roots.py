@@ -6,9 +6,10 @@
     BODY frame. Continuous URDF joints stay Pinocchio's unbounded revolute (cos, sin) pairs.
 ``"xyyaw"``
     Textbook coordinates q = (x, y, th, joint angles...) with v = q'. The root is three one-DoF
-    joints PX -> PY -> RZ (added to the URDF as massless links, never as a ``JointModelComposite``,
-    whose Coriolis matrix is wrong in pin 4.1), and continuous joints become plain revolute joints so
-    that every coordinate is an angle or a length.
+    joints PX -> PY -> RZ (added to the URDF text as massless links and joints rather than by
+    ``model.addJoint``, so that the geometry models for the replay build from the very same text;
+    never as a ``JointModelComposite``, whose Coriolis matrix is wrong in pin 4.1), and continuous
+    joints become plain revolute joints so that every coordinate is an angle or a length.
 
 Mapping (both models list the same joints after the root, in the same order):
 
