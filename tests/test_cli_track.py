@@ -106,6 +106,14 @@ def test_track_carlike_runs(tmp_path):
     assert summary["actuators"] == ["wheel_left_joint", "wheel_right_joint", "steering_joint"]
 
 
+def test_track_a_custom_car_urdf_with_explicit_options(tmp_path):
+    res = run_cli("track", "--robot", str(ROOT / "urdf" / "carlike.urdf"), "--vehicle", "carlike",
+                  "--wheels", "wheel_left_joint,wheel_right_joint,front_wheel_joint", "--steering", "steering_joint",
+                  "--reference", "sine", "--duration", "1", "--out", str(tmp_path / "car"))
+    assert res.returncode == 0, res.stderr
+    assert json.loads((tmp_path / "car" / "summary.json").read_text())["chained_dim"] == 4
+
+
 @pytest.mark.parametrize(
     "args,message",
     [

@@ -126,6 +126,37 @@ def test_wheel_axis_not_horizontal(tmp_path):
         nh.load_robot(f)
 
 
+def test_signs_come_from_geometry_not_conventions(tmp_path):
+    """Left wheel re-described: frame turned 90 deg about z, spin about its local +x axis (world +y, as before), cylinder
+    turned onto that axis. Same physical wheel, so the same constraint rows and the same radius."""
+    text = SHIPPED.read_text()
+    left = text.index('<link name="wheel_left_link">')
+    block_end = text.index("</joint>", left) + len("</joint>")
+    block = text[left:block_end]
+    new = (block.replace('<origin xyz="0 0.20 0" rpy="-1.5707963267948966 0 0"/>',
+                         '<origin xyz="0 0.20 0" rpy="0 0 1.5707963267948966"/>')
+                .replace('<axis xyz="0 0 1"/>', '<axis xyz="1 0 0"/>')
+                .replace('<collision>\n      <geometry><cylinder',
+                         '<collision>\n      <origin xyz="0 0 0" rpy="0 1.5707963267948966 0"/>\n      <geometry><cylinder'))
+    assert new.count("rpy=\"0 1.5707963267948966 0\"") == 1 and 'axis xyz="1 0 0"' in new
+    f = tmp_path / "turned.urdf"
+    f.write_text(text[:left] + new + text[block_end:])
+    turned, original = nh.load_robot(f), nh.load_robot("diffdrive")
+    assert turned.wheels[0].radius == pytest.approx(0.10)
+    rng = np.random.default_rng(3)
+    for _ in range(10):
+        q = original.random_configuration(rng)
+        assert np.abs(turned.constraint_jacobian(q) - original.constraint_jacobian(q)).max() <= 1e-12
+    # spinning about -x instead: the joint's positive direction reverses, so does its column only
+    g = tmp_path / "reversed.urdf"
+    g.write_text(text[:left] + new.replace('<axis xyz="1 0 0"/>', '<axis xyz="-1 0 0"/>') + text[block_end:])
+    reversed_ = nh.load_robot(g)
+    q = original.random_configuration(rng)
+    J_expected = original.constraint_jacobian(q).copy()
+    J_expected[:, original.wheels[0].idx_v] *= -1
+    assert np.abs(reversed_.constraint_jacobian(q) - J_expected).max() <= 1e-12
+
+
 def test_non_coaxial_wheels_cannot_form_a_differential_drive(tmp_path):
     text = SHIPPED.read_text().replace('<origin xyz="0 -0.20 0" rpy="1.5707963267948966 0 0"/>',
                                        '<origin xyz="0.1 -0.20 0" rpy="1.5707963267948966 0 0"/>')

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .chained import CarXAligned, Heading, XAligned, wrap_angle
+from .chained import Heading, XAligned, wrap_angle
 from .errors import TrajectoryError
 
 __all__ = ["Circle", "SinePath", "UserReference", "ReferenceCheck", "check_reference", "U1_MIN"]
