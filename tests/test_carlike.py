@@ -110,6 +110,18 @@ def test_sine_reference_is_a_car_reference(car_reference):
     check_reference(car_reference, 30.0, 1e-3)
 
 
+def test_sharp_car_reference_is_refused_at_the_steering_limit():
+    sharp = SinePath(amplitude=1.0, wavenumber=3.0, transform=CarXAligned(wheelbase=L))  # curvature up to 9 1/m
+    # closed form: tan(phi) = L y'' cos^3(th), tan(th) = y', y = A sin(k x), x = V t
+    t = np.arange(0, 10.0005, 1e-3)
+    kx = 3.0 * 0.5 * t
+    phi = np.arctan(L * 9.0 * np.sin(kx) * np.cos(np.arctan(3.0 * np.cos(kx))) ** 3)
+    first = t[np.argmax(np.abs(phi) > np.deg2rad(60.0))]
+    with pytest.raises(nh.TrajectoryError, match=r"steering angle -?1\.\d+ rad is beyond 1\.0472 rad") as info:
+        check_reference(sharp, 10.0, 1e-3)
+    assert f"at t = {first:.6g} s" in str(info.value)
+
+
 @pytest.fixture(scope="module")
 def car_run(car_reference):
     robot = nh.load_robot("carlike")

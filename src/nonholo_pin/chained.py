@@ -87,6 +87,10 @@ class XAligned:
         omega = u[1] * c2
         return np.array([u_dot[0] / c + sn / c2 * omega * u[0], u_dot[1] * c2 - 2.0 * c * sn * omega * u[1]])
 
+    def singular_mask(self, S: np.ndarray) -> np.ndarray:
+        """For states S (N, 3): which are too near the singularity (vectorised :meth:`singularity`)."""
+        return np.abs(wrap_angle(S[:, 2])) > self.max_heading
+
     def singularity(self, s: np.ndarray) -> str | None:
         """Why s is too near the singularity |th| = pi/2, or None."""
         th = float(wrap_angle(s[2]))
@@ -141,6 +145,10 @@ class Heading:
         c, sn = math.cos(s[2]), math.sin(s[2])
         x2, x3 = s[0] * c + s[1] * sn, s[0] * sn - s[1] * c
         return np.array([x3 * u_dot[0] + u_dot[1] + x2 * u[0] * u[0], u_dot[0]])
+
+    def singular_mask(self, S: np.ndarray) -> np.ndarray:
+        """The heading transform is global: never singular."""
+        return np.zeros(len(S), dtype=bool)
 
     def singularity(self, s: np.ndarray) -> str | None:
         """The heading transform is global: never singular."""
@@ -209,7 +217,12 @@ class CarXAligned:
         """nu' = Omega1 u' + (d/dt Omega1) u."""
         return self.omega1(s) @ u_dot + self.omega1_dot_u(s, u)
 
+    def singular_mask(self, S: np.ndarray) -> np.ndarray:
+        """For states S (N, 4): which are too near a singularity (vectorised :meth:`singularity`)."""
+        return (np.abs(wrap_angle(S[:, 2])) > self.max_heading) | (np.abs(S[:, 3]) > self.max_steering)
+
     def singularity(self, s: np.ndarray) -> str | None:
+        """Why s is too near a singularity (|th| or |phi| near pi/2), or None."""
         th, phi = float(wrap_angle(float(s[2]))), float(s[3])
         if abs(th) > self.max_heading:
             return (f"heading {th:.4f} rad is beyond {self.max_heading:.4f} rad, near the car chained form's "

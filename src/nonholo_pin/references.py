@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .chained import Heading, XAligned, wrap_angle
+from .chained import Heading, XAligned
 from .errors import TrajectoryError
 
 __all__ = ["Circle", "SinePath", "UserReference", "ReferenceCheck", "check_reference", "U1_MIN"]
@@ -231,7 +231,7 @@ def check_reference(reference, duration: float, dt: float, *, u1_min: float = U1
             f"({'keep turning' if tr.name == 'heading' else 'keep moving along x'}, e.g. a nonzero speed)"
         )
     S = tr.state_from_x(X.T).T
-    for i in np.flatnonzero(np.abs(wrap_angle(S[:, 2])) > getattr(tr, "max_heading", np.inf))[:1]:
+    for i in np.flatnonzero(tr.singular_mask(S))[:1]:
         raise TrajectoryError(f"reference {name!r} at t = {times[i]:.6g} s: {tr.singularity(S[i])}")
     if isinstance(reference, UserReference):
         h = 1e-5
