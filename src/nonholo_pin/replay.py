@@ -169,10 +169,15 @@ def build_replay(run, *, fps: int = REPLAY_FPS) -> RecordingWindow:
         mg.LineSegments(mg.PointsGeometry(np.array(segs, dtype=np.float32).T), mg.LineBasicMaterial(color=0x9A9A9A))
     )
 
-    # Camera: looking at the middle of the paths from above and behind (meshcat's camera frame is y-up).
+    # Camera. meshcat 0.3.2's orbit target stays at the viewer's origin, so the scene is shifted to put
+    # the middle of the paths there; the camera sits above and behind it (its frame is y-up).
     xy = np.vstack((a["pose"][:, :2], a["pose_d"][:, :2]))
     centre, span = 0.5 * (xy.min(0) + xy.max(0)), float(np.ptp(xy, axis=0).max()) + 1.0
-    vis["/Cameras/default"].set_transform(np.array([[1, 0, 0, centre[0]], [0, 1, 0, centre[1]], [0, 0, 1, z], [0, 0, 0, 1.0]]))
+    shift = np.eye(4)
+    shift[:3, 3] = -centre[0], -centre[1], -z
+    for node in ("robot", "paths", "ground"):
+        vis[node].set_transform(shift)
+    vis["/Axes"].set_property("visible", False)  # the world axes would now mark the middle, not the origin
     vis["/Cameras/default/rotated/<object>"].set_property("position", [0.0, 1.1 * span, 0.55 * span])
 
     t = a["t"]
