@@ -105,3 +105,13 @@ def test_state_errors_are_refused(robot):
         c.step(0.5, q, np.full(robot.nv, np.nan))
     with pytest.raises(nh.StateError, match=r"t = 0 s: heading 1\.5000 rad .*singularity"):
         c.step(0.0, robot.configuration(0.0, 0.0, 1.5), v)
+
+
+def test_stage_sampling_removes_the_zero_order_hold_floor(robot):
+    """With tau held for 1 ms the backstepping error z settles at an O(dt) floor; evaluating the law
+    at every RK4 stage (a continuous-time controller) lets z keep decaying at Kz."""
+    zoh = run_tracking(robot, Circle(), duration=6.0, dt=1e-3, offset=OFFSET)
+    stage = run_tracking(robot, Circle(), duration=6.0, dt=1e-3, offset=OFFSET, sampling="stage")
+    z_zoh, z_stage = zoh.summary["final_z_norm"], stage.summary["final_z_norm"]
+    assert z_stage <= 1e-12 < 1e-9 <= z_zoh  # measured at 6 s: 3e-14 vs 1.8e-6
+    assert np.abs(stage.arrays["lam_controller"] - stage.arrays["lam"]).max() <= 1e-8

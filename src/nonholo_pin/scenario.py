@@ -111,6 +111,7 @@ def run_tracking(
     progress=None,
     q0: np.ndarray | None = None,
     q_joints: np.ndarray | None = None,
+    sampling: str = "zoh",
 ) -> TrackingRun:
     """Run the paper's controller on the constrained simulation.
 
@@ -134,6 +135,9 @@ def run_tracking(
         Initial configuration (at rest), instead of the reference pose plus ``offset``.
     q_joints : ndarray, optional
         Configuration giving the initial positions of the joints other than the base.
+    sampling : {"zoh", "stage"}
+        Controller held over each step (default), or evaluated at every RK4 stage (see
+        :func:`nonholo_pin.simulator.simulate`).
 
     Returns
     -------
@@ -164,10 +168,11 @@ def run_tracking(
         return out.tau
 
     start = time.perf_counter()
-    log = simulate(plant, control, q0, v0, duration, dt, progress=progress)
+    log = simulate(plant, control, q0, v0, duration, dt, progress=progress, sampling=sampling,
+                   stage_controller=controller)
     arrays = _arrays(robot, reference, controller, log, outputs, lam_d_of_t)
     wall = time.perf_counter() - start
-    summary = _summary(robot, reference, controller, arrays, ref_check, duration, dt, offset, wall)
+    summary = _summary(robot, reference, controller, arrays, ref_check, duration, dt, offset, wall, sampling)
     return TrackingRun(arrays=arrays, summary=summary, robot=robot, controller=controller)
 
 
@@ -207,7 +212,7 @@ def _arrays(robot, reference, controller, log, outputs, lam_d_of_t) -> dict[str,
     }
 
 
-def _summary(robot, reference, controller, a, ref_check, duration, dt, offset, wall) -> dict:
+def _summary(robot, reference, controller, a, ref_check, duration, dt, offset, wall, sampling) -> dict:
     N = a["t"].size
     last_quarter = slice(int(0.75 * (N - 1)), N)
     g = controller.gains
@@ -221,6 +226,7 @@ def _summary(robot, reference, controller, a, ref_check, duration, dt, offset, w
         "duration_s": duration,
         "dt_s": dt,
         "steps": N - 1,
+        "sampling": sampling,
         "offset": list(map(float, offset)),
         "k1_per_s": g.k1,
         "poles_s_time": [float(p) for p in np.real(g.poles)],

@@ -102,26 +102,32 @@ class ConstrainedPlant:
         out[:3] = _dgesv(Jr[:3, :3], v[:3])[2]
         return out
 
-    def rk4_step(self, q, v, tau, dt, a1=None):
-        """One RK4 step of length dt (s) with tau held; a1 = acceleration at (q, v) if known."""
+    def rk4_step(self, q, v, tau, dt, a1=None, torque_at=None, t: float = 0.0):
+        """One RK4 step of length dt (s).
+
+        With ``torque_at`` None, tau is held over the step (zero-order hold); otherwise the stages
+        use ``torque_at(t + c dt, q_c, v_c)`` (the controller sampled at every stage, c = 1/2, 1/2, 1).
+        a1 = acceleration at (q, v) under tau, if known.
+        """
         model = self.model
+        tau_at = (lambda c, qq, vv: tau) if torque_at is None else (lambda c, qq, vv: torque_at(t + c * dt, qq, vv))
         if a1 is None:
             a1 = self.acceleration(q, v, tau)[0]
         k1 = v
         d2 = 0.5 * dt * k1
         v2 = v + 0.5 * dt * a1
         q2 = pin.integrate(model, q, d2)
-        a2 = self.acceleration(q2, v2, tau)[0]
+        a2 = self.acceleration(q2, v2, tau_at(0.5, q2, v2))[0]
         k2 = self._tangent_rate(q, d2, v2)
         d3 = 0.5 * dt * k2
         v3 = v + 0.5 * dt * a2
         q3 = pin.integrate(model, q, d3)
-        a3 = self.acceleration(q3, v3, tau)[0]
+        a3 = self.acceleration(q3, v3, tau_at(0.5, q3, v3))[0]
         k3 = self._tangent_rate(q, d3, v3)
         d4 = dt * k3
         v4 = v + dt * a3
         q4 = pin.integrate(model, q, d4)
-        a4 = self.acceleration(q4, v4, tau)[0]
+        a4 = self.acceleration(q4, v4, tau_at(1.0, q4, v4))[0]
         k4 = self._tangent_rate(q, d4, v4)
         q_new = pin.integrate(model, q, dt / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4))
         v_new = v + dt / 6.0 * (a1 + 2 * a2 + 2 * a3 + a4)
@@ -157,16 +163,27 @@ def check_timing(duration: float, dt: float) -> int:
     return int(round(duration / dt))
 
 
-def simulate(plant: ConstrainedPlant, controller, q0, v0, duration: float, dt: float, progress=None) -> SimulationLog:
+SAMPLINGS = ("zoh", "stage")
+
+
+def simulate(plant: ConstrainedPlant, controller, q0, v0, duration: float, dt: float, progress=None,
+             sampling: str = "zoh", stage_controller=None) -> SimulationLog:
     """Simulate the closed loop from (q0, v0) for ``duration`` seconds at fixed step ``dt``.
 
     Parameters
     ----------
     plant : ConstrainedPlant
     controller : callable
-        ``tau = controller(t, q, v)``.
+        ``tau = controller(t, q, v)``, called at every step start t_k.
     progress : callable, optional
         ``progress(k, N)`` called after every step.
+    sampling : {"zoh", "stage"}
+        ``"zoh"``: tau held over each step (a digital controller at 1/dt). ``"stage"``: the
+        controller is also evaluated at the RK4 stages (a continuous-time controller); the logged
+        tau and lambda stay those of the step starts.
+    stage_controller : callable, optional
+        What the stages call with ``sampling="stage"`` (default ``controller``), e.g. one that does
+        not record.
 
     Raises
     ------
@@ -174,6 +191,9 @@ def simulate(plant: ConstrainedPlant, controller, q0, v0, duration: float, dt: f
         Bad timing, or a state that stops being finite (the step index and time are named).
     """
     N = check_timing(duration, dt)
+    if sampling not in SAMPLINGS:
+        raise SimulationError(f"sampling must be one of {SAMPLINGS}, got {sampling!r}")
+    torque_at = None if sampling == "zoh" else (stage_controller or controller)
     q, v = np.array(q0, dtype=float), np.array(v0, dtype=float)
     nq, nv, m = plant.model.nq, plant.model.nv, plant.robot.m
     if q.shape != (nq,) or v.shape != (nv,):
@@ -193,7 +213,7 @@ def simulate(plant: ConstrainedPlant, controller, q0, v0, duration: float, dt: f
         JV[k] = plant.robot.constraint_jacobian(q) @ v
         if k == N:
             break
-        q, v = plant.rk4_step(q, v, tau, dt, a1=a)
+        q, v = plant.rk4_step(q, v, tau, dt, a1=a, torque_at=torque_at, t=t)
         if not np.isfinite(np.sum(q) + np.sum(v)):
             raise SimulationError(
                 f"step {k + 1} (t = {T[k + 1]:.6g} s): the state became NaN/inf; reduce dt or the gains"

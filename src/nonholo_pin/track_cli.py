@@ -50,6 +50,8 @@ def add_track_parser(sub, add_robot_options) -> None:
                    help="actuated joints; 'all' = B = I (fully actuated, lambda assignable); default: wheels + free joints")
     p.add_argument("--lambda-d", type=_floats(), default=None, metavar="N,...",
                    help="constant desired constraint force per constraint row, N (with --actuated all)")
+    p.add_argument("--sampling", choices=("zoh", "stage"), default="zoh",
+                   help="zoh: torque held over each step (default); stage: controller evaluated at every RK4 stage")
     p.add_argument("--hold-joints", action="store_true",
                    help="hold every free joint (an arm) still instead of the robot's preset joint motion")
     p.add_argument("--out", default="runs/track", metavar="DIR", help="output directory (default runs/track)")
@@ -137,7 +139,8 @@ def cmd_track(args) -> int:
     try:
         run = run_tracking(robot, reference, duration=args.duration, dt=args.dt, offset=tuple(args.offset),
                            gains=gains, Kz=args.kz, actuated=actuated, force_reference=force_reference,
-                           joint_target=joint_target, q_joints=q_joints, progress=progress)
+                           joint_target=joint_target, q_joints=q_joints, progress=progress,
+                           sampling=args.sampling)
     finally:
         if close:
             close()
