@@ -97,16 +97,8 @@ def car_reference():
     return SinePath(transform=CarXAligned(wheelbase=L))
 
 
-def test_sine_reference_is_a_car_reference(car_reference):
-    h = 1e-5
-    for t in np.linspace(0, 30, 31):
-        x, u, ud = car_reference.evaluate(t)
-        xp, up, _ = car_reference.evaluate(t + h)
-        xm, um, _ = car_reference.evaluate(t - h)
-        assert np.abs((xp - xm) / (2 * h) - chain_rhs(x, u)).max() <= 1e-8
-        assert np.abs((up - um) / (2 * h) - ud).max() <= 1e-8
-        xa, ua, uda = car_reference.evaluate(np.array([t]))
-        assert np.allclose(xa[:, 0], x) and np.allclose(ua[:, 0], u) and np.allclose(uda[:, 0], ud)
+def test_sine_reference_passes_the_checks_for_the_car(car_reference):
+    # consistency with (8) for n = 4 is checked with the other references (test_references.py)
     check_reference(car_reference, 30.0, 1e-3)
 
 

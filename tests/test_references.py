@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import nonholo_pin as nh
-from nonholo_pin.chained import Heading, XAligned
+from nonholo_pin.chained import CarXAligned, Heading, XAligned
 from nonholo_pin.references import Circle, SinePath, UserReference, check_reference
 
 from .test_chained import chain_rhs
@@ -15,8 +15,9 @@ from .test_chained import chain_rhs
 @pytest.mark.parametrize(
     "ref",
     [Circle(), Circle(radius=2.0, speed=0.8, center=(0.5, -1.0), ccw=False, heading0=0.4), SinePath(),
-     SinePath(amplitude=1.0, wavenumber=0.8, speed=-0.4, x0=1.0, y0=-0.5)],
-    ids=["circle", "circle-cw-offcentre", "sine", "sine-reverse"],
+     SinePath(amplitude=1.0, wavenumber=0.8, speed=-0.4, x0=1.0, y0=-0.5),
+     SinePath(transform=CarXAligned(wheelbase=0.5))],
+    ids=["circle", "circle-cw-offcentre", "sine", "sine-reverse", "sine-car-n4"],
 )
 def test_reference_is_consistent_with_the_chained_ode(ref):
     h = 1e-5
@@ -26,6 +27,9 @@ def test_reference_is_consistent_with_the_chained_ode(ref):
         xm, um, _ = ref.evaluate(t - h)
         assert np.abs((xp - xm) / (2 * h) - chain_rhs(x, u)).max() <= 1e-8
         assert np.abs((up - um) / (2 * h) - ud).max() <= 1e-8
+        # the vectorised evaluation used by check_reference gives the same numbers
+        xa, ua, uda = ref.evaluate(np.array([t]))
+        assert np.allclose(xa[:, 0], x) and np.allclose(ua[:, 0], u) and np.allclose(uda[:, 0], ud)
 
 
 def test_circle_is_a_circle():
