@@ -176,3 +176,37 @@ def test_least_squares_force_channel(car_reference):
     assert max(res_ls[-10:]) < 0.9 * min(res_plain[-10:])
     assert min(res_ls[-10:]) > 1e-3  # and it is a least-squares case, not an exact one
     assert a["position_error"][-1] <= 1e-2  # the motion still converges while the forces fight
+
+
+def test_precomputed_and_per_step_force_splits_agree():
+    """ForceAllocation (pseudo-inverses computed once) and allocate (solved each step) are two
+    implementations of one split; they must give the same tau and lambda."""
+    from nonholo_pin.actuation import ForceAllocation, actuation_matrix, allocate
+
+    rng = np.random.default_rng(64)
+    for name, actuated in (("diffdrive", None), ("diffdrive", "all"), ("carlike", None), ("carlike", "all")):
+        robot = nh.load_robot(name)
+        B, _ = actuation_matrix(robot, actuated)
+        for _ in range(10):
+            q = robot.random_configuration(rng)
+            R, J = robot.null_space_body(q), robot.constraint_jacobian_body(q)
+            w, lam_d = rng.normal(size=robot.nv), rng.normal(size=robot.m)
+            for target in (None, lam_d):
+                tau_a, lam_a = ForceAllocation(R, J, B).solve(w, target)
+                tau_b, lam_b = allocate(R, J, B, w, target)
+                assert np.abs(lam_a - lam_b).max() <= 1e-9
+                assert np.abs(tau_a - tau_b).max() <= 1e-9
+
+
+def test_steering_axis_off_the_wheel_centre_is_refused(tmp_path):
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[1] / "urdf" / "carlike.urdf").read_text()
+    text = text.replace('<parent link="steering_link"/>\n    <child link="front_wheel_link"/>\n    <origin xyz="0 0 0"',
+                        '<parent link="steering_link"/>\n    <child link="front_wheel_link"/>\n    <origin xyz="0.05 0 0"')
+    assert 'origin xyz="0.05 0 0"' in text
+    f = tmp_path / "offset_fork.urdf"
+    f.write_text(text)
+    with pytest.raises(nh.VehicleError, match="vertical axis through the wheel's centre"):
+        nh.load_robot(f, vehicle="carlike", wheels=("wheel_left_joint", "wheel_right_joint", "front_wheel_joint"),
+                      steering=("steering_joint",))

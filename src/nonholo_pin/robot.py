@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Sequence
+from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
@@ -21,7 +22,7 @@ from .roots import ROOTS, build_model, planar_to_xyyaw, root_link_name
 from .sources import UrdfSource, read_urdf
 from .urdf_params import parse_urdf, wheel_radius
 from .vehicles import make_vehicle
-from .wheels import Wheel, find_wheels
+from .wheels import Wheel, find_wheels, joint_frames_at_neutral
 
 __all__ = ["Robot", "load_robot", "DEFAULT_WHEELS"]
 
@@ -33,6 +34,29 @@ ROBOT_DEFAULTS = {
                 "steering": ("steering_joint",), "vehicle": "carlike"},
 }
 
+
+
+class SteeringJoint(NamedTuple):
+    """A steering joint at the neutral configuration (base frame)."""
+
+    name: str
+    idx_q: int
+    idx_v: int
+    axis: np.ndarray  # (3,), unit
+    centre: np.ndarray  # (3,), m
+
+
+class _SteeredRows(NamedTuple):
+    """The rows of one wheel on a steering joint, as functions of the steering angle (see _steered_rows)."""
+
+    pos_long: int | None  # index among the kept rows, or None when dropped
+    pos_lat: int | None
+    L0: np.ndarray  # longitudinal row at phi = 0 without the spin column
+    T0: np.ndarray  # lateral row at phi = 0
+    S: np.ndarray  # the spin column of the longitudinal row
+    idx_q: int
+    idx_v: int
+    sign: float  # +1 for a +z steering axis, -1 for -z
 
 
 def _rot(th: float) -> np.ndarray:
@@ -78,7 +102,7 @@ class Robot:
 
         self.wheels: list[Wheel] = find_wheels(self.model, wheel_names, radii, self.root_joint_id, radius_from_urdf)
         steering = self._steering_info(list(steering_names))
-        self.steering_joints = [st[0] for st in steering]
+        self.steering_joints = [st.name for st in steering]
         self.vehicle = make_vehicle(vehicle, self.wheels, steering)
         self._offset = tuple(float(o) for o in self.vehicle.offset)
         self.constant = bool(self.vehicle.constant and all(w.on_base for w in self.wheels))
@@ -90,7 +114,7 @@ class Robot:
         self.constraint_labels = [labels[i] for i in kept]
         self.dropped_rows = [labels[i] for i in range(len(labels)) if i not in kept]
         self._rows = kept
-        taken = set(self.spin_indices) | {st[2] for st in steering}
+        taken = set(self.spin_indices) | {st.idx_v for st in steering}
         self._free_joint_ids = [
             j for j in range(1, self.model.njoints)
             if self.model.joints[j].idx_v >= 3 and self.model.joints[j].idx_v not in taken
@@ -132,20 +156,19 @@ class Robot:
         and d/dt of them is phi' times their rotation by 90 degrees. Exact; the generic frame-Jacobian
         rows are the reference tests compare against.
         """
-        by_jid = {st[0]: st for st in steering}
+        by_name = {st.name: st for st in steering}
         out = []
         for k, w in enumerate(self.wheels):
             if w.on_base:
                 continue
             parent = self.model.names[self.model.parents[w.joint_id]]
-            st = by_jid.get(parent)
+            st = by_name.get(parent)
             if st is None:
                 raise VehicleError(
                     f"wheel {w.joint_name!r} hangs on joint {parent!r}, which is not a steering joint; name it "
                     "with steering=[...] (--steering) or mount the wheel on the base"
                 )
-            _, iq, iv, axis, centre, _ = st
-            if abs(abs(axis[2]) - 1.0) > 1e-6 or np.linalg.norm(centre[:2] - w.centre_base[:2]) > 1e-6:
+            if abs(abs(st.axis[2]) - 1.0) > 1e-6 or np.linalg.norm(st.centre[:2] - w.centre_base[:2]) > 1e-6:
                 raise VehicleError(
                     f"wheel {w.joint_name!r}: its steering joint {parent!r} must have a vertical axis through the "
                     "wheel's centre (then steering moves no contact point)"
@@ -155,16 +178,15 @@ class Robot:
             S[w.idx_v] = long0[w.idx_v]
             L0 = long0 - S
             pos = [kept.index(i) if i in kept else None for i in (2 * k, 2 * k + 1)]
-            out.append((pos[0], pos[1], L0, lat0, S, iq, iv, float(np.sign(axis[2]))))
+            out.append(_SteeredRows(pos[0], pos[1], L0, lat0, S, st.idx_q, st.idx_v, float(np.sign(st.axis[2]))))
         return out
 
-    def _steering_info(self, names):
-        """[(name, idx_q, idx_v, axis (3,), centre (3,), is the last wheel's parent)] at the neutral configuration."""
+    def _steering_info(self, names) -> list[SteeringJoint]:
+        """The named steering joints, checked to be one-coordinate revolute joints."""
         out = []
         if not names:
             return out
-        data = self.model.createData()
-        pin.computeJointJacobians(self.model, data, self.neutral())
+        frame_of = joint_frames_at_neutral(self.model)
         for name in names:
             if not self.model.existJointName(name):
                 raise VehicleError(
@@ -174,9 +196,8 @@ class Robot:
             jm = self.model.joints[jid]
             if jm.nq != 1 or jm.nv != 1:
                 raise VehicleError(f"steering joint {name!r} ({jm.shortname()}) must be a revolute joint with limits")
-            col = pin.getJointJacobian(self.model, data, jid, pin.LOCAL_WORLD_ALIGNED)[:, jm.idx_v]
-            parent_of_last = bool(self.wheels) and self.model.parents[self.wheels[-1].joint_id] == jid
-            out.append((name, jm.idx_q, jm.idx_v, col[3:].copy(), data.oMi[jid].translation.copy(), parent_of_last))
+            col, placement = frame_of(jid)
+            out.append(SteeringJoint(name, jm.idx_q, jm.idx_v, col[3:], placement.translation.copy()))
         return out
 
     # ------------------------------------------------------------------ sizes and layout
@@ -361,7 +382,7 @@ class Robot:
             raise VehicleError(f"{what}: J and R of a {self.vehicle.name} depend on q; call the (q)-methods")
 
     def _steering_key(self, q):
-        return tuple(float(q[st[5]]) for st in self._steered)
+        return tuple(float(q[st.idx_q]) for st in self._steered)
 
     def constraint_jacobian_body(self, q: np.ndarray) -> np.ndarray:
         """J in body-frame base coordinates at q, shape (m, nv); depends on the steering angles only."""

@@ -152,7 +152,7 @@ class CarLike:
 
     @classmethod
     def from_wheels(cls, wheels: list[Wheel], steering: list) -> "CarLike":
-        """From (rear left, rear right, front) wheels and the steering joint [(name, idx_q, idx_v, axis, centre)]."""
+        """From (rear left, rear right, front) wheels and the steering joint (a robot.SteeringJoint)."""
         if len(wheels) != 3:
             raise VehicleError(
                 f"a car-like vehicle needs three wheel joints (rear left, rear right, front), got {len(wheels)}: "
@@ -170,11 +170,9 @@ class CarLike:
             raise VehicleError(
                 f"car-like: the front wheel {front.joint_name!r} sits on the base; it must hang on the steering joint"
             )
-        name, iq, iv, axis, centre, parent_of_front = steering[0]
-        if not parent_of_front:
-            raise VehicleError(f"car-like: the steering joint {name!r} is not the front wheel's parent joint")
-        if abs(abs(axis[2]) - 1.0) > 1e-6:
-            raise VehicleError(f"car-like: the steering joint {name!r} axis {np.round(axis, 4).tolist()} is not vertical")
+        # the steering axis (vertical, through the front wheel's centre, the wheel's parent joint) is
+        # checked by the robot for every steered wheel
+        st = steering[0]
         mid, fwd, track = _axle(left, right, "car-like rear axle")
         d = front.centre_base[:2] - mid
         lateral = float(d @ np.array([-fwd[1], fwd[0]]))
@@ -184,12 +182,8 @@ class CarLike:
                 f"car-like: the front wheel {front.joint_name!r} must be ahead of the rear-axle midpoint on the centre "
                 f"line (found {L:.4f} m ahead, {lateral:.4f} m aside)"
             )
-        if np.linalg.norm(centre[:2] - front.centre_base[:2]) > 1e-6:
-            raise VehicleError(
-                f"car-like: the steering axis of {name!r} must pass through the front wheel's centre (tricycle geometry)"
-            )
         return cls(offset=np.array([mid[0], mid[1], math.atan2(fwd[1], fwd[0])]), track=track, wheelbase=L,
-                   steering_idx_q=iq, steering_idx_v=iv)
+                   steering_idx_q=st.idx_q, steering_idx_v=st.idx_v)
 
     def __post_init__(self):
         M = _offset_map(self.offset)

@@ -14,7 +14,7 @@ import pinocchio as pin
 
 from .errors import WheelError
 
-__all__ = ["Wheel", "find_wheels", "HORIZONTAL_TOL"]
+__all__ = ["Wheel", "find_wheels", "joint_frames_at_neutral", "HORIZONTAL_TOL"]
 
 #: Largest |z component| of a unit spin axis still called horizontal.
 HORIZONTAL_TOL = 1e-6
@@ -60,6 +60,22 @@ class Wheel:
     on_base: bool
 
 
+def joint_frames_at_neutral(model: pin.Model):
+    """``jid -> (motion column (6,), placement)`` at the neutral configuration (base frame = world).
+
+    The column is the joint's LOCAL_WORLD_ALIGNED Jacobian column: angular part = its axis for a
+    revolute joint, linear part zero at its own origin.
+    """
+    data = model.createData()
+    pin.computeJointJacobians(model, data, pin.neutral(model))
+
+    def frame(jid):
+        jm = model.joints[jid]
+        return pin.getJointJacobian(model, data, jid, pin.LOCAL_WORLD_ALIGNED)[:, jm.idx_v].copy(), data.oMi[jid]
+
+    return frame
+
+
 def _joint_list(model: pin.Model) -> str:
     return ", ".join(model.names[j] for j in range(1, model.njoints))
 
@@ -91,16 +107,14 @@ def find_wheels(
         Unknown joint (the message lists the model's joints), a joint that does not spin about one
         axis, or a spin axis that is not horizontal.
     """
-    data = model.createData()
-    q0 = pin.neutral(model)
-    pin.computeJointJacobians(model, data, q0)
+    frame_of = joint_frames_at_neutral(model)
     wheels = []
     for name, radius in zip(names, radii):
         if not model.existJointName(name):
             raise WheelError(f"wheel joint {name!r} not found; the model's joints are: {_joint_list(model)}")
         jid = model.getJointId(name)
         jm = model.joints[jid]
-        col = pin.getJointJacobian(model, data, jid, pin.LOCAL_WORLD_ALIGNED)[:, jm.idx_v]
+        col, placement = frame_of(jid)
         if jm.nv != 1 or np.linalg.norm(col[3:]) < 0.5 or np.linalg.norm(col[:3]) > 1e-9:
             raise WheelError(
                 f"wheel joint {name!r} ({jm.shortname()}) is not a single revolute joint; a wheel spins "
@@ -113,8 +127,7 @@ def find_wheels(
                 f"is not horizontal (z component {a[2]:.3g}); a wheel rolling on the ground plane needs a "
                 "horizontal axis: check the joint's <axis> and the rpy of its <origin>."
             )
-        Rw = data.oMi[jid].rotation
-        axis_local = Rw.T @ a
+        axis_local = placement.rotation.T @ a
         r = urdf_radius(name, axis_local) if radius is None else float(radius)
         if not np.isfinite(r) or r <= 0:
             raise WheelError(f"wheel joint {name!r}: radius must be a positive number of metres, got {r}")
@@ -128,7 +141,7 @@ def find_wheels(
                 radius=r,
                 axis_local=axis_local,
                 row_sign=float(sign),
-                centre_base=data.oMi[jid].translation.copy(),
+                centre_base=placement.translation.copy(),
                 axis_base=a,
                 on_base=model.parents[jid] == root_joint_id,
             )
