@@ -122,8 +122,10 @@ def test_wheel_axis_not_horizontal(tmp_path):
     )
     f = tmp_path / "tilted.urdf"
     f.write_text(text)
+    with pytest.raises(nh.VehicleError, match=r"found 1.*wheel_left_joint \(spin axis .* is not horizontal"):
+        nh.load_robot(f)  # searched: the tilted wheel is not taken as a wheel, and the error says why
     with pytest.raises(nh.WheelError, match=r"'wheel_left_joint'.*not horizontal"):
-        nh.load_robot(f)
+        nh.load_robot(f, wheels=["wheel_left_joint", "wheel_right_joint"])  # named: refused as a wheel
 
 
 def test_signs_come_from_geometry_not_conventions(tmp_path):

@@ -59,7 +59,7 @@ def test_base_tracks_while_the_arm_moves(name, ref):
     a = run.arrays
     assert a["position_error"][-1] <= 1e-3
     assert abs(a["heading_error"][-1]) <= 1e-3
-    arm = [robot.model.names[j].startswith(("arm_", "torso")) for j in robot._free_joint_ids]
+    arm = [name.startswith(("arm_", "torso")) for name in robot.free_joint_names]
     assert np.abs(a["joint_error"][-1][arm]).max() <= 1e-3  # torso (m) and arm (rad) follow their sinusoids
     assert np.abs(a["joint_error"][-1]).max() <= 1e-3  # fingers and head held
     qf = np.array([robot.free_positions(q) for q in a["q"][::100]])

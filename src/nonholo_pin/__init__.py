@@ -1,5 +1,24 @@
-"""nonholo_pin: motion/force tracking control of nonholonomic wheeled robots on Pinocchio."""
+"""nonholo_pin: motion/force tracking control of nonholonomic wheeled robots on Pinocchio.
 
+The public API is flat (``import nonholo_pin as nh``; ``nh.load_robot``, ``nh.MotionForceController``,
+``nh.Circle``, ``nh.run_tracking``, ...); the subpackages show the layers: ``model`` (robot,
+wheels, constraints, vehicles, chained transforms), ``control`` (references, virtual law, torque
+law), ``sim`` (constrained plant, scenario), ``outputs`` (results, plots, replay), ``cli``.
+"""
+
+from .control import (
+    CascadeGains,
+    Circle,
+    ConstraintForceAlongReference,
+    JointTarget,
+    MotionForceController,
+    Reference,
+    SinePath,
+    UserReference,
+    check_reference,
+    gains_from_bandwidth,
+    gains_from_poles,
+)
 from .errors import (
     GainError,
     NonholoError,
@@ -10,14 +29,42 @@ from .errors import (
     VehicleError,
     WheelError,
 )
-from .robot import DEFAULT_WHEELS, Robot, load_robot
-from .sources import known_robot_names
+from .model import CarLike, CarXAligned, ChainedTransform, DifferentialDrive, Frame, Heading, Robot, Vehicle, XAligned
+from .model import load_robot
+from .model.robot import DEFAULT_WHEELS
+from .model.sources import known_robot_names
+from .sim import ConstrainedPlant, TrackingRun, initial_state, make_reference, run_tracking, simulate
 
 __version__ = "0.1.0"
 
 __all__ = [
     "load_robot",
     "Robot",
+    "Vehicle",
+    "DifferentialDrive",
+    "CarLike",
+    "ChainedTransform",
+    "XAligned",
+    "Heading",
+    "CarXAligned",
+    "Frame",
+    "MotionForceController",
+    "JointTarget",
+    "ConstraintForceAlongReference",
+    "Reference",
+    "Circle",
+    "SinePath",
+    "UserReference",
+    "check_reference",
+    "CascadeGains",
+    "gains_from_poles",
+    "gains_from_bandwidth",
+    "ConstrainedPlant",
+    "simulate",
+    "TrackingRun",
+    "run_tracking",
+    "initial_state",
+    "make_reference",
     "DEFAULT_WHEELS",
     "known_robot_names",
     "NonholoError",

@@ -19,7 +19,16 @@ __all__ = [
 
 
 class NonholoError(Exception):
-    """Base class of every error nonholo_pin raises on purpose."""
+    """Base class of every error nonholo_pin raises on purpose.
+
+    Keyword arguments become attributes (``TrajectoryError(msg, t=1.2, u1d=0.0)`` has ``.t`` and
+    ``.u1d``), so callers and tests can react to the data rather than parse the message.
+    """
+
+    def __init__(self, message: str = "", **fields):
+        super().__init__(message)
+        for key, value in fields.items():
+            setattr(self, key, value)
 
 
 class RobotLoadError(NonholoError):

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from .errors import NonholoError
+from ..errors import NonholoError
 
 __all__ = ["main"]
 
@@ -18,17 +18,18 @@ def _wheel_list(text: str) -> list[str]:
 
 
 def _add_robot_options(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--wheels", type=_wheel_list, default=None, metavar="LEFT,RIGHT", help="wheel joint names")
+    p.add_argument("--wheels", type=_wheel_list, default=None, metavar="J1,J2,...",
+                   help="wheel joint names (default: found from the geometry)")
     p.add_argument("--wheel-radius", type=float, default=None, metavar="M", help="wheel radius in metres")
     p.add_argument("--root", choices=("planar", "xyyaw"), default="planar", help="root joint model")
     p.add_argument("--vehicle", choices=("diffdrive", "carlike"), default=None,
-                   help="vehicle class (default: diffdrive; carlike for the shipped carlike robot)")
+                   help="vehicle class (default: the one the wheels' geometry fits)")
     p.add_argument("--steering", type=_wheel_list, default=None, metavar="JOINT",
-                   help="steering joint of a car-like vehicle (default for the shipped carlike: steering_joint)")
+                   help="steering joint of a car-like vehicle (default: found from the geometry)")
 
 
 def cmd_info(args) -> int:
-    from .robot import load_robot
+    from ..model.robot import load_robot
 
     robot = load_robot(args.robot, root=args.root, wheels=args.wheels, wheel_radius=args.wheel_radius,
                        vehicle=args.vehicle, steering=args.steering)
@@ -37,20 +38,23 @@ def cmd_info(args) -> int:
 
 
 def robot_summary(robot) -> str:
-    """Human-readable model summary (joints, sizes, mass, wheels, constraint rank)."""
+    """Human-readable model summary: joints, sizes, mass, what the geometry showed, the vehicle, constraints."""
+    from ..sim.scenario import references_for
+
     m = robot.model
+    v = robot.vehicle
     lines = [
         f"robot      {robot.source.path}",
         f"root       {robot.root} (root link {robot.root_link!r})",
         f"nq / nv    {robot.nq} / {robot.nv}",
         f"mass       {robot.total_mass:.4f} kg",
-        f"vehicle    {robot.vehicle.name}, chained dimension n = {robot.vehicle.chained_dim}, "
-        f"track {robot.vehicle.track:.4f} m"
-        + (f", wheelbase {robot.vehicle.wheelbase:.4f} m, steering {', '.join(robot.steering_joints)}"
-           if robot.vehicle.name == "carlike" else ""),
-        f"inputs     {', '.join(robot.vehicle.inputs)}; chained transforms: {', '.join(robot.vehicle.transforms)}",
-        "joints:",
+        f"vehicle    {v.name}, chained dimension n = {v.chained_dim}, " + ", ".join(v.describe()),
+        f"inputs     {', '.join(v.inputs)}; chained transforms: {', '.join(v.transforms)}; "
+        f"references: {', '.join(references_for(v))}",
+        f"detected   {robot.layout.found()}" + (" (wheels named by the caller)" if robot.layout.named else ""),
     ]
+    lines.extend("  " + line for line in robot.layout.describe().splitlines())
+    lines.append("joints:")
     for j in range(1, m.njoints):
         jm = m.joints[j]
         lines.append(f"  {m.names[j]:<32} {jm.shortname():<28} nq={jm.nq} nv={jm.nv} idx_v={jm.idx_v}")
@@ -58,7 +62,7 @@ def robot_summary(robot) -> str:
     for w in robot.wheels:
         lines.append(
             f"  {w.joint_name:<32} radius {w.radius:.4f} m  centre {w.centre_base.round(4).tolist()} m  "
-            f"axis {w.axis_base.round(4).tolist()}"
+            f"axis {w.axis_base.round(4).tolist()}" + ("  driven" if w.joint_name in v.driven else "")
         )
     lines.append(f"constraint rank m = {robot.m} ({', '.join(robot.constraint_labels)})")
     if robot.dropped_rows:
@@ -75,7 +79,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_robot_options(p_info)
     p_info.set_defaults(func=cmd_info)
     try:
-        from .track_cli import add_track_parser
+        from .track import add_track_parser
     except ImportError:  # pragma: no cover - track arrives with the controller
         add_track_parser = None
     if add_track_parser is not None:

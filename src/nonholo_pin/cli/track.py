@@ -1,0 +1,163 @@
+"""``nonholo-pin track``: run a tracking scenario end to end and save it."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+__all__ = ["add_track_parser", "cmd_track", "format_summary"]
+
+
+def _floats(count: int | None = None):
+    def parse(text: str) -> list[float]:
+        try:
+            vals = [float(t) for t in text.replace(" ", "").split(",") if t]
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected numbers separated by commas, got {text!r}") from None
+        if count is not None and len(vals) != count:
+            raise argparse.ArgumentTypeError(f"expected {count} numbers separated by commas, got {text!r}")
+        return vals
+
+    return parse
+
+
+def add_track_parser(sub, add_robot_options) -> None:
+    p = sub.add_parser(
+        "track",
+        help="run the motion/force tracking controller on the constrained simulation",
+        description="Track a reference with the cascaded-backstepping controller and save the run. "
+        "Values starting with '-' go after '=' (e.g. --offset=-0.2,0.5,0.3).",
+    )
+    p.add_argument("--robot", default="diffdrive",
+                   help="diffdrive, carlike, tiago, tiago_no_hand, or a URDF path whose wheels, steering and vehicle "
+                   "class are found from its geometry (default: diffdrive)")
+    add_robot_options(p)
+    p.add_argument("--reference", choices=("circle", "sine"), default=None,
+                   help="reference (default: the vehicle's: circle for a differential drive, sine for a car)")
+    p.add_argument("--speed", type=float, default=None, help="reference speed, m/s (circle: along the path; sine: along x)")
+    p.add_argument("--radius", type=float, default=None, help="circle radius, m (default 1)")
+    p.add_argument("--amplitude", type=float, default=None, help="sine amplitude, m (default 0.5)")
+    p.add_argument("--wavenumber", type=float, default=None, help="sine wavenumber, rad/m (default 0.5)")
+    p.add_argument("--duration", type=float, default=25.0, metavar="S", help="simulated time, s (default 25)")
+    p.add_argument("--dt", type=float, default=1e-3, metavar="S", help="time step, s (default 0.001)")
+    p.add_argument("--offset", type=_floats(3), default=[0.0, 0.5, 0.3], metavar="DX,DY,DTHETA",
+                   help="start = reference pose at t=0 plus this (m, m, rad; world frame), at rest (default 0,0.5,0.3)")
+    p.add_argument("--poles", type=_floats(), nargs="+", default=None, metavar="P",
+                   help="Sigma2 poles in s-time, n-1 values with negative real part (default -1.5 -1.5)")
+    p.add_argument("--k1", type=float, default=1.0, help="Sigma1 gain, 1/s (default 1)")
+    p.add_argument("--kz", type=float, default=10.0, help="backstepping gain, 1/s (default 10)")
+    p.add_argument("--actuated", default=None, metavar="all|J1,J2,...",
+                   help="actuated joints; 'all' = B = I (fully actuated, lambda assignable); default: wheels + free joints")
+    p.add_argument("--lambda-d", type=_floats(), default=None, metavar="N,...",
+                   help="constant desired constraint force per constraint row, N (with --actuated all)")
+    p.add_argument("--sampling", choices=("zoh", "stage"), default="zoh",
+                   help="zoh: torque held over each step (default); stage: controller evaluated at every RK4 stage")
+    p.add_argument("--hold-joints", action="store_true",
+                   help="hold every free joint (an arm) still instead of the robot's preset joint motion")
+    p.add_argument("--out", default="runs/track", metavar="DIR", help="output directory (default runs/track)")
+    p.add_argument("--html", default=None, metavar="FILE",
+                   help="also write a standalone HTML replay (meshcat, opens offline in a browser)")
+    p.add_argument("--plots", default=None, metavar="DIR", help="also write PNG figures into DIR")
+    p.add_argument("--quiet", action="store_true", help="no progress bar, no table")
+    p.add_argument("--progress-delay", type=float, default=2.0, metavar="S",
+                   help="show the progress bar (on a terminal) once a run has taken S s of wall time (default 2)")
+    p.add_argument("--origin", type=_floats(3), default=[0.0, 0.0, 0.0], metavar="X,Y,THETA",
+                   help="pose of the reference's frame in the world (m, m, rad; default 0,0,0)")
+    p.set_defaults(func=cmd_track)
+
+
+def format_summary(summary: dict) -> str:
+    """Summary table (quantity, value, unit)."""
+    rows = [
+        ("robot", summary["robot"], ""),
+        ("reference / transform", f"{summary['reference']} / {summary['transform']} (n = {summary['chained_dim']})", ""),
+        ("duration / dt", f"{summary['duration_s']:g} / {summary['dt_s']:g}", "s"),
+        ("final position error", f"{summary['final_position_error_m']:.3e}", "m"),
+        ("final heading error", f"{summary['final_heading_error_rad']:.3e}", "rad"),
+        ("rms position error", f"{summary['rms_position_error_m']:.3e}", "m"),
+        ("max |lambda - lambda_d| (last quarter)", f"{summary['max_force_error_N']:.3e}", "N"),
+        ("max |lambda ctrl - lambda sim|", f"{summary['max_lambda_mismatch_N']:.3e}", "N"),
+        ("max |J v|", f"{summary['max_constraint_violation']:.3e}", "m/s"),
+        ("peak torque", f"{summary['peak_torque_Nm']:.3f}", "N m"),
+        ("force case", summary["force_case"], ""),
+        ("wall time", f"{summary['wall_time_s']:.2f}", "s"),
+        ("realtime factor", f"{summary['realtime_factor']:.2f}", "x"),
+    ]
+    w = max(len(r[0]) for r in rows)
+    return "\n".join(f"{name:<{w}}  {value} {unit}".rstrip() for name, value, unit in rows)
+
+
+def _progress_bar(enabled: bool, delay_s: float = 2.0):
+    if not enabled:
+        return None, None
+    from tqdm import tqdm
+
+    bar = None
+
+    def progress(k, N):
+        nonlocal bar
+        if bar is None:
+            # delay: the bar appears only on runs longer than delay_s of wall time (2 s by default)
+            bar = tqdm(total=N, unit="step", delay=delay_s, file=sys.stderr, leave=False)
+        bar.update(1)
+
+    def close():
+        if bar is not None:
+            bar.close()
+
+    return progress, close
+
+
+def cmd_track(args) -> int:
+    from ..control.cascade import gains_from_poles
+    from ..model.robot import load_robot
+    from ..outputs.results import save_run
+    from ..sim.scenario import joint_preset, make_reference, run_tracking
+
+    robot = load_robot(args.robot, root=args.root, wheels=args.wheels, wheel_radius=args.wheel_radius,
+                       vehicle=args.vehicle, steering=args.steering)
+    ref_name = args.reference or robot.vehicle.default_reference
+    reference = make_reference(ref_name, speed=args.speed, radius=args.radius, amplitude=args.amplitude,
+                               wavenumber=args.wavenumber, vehicle=robot.vehicle, origin=args.origin)
+    q_joints, joint_target = (None, None) if args.hold_joints else joint_preset(robot, args.robot)
+    poles = [p for group in args.poles for p in group] if args.poles else [-1.5] * (reference.transform.n - 1)
+    gains = gains_from_poles(poles, args.k1)
+    actuated = None
+    if args.actuated:
+        actuated = "all" if args.actuated == "all" else [s.strip() for s in args.actuated.split(",") if s.strip()]
+    force_reference = None
+    if args.lambda_d is not None:
+        import numpy as np
+
+        from ..errors import NonholoError
+
+        if len(args.lambda_d) != robot.m:
+            raise NonholoError(
+                f"--lambda-d needs {robot.m} values, one per constraint row ({', '.join(robot.constraint_labels)})"
+            )
+        lam_d = np.array(args.lambda_d)
+        force_reference = lambda t: lam_d  # noqa: E731
+    progress, close = _progress_bar(not args.quiet and sys.stdout.isatty(), args.progress_delay)
+    try:
+        run = run_tracking(robot, reference, duration=args.duration, dt=args.dt, offset=tuple(args.offset),
+                           gains=gains, Kz=args.kz, actuated=actuated, force_reference=force_reference,
+                           joint_target=joint_target, q_joints=q_joints, progress=progress,
+                           sampling=args.sampling)
+    finally:
+        if close:
+            close()
+    out = Path(args.out)
+    written = list(save_run(run, out))
+    if args.html:
+        from ..outputs.replay import write_replay_html
+
+        written.append(write_replay_html(run, args.html))
+    if args.plots:
+        from ..outputs.plots import write_plots
+
+        written.extend(write_plots(run, args.plots))
+    if not args.quiet:
+        print(format_summary(run.summary))
+        print("wrote " + ", ".join(str(p) for p in written))
+    return 0

@@ -1,0 +1,9 @@
+"""The control layer: references, the cascaded virtual law, the force split and the torque law."""
+
+from .cascade import CascadeGains, gains_from_bandwidth, gains_from_poles
+from .controller import ConstraintForceAlongReference, ControlOutput, JointTarget, MotionForceController
+from .references import Circle, Reference, SinePath, UserReference, check_reference
+
+__all__ = ["MotionForceController", "ControlOutput", "JointTarget", "ConstraintForceAlongReference", "Reference",
+           "Circle", "SinePath", "UserReference", "check_reference", "CascadeGains", "gains_from_poles",
+           "gains_from_bandwidth"]

@@ -1,0 +1,177 @@
+"""Actuation B and the split of B tau = w - J^T lambda_d into motion and force rows (DESIGN.md section 5).
+
+Given w = rnea(q, q', q''_des), the law is one line, B tau = w - J^T lambda_d, met in the order:
+
+1. motion rows exactly:  R^T B tau = R^T w  (R^T J^T = 0 removes lambda_d; R2 = R Omega1 spans the
+   same columns, so R2^T and R^T rows are the same equations);
+2. force rows as far as B allows: tau = tau_0 + N xi with N a basis of null(R^T B), and xi minimising
+   |lambda(tau) - lambda_d| in newtons, where, once the motion rows hold, w - B tau lies in the range
+   of J^T and the constrained dynamics give exactly  lambda = (J J^T)^-1 J (w - B tau).
+
+Cases: wheel torques only (rank R^T B = r = n - m: N empty, lambda follows from the motion); fully
+actuated (r = n: lambda = lambda_d exactly); in between (least squares, residual reported).
+Everything is in body-frame base coordinates, where R and J are constant, so all matrices here are
+computed once.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+from scipy.linalg.lapack import dgesv as _dgesv
+from scipy.linalg.lapack import dposv as _dposv
+
+from ..errors import SimulationError, VehicleError
+
+__all__ = ["actuation_matrix", "ForceAllocation", "allocate"]
+
+
+def actuation_matrix(robot, joints: Sequence[str] | str | None = None) -> tuple[np.ndarray, list[str]]:
+    """B (nv x r): one unit column per actuated velocity coordinate.
+
+    Parameters
+    ----------
+    robot : Robot
+    joints : sequence of str, "all", or None
+        Actuated joint names; ``"all"`` actuates every coordinate, the base included (B = I);
+        None: the vehicle's driven wheels, its steering joints and every free joint (an arm, a
+        head), not the base.
+
+    Returns
+    -------
+    B : ndarray, shape (nv, r)
+    names : list of str
+        One label per column (joint name, or ``root_vx`` / ``root_vy`` / ``root_omega``).
+    """
+    model = robot.model
+    if isinstance(joints, str) and joints == "all":
+        idx = list(range(robot.nv))
+    else:
+        if joints is None:
+            names = list(robot.vehicle.driven) + list(robot.steering_joints) + robot.free_joint_names
+        else:
+            names = list(joints)
+        idx = []
+        for n in names:
+            if not model.existJointName(n):
+                raise VehicleError(f"actuated joint {n!r} not found; joints: {', '.join(robot.joint_names())}")
+            jm = model.joints[model.getJointId(n)]
+            idx.extend(range(jm.idx_v, jm.idx_v + jm.nv))
+    every = robot.joints.velocity_labels()
+    labels = [every[i] for i in idx]
+    B = np.zeros((robot.nv, len(idx)))
+    B[idx, range(len(idx))] = 1.0
+    return B, labels
+
+
+class ForceAllocation:
+    """Solve B tau = w - J^T lambda_d: motion rows exactly, force rows by least squares.
+
+    Parameters
+    ----------
+    R : ndarray, shape (nv, k)
+        Null-space basis (body coordinates).
+    J : ndarray, shape (m, nv)
+        Constraint Jacobian (body coordinates).
+    B : ndarray, shape (nv, r)
+        Actuation (body coordinates).
+
+    Attributes
+    ----------
+    case : str
+        ``"motion-only"`` (r = n - m), ``"exact"`` (lambda fully assignable) or ``"least-squares"``.
+    """
+
+    def __init__(self, R: np.ndarray, J: np.ndarray, B: np.ndarray):
+        M = R.T @ B
+        k = R.shape[1]
+        U, s, Vt = np.linalg.svd(M)
+        rank = int((s > 1e-10 * max(s[0], 1.0)).sum())
+        if rank < k:
+            raise VehicleError(
+                f"the actuators move only {rank} of the robot's {k} motion directions (rank R^T B = {rank}): "
+                "actuate the wheels (and every free joint the scenario moves)"
+            )
+        self.B = B
+        self.P0 = np.linalg.pinv(M) @ R.T  # (r, nv): tau_0 = P0 w
+        self.N = Vt[rank:].T  # (r, r - k)
+        try:
+            self.L = np.linalg.solve(J @ J.T, J)  # (m, nv): lambda = L (w - B tau)
+        except np.linalg.LinAlgError:
+            raise VehicleError("J J^T is singular: the constraint rows are dependent (check the wheels)") from None
+        self.LB = self.L @ B
+        # [tau_0; lambda_0] = K w in one product
+        self._K = np.vstack((self.P0, self.L - self.LB @ self.P0))
+        self._r = B.shape[1]
+        if self.N.shape[1]:
+            G = self.LB @ self.N
+            self.G = G
+            self.G_pinv = np.linalg.pinv(G)
+            sg = np.linalg.svd(G, compute_uv=False)
+            assignable = int((sg > 1e-10 * max(sg[0], 1.0)).sum())
+            self.case = "exact" if assignable == J.shape[0] else "least-squares"
+        else:
+            self.G = self.G_pinv = None
+            self.case = "motion-only"
+
+    def solve(self, w: np.ndarray, lam_d: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+        """(tau, lambda) for generalized force w (nv,) and desired force lam_d (m,) in newtons.
+
+        lambda is what the constrained dynamics make of tau (exact once the motion rows hold).
+        """
+        tl = self._K @ w
+        tau, lam = tl[: self._r], tl[self._r :]
+        if self.G is not None and lam_d is not None:
+            xi = self.G_pinv @ (lam - lam_d)
+            tau = tau + self.N @ xi
+            lam = lam - self.G @ xi
+        return tau, lam
+
+
+def _checked(result, what: str, t: float | None):
+    """The solution of a LAPACK (d)posv/gesv call, or SimulationError when its info says it failed."""
+    info = result[-1]
+    if info != 0:
+        when = "" if t is None else f"t = {t:.6g} s: "
+        kind = "an illegal argument" if info < 0 else "a singular (or not positive definite) matrix"
+        raise SimulationError(
+            f"{when}the force split could not solve {what} (LAPACK info {info}: {kind}); the actuators or the "
+            "constraints are degenerate at this state (a steering angle near 90 degrees?)", t=t, info=int(info))
+    return result[-2]
+
+
+def allocate(R: np.ndarray, J: np.ndarray, B: np.ndarray, w: np.ndarray, lam_d: np.ndarray | None,
+             t: float | None = None):
+    """The same split as :class:`ForceAllocation` for matrices that change every step (steered wheels).
+
+    Solved directly instead of precomputing pseudo-inverses: with M = R^T B and A = L B,
+    L = (J J^T)^-1 J,
+
+        min |A tau - (L w - lambda_d)|^2  subject to  M tau = R^T w
+
+    through its KKT system [[A^T A, M^T], [M, 0]]; without lambda_d the minimum-norm tau meeting
+    the motion rows. Returns (tau, lambda).
+
+    Raises
+    ------
+    SimulationError
+        A LAPACK solve reports failure (its info; ``t`` in s, when given, is named in the message).
+    """
+    M = R.T @ B
+    L = _checked(_dposv(J @ J.T, J), "J J^T", t)  # (J J^T)^-1 J, Cholesky
+    Lw = L @ w
+    rhs_m = R.T @ w
+    if M.shape[0] == M.shape[1]:
+        tau = _checked(_dgesv(M, rhs_m), "R^T B tau = R^T w", t)
+    elif lam_d is None:
+        tau = M.T @ _checked(_dposv(M @ M.T, rhs_m), "the motion rows (M M^T)", t)
+    else:
+        A = L @ B
+        r, k = M.shape[1], M.shape[0]
+        K = np.zeros((r + k, r + k))
+        K[:r, :r] = A.T @ A
+        K[:r, r:] = M.T
+        K[r:, :r] = M
+        tau = _checked(_dgesv(K, np.concatenate((A.T @ (Lw - lam_d), rhs_m))), "the force rows' KKT system", t)[:r]
+    return tau, Lw - L @ (B @ tau)

@@ -1,0 +1,147 @@
+"""Cascaded kinematic design: the virtual controller u_c and its time derivative (DESIGN.md section 4).
+
+With y = x - x_d the tracking error (10) splits into
+
+    Sigma1:  y1' = u1 - u1d                          u_c1 = u1d - k1 y1,  k1 > 0
+    Sigma2:  y2' = u2 - u2d,
+             y_i' = u1d y_(i-1) + x_(i-1) (u1 - u1d)  u_c2 = u2d - |u1d| sum_{j=2..n} c_j sigma^j y_j
+
+with sigma = sign(u1d) (constant under Assumption 1). In the time scale s' = |u1d| and with
+w_i = sigma^i y_i, Sigma2 at y1 = 0 is the LTI chain dw2/ds = -sum c_j w_j, dw_i/ds = w_(i-1), whose
+characteristic polynomial is s^(n-1) + c_2 s^(n-2) + ... + c_n. Choosing it Hurwitz makes Sigma2
+uniformly exponentially stable in t (rate >= min|Re p| (|D| - T)); the interconnection
+x_(i-1) (u1 - u1d) vanishes with y1 and grows linearly in x, so the cascade is globally
+K-exponentially stable. u_c' is analytic: it uses u1d', u2d' and y' from (10) with the actual u.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import GainError
+
+__all__ = ["CascadeGains", "gains_from_poles", "gains_from_bandwidth", "virtual_control"]
+
+
+@dataclass(frozen=True)
+class CascadeGains:
+    """Gains of the virtual law.
+
+    Attributes
+    ----------
+    k1 : float
+        Sigma1 gain, 1/s.
+    c : ndarray, shape (n - 1,)
+        (c_2, ..., c_n), coefficients of the Hurwitz polynomial in s-time.
+    poles : ndarray, shape (n - 1,)
+        Its roots (s-time; in t they are scaled by |u1d|).
+    """
+
+    k1: float
+    c: np.ndarray
+    poles: np.ndarray
+
+    @property
+    def n(self) -> int:
+        return len(self.c) + 1
+
+    def weights(self, sigma: float) -> np.ndarray:
+        """(c_j sigma^j)_{j=2..n}: the weights of y_2..y_n in u_c2."""
+        return self.c * sigma ** np.arange(2, self.n + 1)
+
+    def slowest_rate(self, u1d_abs: float) -> float:
+        """Slowest designed decay rate in 1/s for a reference with |u1d| = u1d_abs."""
+        return min(self.k1, float(np.min(-self.poles.real)) * u1d_abs)
+
+
+def gains_from_poles(poles, k1: float = 1.0) -> CascadeGains:
+    """Gains placing Sigma2's poles (s-time) at ``poles`` (n - 1 values; complex ones in pairs).
+
+    Raises
+    ------
+    GainError
+        k1 <= 0, fewer than 2 poles, a pole with real part >= 0, or a complex pole without its
+        conjugate.
+
+    Examples
+    --------
+    >>> g = gains_from_poles([-1.5, -1.5])
+    >>> g.c.tolist()
+    [3.0, 2.25]
+    """
+    p = np.atleast_1d(np.asarray(poles, dtype=complex))
+    if not np.isfinite(k1) or k1 <= 0:
+        raise GainError(f"k1 must be a positive number (1/s), got {k1}")
+    if p.size < 2:
+        raise GainError(f"give n - 1 >= 2 poles for a chained system of dimension n >= 3, got {p.size}")
+    if not np.all(np.isfinite(p)):
+        raise GainError(f"poles must be finite, got {p.tolist()}")
+    if np.any(p.real >= 0):
+        bad = [complex(z) for z in p if z.real >= 0]
+        raise GainError(
+            f"poles {bad} are not in the open left half-plane: the polynomial is not Hurwitz; "
+            "give poles with negative real parts, e.g. poles (-1.5, -1.5) (CLI: --poles -1.5 -1.5)"
+        )
+    coeffs = np.poly(p)
+    if np.abs(coeffs.imag).max() > 1e-9 * np.abs(coeffs).max():
+        raise GainError(f"complex poles must come in conjugate pairs, got {p.tolist()}")
+    c = coeffs.real[1:]
+    return CascadeGains(k1=float(k1), c=c, poles=p if np.any(p.imag) else p.real)
+
+
+def gains_from_bandwidth(n: int, bandwidth: float, k1: float | None = None) -> CascadeGains:
+    """All n - 1 poles at -bandwidth (s-time); k1 defaults to the bandwidth."""
+    if not np.isfinite(bandwidth) or bandwidth <= 0:
+        raise GainError(f"bandwidth must be a positive number, got {bandwidth}")
+    return gains_from_poles([-bandwidth] * (n - 1), bandwidth if k1 is None else k1)
+
+
+def virtual_control(
+    g: CascadeGains,
+    sigma: float,
+    x: np.ndarray,
+    y: np.ndarray,
+    u: np.ndarray,
+    u_d: np.ndarray,
+    u_d_dot: np.ndarray,
+    weights: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Virtual law u_c and its time derivative u_c'.
+
+    Parameters
+    ----------
+    g : CascadeGains
+    sigma : float
+        sign(u1d), +1 or -1.
+    x, y : ndarray, shape (n,)
+        Chained state and its error x - x_d.
+    u, u_d, u_d_dot : ndarray, shape (2,)
+        Actual input, reference input and its derivative.
+    weights : ndarray, shape (n - 1,), optional
+        ``g.weights(sigma)``, precomputed by callers in a loop.
+
+    Returns
+    -------
+    u_c, u_c_dot : ndarray, shape (2,)
+    """
+    cw = (g.weights(sigma) if weights is None else weights).tolist()
+    # Plain floats: n is small (3..6) and this runs every control step.
+    xl, yl = x.tolist(), y.tolist()
+    u1, u2 = float(u[0]), float(u[1])
+    u1d, u2d = float(u_d[0]), float(u_d[1])
+    du1 = u1 - u1d
+    # y' from (10) with the actual u: y2' = u2 - u2d, y_i' = u1d y_(i-1) + x_(i-1) (u1 - u1d)
+    S = 0.0
+    S_dot = cw[0] * (u2 - u2d)
+    for j in range(len(cw)):
+        S += cw[j] * yl[j + 1]
+        if j:
+            S_dot += cw[j] * (u1d * yl[j] + du1 * xl[j])
+    a = abs(u1d)
+    ud1_dot, ud2_dot = float(u_d_dot[0]), float(u_d_dot[1])
+    return (
+        np.array([u1d - g.k1 * yl[0], u2d - a * S]),
+        np.array([ud1_dot - g.k1 * du1, ud2_dot - sigma * ud1_dot * S - a * S_dot]),
+    )

@@ -1,0 +1,348 @@
+"""The paper's motion/force tracking controller: chained form + cascaded virtual law + backstepping.
+
+One control step (DESIGN.md section 5), in body-frame base coordinates where J and R are constant:
+
+    s = vehicle state in the reference's frame,  nu = P v_b (the vehicle's projection),
+    u = Omega1(s)^-1 nu,  x = Psi(s),  y = x - x_d,  Assumption 1 checked on u1d
+    (u_c, u_c') = cascaded virtual law (analytic),  z = u - u_c
+    nu'_des = Omega1 (u_c' - Kz z) + Omega1' u,   q''_des = R nu'_des (+ T' v_b for the x-y-yaw root)
+    w = rnea(q, q', q''_des)                       <- the one inverse-dynamics call
+    B tau = w - J^T lambda_d  (motion rows exactly, force rows as far as B allows; actuation module)
+    lambda = (J J^T)^-1 J (w - B tau)              (what the constrained dynamics produce)
+
+With this law z' = -Kz z exactly (the plant's projected dynamics M u' + N u + Gbar = Bbar tau are
+inverted, not approximated), and z -> 0 drives the cascade as a vanishing perturbation. Free joints
+(an arm on the base) have the joint-space virtual law u_c = q_d' - K (q - q_d) in the same RNEA.
+
+The controller refuses, when it is built, a reference whose chained transform the robot's vehicle
+cannot use, and at every step a u1d that breaks Assumption 1 (sign(u1d) must stay the sigma the
+law was built with, and |u1d| >= U1_MIN).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from .actuation import ForceAllocation, actuation_matrix, allocate
+from .cascade import CascadeGains, gains_from_poles, virtual_control
+from ..errors import GainError, StateError, TrajectoryError
+from ..model.chained import wrap_angle
+from .references import U1_MIN
+
+__all__ = ["MotionForceController", "ControlOutput", "JointTarget", "DEFAULT_POLES", "DEFAULT_KZ"]
+
+#: Double pole at -1.5 in s-time (c = (3, 2.25)) for n = 3.
+DEFAULT_POLES = (-1.5, -1.5)
+#: Backstepping gain, 1/s.
+DEFAULT_KZ = 10.0
+#: Joint-space gain of free joints, 1/s.
+DEFAULT_KQ = 5.0
+
+
+@dataclass
+class ControlOutput:
+    """Everything one control step computed (SI units).
+
+    tau (r,) N m; lam, lam_d (m,) N; x, x_d, y (n,) chained state, reference, error;
+    u, u_c, z (k,) actual input, virtual input, backstepping error (k = 2 + free joints).
+    """
+
+    tau: np.ndarray
+    lam: np.ndarray
+    lam_d: np.ndarray
+    x: np.ndarray
+    x_d: np.ndarray
+    y: np.ndarray
+    u: np.ndarray
+    u_c: np.ndarray
+    z: np.ndarray
+
+
+class JointTarget:
+    """Joint-space reference of the free joints: q_d(t), q_d'(t), q_d''(t), each shape (nf,). Immutable.
+
+    Parameters
+    ----------
+    fn : callable or None
+        ``t -> (q_d, qd_d, qdd_d)``; None holds the joints still, at ``hold``.
+    hold : ndarray, shape (nf,), optional
+        Positions (rad or m) to hold; None: the controller holds them where its first state has them.
+    """
+
+    __slots__ = ("_fn", "_hold")
+
+    def __init__(self, fn=None, hold: np.ndarray | None = None):
+        self._fn = fn
+        if hold is not None:
+            hold = np.array(hold, dtype=float)
+            hold.flags.writeable = False
+        self._hold = hold
+
+    @property
+    def fn(self):
+        return self._fn
+
+    @property
+    def hold(self) -> np.ndarray | None:
+        return self._hold
+
+    def __call__(self, t: float, nf: int, hold: np.ndarray | None = None):
+        """(q_d, q_d', q_d'') at t; ``hold`` is used when the target has neither ``fn`` nor ``hold``."""
+        if self._fn is not None:
+            return self._fn(t)
+        q_d = self._hold if self._hold is not None else hold
+        if q_d is None:
+            raise GainError("the free joints' hold position is not known yet: give JointTarget(hold=...) or "
+                            "build the controller with q_hold=...")
+        z = np.zeros(nf)
+        return q_d, z, z
+
+    @classmethod
+    def sinusoids(cls, robot, q_center: np.ndarray, moves: dict[str, tuple[float, float]]) -> "JointTarget":
+        """q_d,j(t) = c_j + A_j sin(w_j t) for the named free joints, c_j for the others.
+
+        Parameters
+        ----------
+        robot : Robot
+        q_center : ndarray, shape (nq,)
+            Configuration whose free-joint positions are the centres c (rad or m).
+        moves : dict
+            ``joint name -> (amplitude A in rad or m, angular frequency w in rad/s)``.
+        """
+        names = robot.free_joint_names
+        unknown = sorted(set(moves) - set(names))
+        if unknown:
+            raise GainError(f"joint target names {unknown} are not free joints; free joints: {', '.join(names)}")
+        c = robot.free_positions(q_center)
+        A = np.array([moves.get(n, (0.0, 0.0))[0] for n in names], dtype=float)
+        w = np.array([moves.get(n, (0.0, 0.0))[1] for n in names], dtype=float)
+
+        def fn(t):
+            sw, cw = np.sin(w * t), np.cos(w * t)
+            return c + A * sw, A * w * cw, -A * w * w * sw
+
+        return cls(fn)
+
+
+class MotionForceController:
+    """tau = f(t, q, v): the cascaded-backstepping motion/force tracking law.
+
+    Parameters
+    ----------
+    robot : Robot
+    reference : Circle, SinePath or UserReference
+        Chained-form reference (it carries its transform).
+    gains : CascadeGains, optional
+        Virtual-law gains; default poles ``DEFAULT_POLES`` (extended with -1.5 for larger n), k1 = 1.
+    Kz : float or sequence of float
+        Backstepping gain(s), 1/s (> 0).
+    actuated : sequence of str, "all" or None
+        Actuated joints (see :func:`nonholo_pin.actuation.actuation_matrix`); "all" is B = I.
+    force_reference : callable, optional
+        ``t -> lambda_d`` (m,) in newtons, used when B can assign constraint forces.
+    joint_target : JointTarget, optional
+        Free joints' reference; default: hold them still.
+    Kq : float
+        Free joints' position gain, 1/s.
+    q_hold : ndarray, shape (nq,), optional
+        Configuration whose free-joint positions are held when ``joint_target`` gives none; default:
+        those of the first state :meth:`step` sees (kept in ``hold_position``, never in the target).
+
+    Raises
+    ------
+    VehicleError
+        The reference's chained transform does not fit the robot's vehicle (the message lists those
+        that do).
+    GainError
+        Bad gains.
+    TrajectoryError
+        u1d(0) is within U1_MIN of zero.
+    """
+
+    def __init__(
+        self,
+        robot,
+        reference,
+        gains: CascadeGains | None = None,
+        Kz=DEFAULT_KZ,
+        actuated=None,
+        force_reference=None,
+        joint_target: JointTarget | None = None,
+        Kq: float = DEFAULT_KQ,
+        q_hold: np.ndarray | None = None,
+    ):
+        robot.vehicle.check_transform(reference.transform)
+        self.robot = robot
+        self.reference = reference
+        self.transform = reference.transform
+        self.frame = reference.frame
+        n = self.transform.n
+        if gains is None:
+            gains = gains_from_poles(list(DEFAULT_POLES) + [-1.5] * (n - 3), 1.0)
+        if gains.n != n:
+            raise GainError(f"gains are for a chained system of dimension {gains.n}, the reference has n = {n}")
+        self.gains = gains
+        self.nf = len(robot.free_indices)
+        k = 2 + self.nf
+        Kz = np.broadcast_to(np.asarray(Kz, dtype=float), (k,)).copy()
+        if not np.all(np.isfinite(Kz)) or np.any(Kz <= 0):
+            raise GainError(f"Kz must be positive (1/s), got {Kz.tolist()}")
+        if not np.isfinite(Kq) or Kq <= 0:
+            raise GainError(f"Kq must be positive (1/s), got {Kq}")
+        self.Kz, self.Kq = Kz, float(Kq)
+        u1d0 = float(reference.evaluate(0.0)[1][0])
+        if not abs(u1d0) >= U1_MIN:
+            raise TrajectoryError(
+                f"reference {reference.name!r}: u1d(0) = {u1d0:.6g} is within {U1_MIN:g} of zero (Assumption 1; "
+                f"{self.transform.u1_hint})", t=0.0, u1d=u1d0)
+        self.sigma = 1.0 if u1d0 > 0 else -1.0
+        self.B, self.actuator_names = actuation_matrix(robot, actuated)
+        self._B_moves_base = bool(np.any(self.B[:3]))
+        q0 = robot.neutral()
+        # checked once at the neutral configuration (actuators must move every motion direction)
+        self.allocation = ForceAllocation(robot.null_space_body(q0), robot.constraint_jacobian_body(q0), self.B)
+        # B in body coordinates depends on the heading only where the base is actuated and the model's
+        # velocity is not the body's (x-y-yaw root)
+        self._varying_allocation = not robot.constant or (
+            self._B_moves_base and not robot.root_coordinates.body_frame_velocity)
+        self.force_reference = force_reference
+        self.joint_target = joint_target or JointTarget()
+        self.hold_position = None if q_hold is None else robot.free_positions(np.asarray(q_hold, dtype=float)).copy()
+        self._model, self._data = robot.model, robot.model.createData()
+        self._nu_dot = np.zeros(k)
+        self._m = robot.m
+        self._weights = gains.weights(self.sigma)
+        self._no_lam_d = np.full(robot.m, np.nan)
+        self._no_lam_d.flags.writeable = False
+
+    # ------------------------------------------------------------------
+    def allocate(self, q: np.ndarray, w_b: np.ndarray, lam_d, t: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """(tau, lambda) for the body-frame generalized force w_b at q (see the actuation module)."""
+        if not self._varying_allocation:
+            return self.allocation.solve(w_b, lam_d)
+        r = self.robot
+        return allocate(r.null_space_body(q), r.constraint_jacobian_body(q), r.body_force(q, self.B), w_b, lam_d, t)
+
+    def step(self, t: float, q: np.ndarray, v: np.ndarray) -> ControlOutput:
+        """One control step at time t (s) and state (q, v) in the model's coordinates.
+
+        Raises
+        ------
+        StateError
+            Non-finite state, or a state near the chained transform's singularity.
+        """
+        if not math.isfinite(q.dot(q) + v.dot(v)):  # one NaN/inf anywhere makes it non-finite
+            raise StateError(
+                f"t = {t:.6g} s: the state is not finite (q has {np.count_nonzero(~np.isfinite(q))}, "
+                f"v has {np.count_nonzero(~np.isfinite(v))} NaN/inf entries); check the initial state, "
+                "the time step and the gains"
+            )
+        robot, tr = self.robot, self.transform
+        x_d, u_d, u_d_dot = self.reference.evaluate(t)
+        if not self.sigma * u_d[0] >= U1_MIN:
+            raise TrajectoryError(
+                f"t = {t:.6g} s: u1d = {float(u_d[0]):.6g} breaks Assumption 1 (the law was built with sign(u1d) = "
+                f"{self.sigma:+.0f} and needs |u1d| >= {U1_MIN:g}); {tr.u1_hint}, or split the reference where it "
+                "reverses", t=float(t), u1d=float(u_d[0]))
+        s = self.frame.to_local(robot.vehicle_state(q))
+        why = tr.singularity(s)
+        if why is not None:
+            raise StateError(f"t = {t:.6g} s: {why}", t=float(t))
+        v_b = robot.body_velocity(q, v)
+        nu = robot.inputs_from_velocity(q, v_b)
+        u = tr.u_from_nu(s, nu)
+        x = tr.psi(s)
+        y = x - x_d
+        if tr.angle_coordinate is not None:
+            y[tr.angle_coordinate] = wrap_angle(float(y[tr.angle_coordinate]))
+        u_c, u_c_dot = virtual_control(self.gains, self.sigma, x, y, u, u_d, u_d_dot, self._weights)
+        z2 = u - u_c
+        nu_dot = self._nu_dot
+        nu_dot[:2] = tr.nu_dot(s, u, u_c_dot - self.Kz[:2] * z2)
+        if self.nf:
+            qf, qfd = robot.free_positions(q), nu[2:]
+            if self.hold_position is None:
+                self.hold_position = qf.copy()
+            q_d, qd_d, qdd_d = self.joint_target(t, self.nf, self.hold_position)
+            uc_f = qd_d - self.Kq * (qf - q_d)
+            uc_f_dot = qdd_d - self.Kq * (qfd - qd_d)
+            z_f = qfd - uc_f
+            nu_dot[2:] = uc_f_dot - self.Kz[2:] * z_f
+            u_full = np.concatenate((u, qfd))
+            uc_full = np.concatenate((u_c, uc_f))
+            z = np.concatenate((z2, z_f))
+        else:
+            u_full, uc_full, z = u, u_c, z2
+        a = robot.model_acceleration(q, v_b, robot.body_acceleration(q, v_b, nu, nu_dot))
+        w = pin.rnea(self._model, self._data, q, v, a)
+        lam_d = self.force_reference(t) if self.force_reference is not None else None
+        tau, lam = self.allocate(q, robot.body_force(q, w), lam_d, t)
+        return ControlOutput(
+            tau=tau,
+            lam=lam,
+            lam_d=self._no_lam_d if lam_d is None else np.asarray(lam_d, dtype=float),
+            x=x,
+            x_d=x_d,
+            y=y,
+            u=u_full,
+            u_c=uc_full,
+            z=z,
+        )
+
+    def __call__(self, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        return self.step(t, q, v).tau
+
+    # ------------------------------------------------------------------
+    def joint_reference(self, t: float, q_template: np.ndarray | None = None):
+        """(q_d, q_d', q_d'') of the free joints at t; before the first step, holds use ``q_template``."""
+        hold = self.hold_position
+        if hold is None and q_template is not None and self.nf:
+            hold = self.robot.free_positions(np.asarray(q_template, dtype=float))
+        return self.joint_target(t, self.nf, hold)
+
+    def reference_state(self, t: float, q_template: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(q_d, v_d, a_d) of the reference at t in the model's coordinates.
+
+        Joints the reference does not fix (wheel angles) are taken from ``q_template``; free joints
+        follow the joint target.
+        """
+        robot, tr = self.robot, self.transform
+        x_d, u_d, u_d_dot = self.reference.evaluate(t)
+        s = tr.state_from_x(x_d)
+        q_d = robot.configuration_from_state(self.frame.to_world(s), q_joints=q_template)
+        nu = np.zeros(2 + self.nf)
+        nu_dot = np.zeros(2 + self.nf)
+        nu[:2] = tr.nu_from_u(s, u_d)
+        nu_dot[:2] = tr.nu_dot(s, u_d, u_d_dot)
+        if self.nf:
+            qf_d, qfd_d, qfdd_d = self.joint_reference(t, q_template)
+            q_d = robot.set_free_positions(q_d, qf_d)
+            nu[2:], nu_dot[2:] = qfd_d, qfdd_d
+        v_b = robot.null_space_body(q_d) @ nu
+        a_b = robot.body_acceleration(q_d, v_b, nu, nu_dot)
+        return q_d, robot.model_velocity(q_d, v_b), robot.model_acceleration(q_d, v_b, a_b)
+
+
+class ConstraintForceAlongReference:
+    """lambda_d(t): the constraint force of the constrained inverse dynamics along the reference.
+
+    For a robot that actuates only its n - m motion directions (wheel torques), lambda cannot be
+    assigned; it follows from the motion, and tracking the motion makes lambda -> lambda_d.
+    Costs one RNEA per call (a reference signal, not part of the torque law).
+    """
+
+    def __init__(self, controller: MotionForceController, q_template: np.ndarray):
+        self.c = controller
+        self.q_template = np.array(q_template, dtype=float)
+        self._data = controller.robot.model.createData()
+
+    def __call__(self, t: float) -> np.ndarray:
+        robot = self.c.robot
+        q_d, v_d, a_d = self.c.reference_state(t, self.q_template)
+        w = pin.rnea(robot.model, self._data, q_d, v_d, a_d)
+        _, lam = self.c.allocate(q_d, robot.body_force(q_d, w), None, t)
+        return lam

@@ -1,0 +1,369 @@
+"""A loaded wheeled robot: the Pinocchio model composed with its root, wheels, constraints and vehicle.
+
+Each concept has one home and the robot only composes them:
+
+- root coordinates (:mod:`.roots`): planar Lie group or x-y-yaw, the only place that branches on it;
+- wheels, steered wheels and casters found from the geometry (:mod:`.detection`, :mod:`.wheels`);
+- the rolling constraints J, drift, generic and fast paths (:mod:`.constraints`);
+- the vehicle class: R, R' nu, nu from v, its chained transforms, its recognition (:mod:`.vehicles`);
+- the index layout of base, spins, steering and free joints (:mod:`.joints`).
+
+All methods take and return the model's own coordinates: for ``root="planar"``, q is a Lie-group
+element (x, y, cos th, sin th, ...) and v = (vx_body, vy_body, omega, joint rates); for
+``root="xyyaw"``, q = (x, y, th, joint angles) and v = q'. Casters (wheels on a swivel with trail)
+carry no constraint: their joints are made fixed in the model's URDF text (they are supports).
+"""
+
+from __future__ import annotations
+
+import os
+import xml.etree.ElementTree as ET
+from collections.abc import Sequence
+
+import numpy as np
+import pinocchio as pin
+
+from ..errors import NonholoError, VehicleError
+from . import dynamics
+from .constraints import RollingConstraints
+from .detection import WheelLayout, detect_wheels
+from .joints import JointLayout
+from .roots import ROOTS, root_coordinates, root_link_name
+from .sources import UrdfSource, read_urdf
+from .urdf_params import parse_urdf, wheel_radius
+from .vehicles import Vehicle, select_vehicle
+from .wheels import find_steering, find_wheels
+
+__all__ = ["Robot", "load_robot", "DEFAULT_WHEELS"]
+
+#: The wheel joints of the shipped diffdrive and tiago (kept for existing code; wheels are now found
+#: from the geometry, so nothing needs this name any more).
+DEFAULT_WHEELS = ("wheel_left_joint", "wheel_right_joint")
+
+
+def _lock_joints(xml: str, names: set[str]) -> str:
+    """URDF text with the named joints made fixed (casters: supports, no constraint)."""
+    if not names:
+        return xml
+    tree = ET.fromstring(xml.encode("utf-8"))
+    for j in tree.findall("joint"):
+        if j.get("name") in names:
+            j.set("type", "fixed")
+    return ET.tostring(tree, encoding="unicode")
+
+
+class Robot:
+    """A wheeled robot loaded from a URDF (use :func:`load_robot`).
+
+    Attributes
+    ----------
+    model : pinocchio.Model
+    data : pinocchio.Data
+        Scratch data for this robot's own calls (not thread-safe).
+    root : str
+        ``"planar"`` or ``"xyyaw"``.
+    root_coordinates : RootCoordinates
+    layout : WheelLayout
+        What the geometry showed: fixed and steered wheels, casters, ignored joints and why.
+    wheels : list of Wheel
+        The rolling wheels (fixed, then steered), in the vehicle class's order.
+    vehicle : Vehicle
+        ``DifferentialDrive`` or ``CarLike``: frame offset, geometry, inputs, transforms.
+    constraints : RollingConstraints
+    joints : JointLayout
+    constraint_labels : list of str
+        Physical meaning of each kept constraint row (``"<wheel joint>:longitudinal|lateral"``).
+    dropped_rows : list of str
+        Rolling rows removed as dependent on the kept ones.
+    constant : bool
+        J and R are constant in body-frame base coordinates (every wheel on the base).
+    """
+
+    def __init__(self, source: UrdfSource, root: str, layout: WheelLayout, vehicle_class: type[Vehicle]):
+        self.source = source
+        self.root_coordinates = root_coordinates(root)
+        self.layout = layout
+        locked = {w.joint for w in layout.casters} | {w.mount for w in layout.casters}
+        self.model, self.xml = self.root_coordinates.build_model(_lock_joints(source.xml, locked))
+        self.data = self.model.createData()
+        self.urdf = parse_urdf(source.xml, str(source.path))
+        self.root_link = root_link_name(ET.fromstring(source.xml.encode("utf-8")))
+        self.root_joint_id = self.model.frames[self.model.getFrameId(self.root_link)].parentJoint
+        order = vehicle_class.ordered(layout)
+        radius_of = {w.joint: w.radius for w in layout.rolling}
+
+        def radius_from_urdf(name, axis):
+            return wheel_radius(self.urdf, name, axis)
+
+        self.wheels = find_wheels(self.model, order, [radius_of[n] for n in order], self.root_joint_id,
+                                  radius_from_urdf)
+        steering = find_steering(self.model, [w.mount for w in layout.steered])
+        self.steering_joints = [st.name for st in steering]
+        self.joints = JointLayout(self.model, [w.idx_v for w in self.wheels], [st.idx_v for st in steering])
+        self.constraints = RollingConstraints(self.model, self.wheels, steering)
+        self.vehicle = vehicle_class.from_layout(layout, self.root_coordinates, self.joints, self.constraints,
+                                                 {st.name: st for st in steering})
+        self.constant = self.constraints.constant
+        self.constraint_labels = self.constraints.labels
+        self.dropped_rows = self.constraints.dropped
+        k = self.vehicle.k
+        if self.nv - self.m != k:
+            raise VehicleError(
+                f"the wheels {[w.joint_name for w in self.wheels]} give {self.m} independent rolling "
+                f"constraints on nv = {self.nv}, leaving {self.nv - self.m} motion directions, but a "
+                f"{self.vehicle.name} has {k} (2 + {self.joints.nf} free joints): these wheels cannot form it")
+        # the hot paths call these directly
+        self.vehicle_state = self.vehicle.state
+        self.vehicle_pose = self.vehicle.pose
+        self.body_velocity = self.root_coordinates.body_velocity
+        self.body_force = self.root_coordinates.body_velocity
+        self.model_velocity = self.root_coordinates.model_velocity
+        self.model_acceleration = self.root_coordinates.model_acceleration
+        self.constraint_jacobian_body = self.constraints.jacobian_body
+        self.constraint_drift_body = self.constraints.drift_body
+        self.null_space_body = self.vehicle.null_space_body
+        self.inputs_from_velocity = self.vehicle.inputs_from_velocity
+        self.body_acceleration = self.vehicle.body_acceleration
+        self.free_positions = self.joints.free_positions
+        self.set_free_positions = self.joints.set_free_positions
+
+    # ------------------------------------------------------------------ sizes and layout
+    @property
+    def root(self) -> str:
+        return self.root_coordinates.name
+
+    @property
+    def nq(self) -> int:
+        return self.model.nq
+
+    @property
+    def nv(self) -> int:
+        return self.model.nv
+
+    @property
+    def m(self) -> int:
+        """Number of independent constraint rows."""
+        return self.constraints.m
+
+    @property
+    def spin_indices(self) -> list[int]:
+        """Velocity indices of the wheel spin joints."""
+        return list(self.joints.spin)
+
+    @property
+    def steering_indices(self) -> list[int]:
+        """Velocity indices of the steering joints."""
+        return list(self.joints.steering)
+
+    @property
+    def free_indices(self) -> list[int]:
+        """Velocity indices of joints that are neither base, wheel spin nor steering (an arm, a head...)."""
+        return list(self.joints.free)
+
+    @property
+    def free_joint_names(self) -> list[str]:
+        """Names of the free joints, in ``free_indices`` order."""
+        return list(self.joints.free_names)
+
+    @property
+    def total_mass(self) -> float:
+        """kg."""
+        return float(sum(self.model.inertias[j].mass for j in range(self.model.njoints)))
+
+    def joint_names(self) -> list[str]:
+        return [self.model.names[j] for j in range(1, self.model.njoints)]
+
+    # ------------------------------------------------------------------ configurations
+    def neutral(self) -> np.ndarray:
+        """Base at the origin heading along x, every joint at zero."""
+        return pin.neutral(self.model)
+
+    def base_pose(self, q: np.ndarray) -> np.ndarray:
+        """(x m, y m, th rad) of the root link frame in the world."""
+        return np.array(self.root_coordinates.pose(q)[:3])
+
+    def configuration_from_state(self, s: np.ndarray, q_joints: np.ndarray | None = None) -> np.ndarray:
+        """q with the vehicle state s (pose, and steering angle for a car-like vehicle)."""
+        return self.vehicle.configuration(self.neutral() if q_joints is None else q_joints, s)
+
+    def configuration(self, x: float, y: float, th: float, q_joints: np.ndarray | None = None) -> np.ndarray:
+        """q with the vehicle frame at (x, y, th) and the other joints at ``q_joints`` (default neutral)."""
+        return self.vehicle.configuration(self.neutral() if q_joints is None else q_joints, np.array([x, y, th]))
+
+    def random_configuration(self, rng: np.random.Generator, xy_range: float = 2.0) -> np.ndarray:
+        """A random q: base uniform in [-xy_range, xy_range]^2 and any heading; joints within limits
+        (angles of unbounded joints uniform in [-pi, pi]). pin.randomConfiguration cannot be used for
+        a planar root: its limits are +-DBL_MAX."""
+        lo = np.where(np.isfinite(self.model.lowerPositionLimit), self.model.lowerPositionLimit, -np.pi)
+        hi = np.where(np.isfinite(self.model.upperPositionLimit), self.model.upperPositionLimit, np.pi)
+        lo, hi = np.maximum(lo, -np.pi), np.minimum(hi, np.pi)
+        q = self.neutral()
+        for j in range(1, self.model.njoints):
+            jm = self.model.joints[j]
+            iq = jm.idx_q
+            if jm.idx_v < 3:
+                continue
+            if jm.nq == 2:
+                a = rng.uniform(-np.pi, np.pi)
+                q[iq : iq + 2] = np.cos(a), np.sin(a)
+            else:
+                q[iq : iq + jm.nq] = rng.uniform(lo[iq : iq + jm.nq], hi[iq : iq + jm.nq])
+        x, y = rng.uniform(-xy_range, xy_range, 2)
+        s = self.vehicle.state(q)
+        s[:3] = x, y, rng.uniform(-np.pi, np.pi)
+        return self.vehicle.configuration(q, s)
+
+    def textbook_state(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(q, v) in textbook coordinates (x, y, th, joint angles), v = q' (see roots module)."""
+        return self.root_coordinates.textbook_state(self.model, q, v)
+
+    # ------------------------------------------------------------------ body-frame base coordinates
+    @property
+    def J_body(self) -> np.ndarray:
+        """Constant J in body-frame base coordinates, shape (m, nv) (read-only); only when ``constant``."""
+        self._require_constant("J_body")
+        return self.constraints.jacobian_body(None)
+
+    @property
+    def R_body(self) -> np.ndarray:
+        """Constant R in body-frame base coordinates, shape (nv, nv - m) (read-only); only when ``constant``."""
+        self._require_constant("R_body")
+        return self.vehicle.null_space_body(None)
+
+    def _require_constant(self, what):
+        if not self.constant:
+            raise VehicleError(f"{what}: J and R of a {self.vehicle.name} depend on q; call the (q)-methods")
+
+    # ------------------------------------------------------------------ dynamics terms
+    def mass_matrix(self, q: np.ndarray) -> np.ndarray:
+        """D(q), shape (nv, nv), symmetric, kg / kg m / kg m^2."""
+        return dynamics.mass_matrix(self.model, self.data, q)
+
+    def coriolis_matrix(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """C(q, v), shape (nv, nv), with D' - 2C skew-symmetric."""
+        return dynamics.coriolis_matrix(self.model, self.data, q, v)
+
+    def coriolis_times_velocity(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """C(q, v) v, shape (nv,), N / N m."""
+        return dynamics.coriolis_times_velocity(self.model, self.data, q, v)
+
+    def nonlinear_effects(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """C(q, v) v + G(q), shape (nv,)."""
+        return dynamics.nonlinear_effects(self.model, self.data, q, v)
+
+    def gravity(self, q: np.ndarray) -> np.ndarray:
+        """G(q), shape (nv,)."""
+        return dynamics.gravity(self.model, self.data, q)
+
+    def inverse_dynamics(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
+        """D(q) a + C(q, v) v + G(q), shape (nv,) (one RNEA pass)."""
+        return dynamics.inverse_dynamics(self.model, self.data, q, v, a)
+
+    # ------------------------------------------------------------------ constraints (model coordinates)
+    def constraint_jacobian(self, q: np.ndarray) -> np.ndarray:
+        """J(q), shape (m, nv), full row rank; J v is the kept contact velocities in m/s.
+
+        Planar root: J_body (constant when the wheels sit on the base; read-only then).
+        x-y-yaw root: J_body Rot(th)^T on the base columns.
+        """
+        return self.root_coordinates.jacobian(q, self.constraints.jacobian_body(q))
+
+    def constraint_drift(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """(d/dt J) v, shape (m,), m/s^2: the gamma of DESIGN.md section 6 without Baumgarte."""
+        rc = self.root_coordinates
+        drift_b = self.constraints.drift_body(q, rc.body_velocity(q, v))
+        return rc.drift(q, v, self.constraints.jacobian_body(q), drift_b)
+
+    def constraint_jacobian_generic(self, q: np.ndarray) -> np.ndarray:
+        """J(q) from the wheels' frame Jacobians at q (the reference the fast path is tested against)."""
+        return self.constraints.jacobian_generic(q)
+
+    def constraint_drift_generic(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """(d/dt J) v from frame velocities and classical accelerations at q'' = 0 (reference)."""
+        return self.constraints.drift_generic(q, v)
+
+    def null_space(self, q: np.ndarray) -> np.ndarray:
+        """R(q), shape (nv, nv - m), with J R = 0: v = R (inputs, free joint rates)."""
+        return self.root_coordinates.null_space(q, self.vehicle.null_space_body(q))
+
+
+def load_robot(
+    source: str | os.PathLike,
+    *,
+    root: str = "planar",
+    wheels: Sequence[str] | None = None,
+    wheel_radius: float | Sequence[float] | None = None,
+    vehicle: str | None = None,
+    steering: Sequence[str] | None = None,
+    package_dirs: Sequence[str | os.PathLike] | None = None,
+) -> Robot:
+    """Load a wheeled robot; its wheels, steered wheels, casters and vehicle class come from its geometry.
+
+    Parameters
+    ----------
+    source : str or path-like
+        A URDF path, or a known name (``"diffdrive"``, ``"carlike"``, ``"tiago"``, ...; see
+        :func:`nonholo_pin.model.sources.known_robot_names`).
+    root : {"planar", "xyyaw"}
+        Root joint: Pinocchio's planar Lie group (body-frame velocity), or x-y-yaw textbook
+        coordinates (v = q').
+    wheels : sequence of str, optional
+        Only these joints are wheels (override). Default: every joint whose child link carries a
+        cylinder about the joint axis (or a sphere) with the axis horizontal
+        (:func:`nonholo_pin.model.detection.detect_wheels`).
+    wheel_radius : float or sequence of float, optional
+        Radius in metres (one for all, or one per wheel named in ``wheels``); default from each
+        wheel link's cylinder or sphere.
+    vehicle : {"diffdrive", "carlike"}, optional
+        Vehicle class (checked against the wheels); default: the one class the wheels fit.
+    steering : sequence of str, optional
+        Steering joints (a wheel below one is steered even when detection would call it a caster).
+    package_dirs : sequence of path-like, optional
+        Extra directories for ``package://`` URIs.
+
+    Returns
+    -------
+    Robot
+
+    Raises
+    ------
+    RobotLoadError, WheelError, VehicleError
+        Unreadable file, a named joint that is no wheel, or wheels that fit no vehicle class (the
+        message says what was found and which arguments to pass).
+
+    Examples
+    --------
+    >>> robot = load_robot("diffdrive")
+    >>> robot.nq, robot.nv, robot.m, robot.vehicle.name
+    (8, 5, 3, 'diffdrive')
+    """
+    if root not in ROOTS:
+        raise NonholoError(f"root must be one of {ROOTS}, got {root!r}")
+    src = read_urdf(source, package_dirs)
+    urdf = parse_urdf(src.xml, str(src.path))
+    for name in steering or ():
+        if name not in urdf.joint_map:
+            raise VehicleError(f"steering joint {name!r} not found in {src.path}; its joints are: "
+                               f"{', '.join(urdf.joint_map)}", joint=name)
+    names = tuple(wheels) if wheels is not None else None
+    radii = None
+    if wheel_radius is not None:
+        if names is None:
+            if not np.isscalar(wheel_radius):
+                raise NonholoError("a list of wheel radii needs the wheels named (wheels=[...], --wheels)")
+            layout0 = detect_wheels(urdf, steering=steering)
+            radii = {w.joint: float(wheel_radius) for w in layout0.rolling + layout0.casters}
+        else:
+            per = [wheel_radius] * len(names) if np.isscalar(wheel_radius) else list(wheel_radius)
+            if len(per) != len(names):
+                raise NonholoError(f"{len(per)} wheel radii given for {len(names)} wheels {list(names)}")
+            radii = dict(zip(names, map(float, per)))
+    layout = detect_wheels(urdf, names=names, radii=radii, steering=steering)
+    if steering:
+        mounts = {w.mount for w in layout.steered}
+        missing = [s for s in steering if s not in mounts]
+        if missing:
+            raise VehicleError(f"steering joints {missing} carry none of the wheels found ({layout.found()}); "
+                               "name the joint each steered wheel hangs on", found=layout.found())
+    cls = select_vehicle(layout, vehicle)
+    return Robot(src, root, layout, cls)

@@ -1,0 +1,499 @@
+"""Vehicle classes: how a wheeled base moves, which chained forms fit it, and how it is recognised.
+
+A vehicle class fixes the vehicle frame and the vehicle's physical inputs nu, and maps nu to the
+base's body-frame velocity (``base_map``) and to the steering joints' rates. The mechanism that
+completes R(q) is shared (:class:`Vehicle`): wheel spin rates follow from the rolling rows of J,
+free joints (an arm) get an identity block; only the data differ between classes.
+
+``DifferentialDrive``  two coaxial driven wheels; frame at the axle midpoint, x along the travel
+                       direction (the side of base +x), y towards the left wheel; nu = (v m/s,
+                       omega rad/s); state s = (x, y, th); transforms "heading", "x-aligned".
+``CarLike``            rear axle of two driven wheels, one steered front wheel on the centre line
+                       (tricycle: the rolling constraints are consistent); frame at the rear-axle
+                       midpoint, x towards the front wheel; nu = (v m/s, steering rate rad/s); state
+                       s = (x, y, th, phi) with phi the PHYSICAL steering angle (about +z, positive
+                       turns left: phi = sign * joint angle, sign from the joint's axis);
+                       yaw rate omega = v tan(phi) / L; transform "car-x-aligned".
+
+nu from v, one way for every vehicle: the projection onto the admissible velocities v_b = R_b nu,
+
+    nu = argmin |v_b - R_b nu|_W = (R_b^T W R_b)^-1 R_b^T W v_b,
+
+with W diagonal and every row weighted as a velocity in m/s: the base's (vx, vy) by 1, its yaw rate
+by (track / 2)^2 (the wheels' speed about the axle midpoint), each wheel spin rate by its radius^2,
+steering and free joints by 1 (they appear only in their own row, so they are read off exactly).
+On the constraint manifold every weighting gives the same, exact nu.
+
+Recognition (:func:`select_vehicle`): every class states in :meth:`Vehicle.mismatch` why a wheel
+layout is not one of it; the layout must fit exactly one class, or the caller names it.
+"""
+
+from __future__ import annotations
+
+import math
+from abc import ABC, abstractmethod
+from typing import ClassVar
+
+import numpy as np
+import pinocchio as pin
+
+from ..errors import VehicleError
+from .chained import CarXAligned, ChainedTransform, Heading, XAligned
+from .constraints import RollingConstraints
+from .detection import GROUND_TOL, WheelLayout
+from .joints import JointLayout
+from .roots import RootCoordinates
+from .wheels import SteeringJoint, Wheel
+
+__all__ = ["Vehicle", "DifferentialDrive", "CarLike", "select_vehicle", "VEHICLE_CLASSES"]
+
+
+def _axle_geometry(a, b):
+    """(midpoint (2,), unit lateral (2,) from b to a, track) of two wheels given by centre/axis arrays."""
+    lat = a.centre[:2] - b.centre[:2]
+    track = float(np.linalg.norm(lat))
+    return 0.5 * (a.centre[:2] + b.centre[:2]), (lat / track if track > 0 else lat), track
+
+
+def _coaxial_reason(a, b) -> str | None:
+    """Why two wheels (anything with ``centre``, ``axis``, ``joint``) are not one axle, or None."""
+    _, lat, track = _axle_geometry(a, b)
+    if track < 1e-6:
+        return f"wheels {a.joint!r} and {b.joint!r} are at the same place"
+    for w in (a, b):
+        if abs(abs(w.axis[:2] @ lat) - 1.0) > 1e-6:
+            return (f"wheels {a.joint!r} and {b.joint!r} are not coaxial (axis of {w.joint!r}: "
+                    f"{np.round(w.axis, 4).tolist()}, line between centres: {np.round(lat, 4).tolist()})")
+    return None
+
+
+def _left_right(a, b, forward_hint):
+    """(left, right, forward unit (2,)) of an axle: forward is the perpendicular on the side of ``forward_hint``."""
+    _, lat, _ = _axle_geometry(a, b)
+    fwd = np.array([lat[1], -lat[0]])  # lat points to a's side; fwd x lat = +z means a is on the left
+    if fwd @ forward_hint < 0:
+        return b, a, -fwd
+    return a, b, fwd
+
+
+def _offset_map(offset) -> np.ndarray:
+    """Base body velocity (vx, vy, omega) per unit (v, omega) of the vehicle frame; shape (3, 2).
+
+    The base origin sits at -m from the vehicle origin (m = offset[:2], base frame), so its velocity
+    is v f + omega e_z x (-m), f the vehicle's forward direction.
+    """
+    mx, my, phi0 = offset
+    return np.array([[math.cos(phi0), my], [math.sin(phi0), -mx], [0.0, 1.0]])
+
+
+class Vehicle(ABC):
+    """A vehicle class: the kinematics R(q), R' nu and nu from v, its chained transforms, its rule.
+
+    Subclasses give the data (``base_map``, the state, the transforms, the recognition rule); the
+    null space, the projection and the accelerations are built here for all of them.
+
+    Parameters
+    ----------
+    root : RootCoordinates
+    joints : JointLayout
+    constraints : RollingConstraints
+    driven : list of str
+        Wheel joints with a motor.
+    steering : list of SteeringJoint
+    offset : ndarray, shape (3,)
+        Vehicle frame in the base frame: (x m, y m, heading rad).
+    track : float
+        Distance between the driven wheels' contact points, m.
+    """
+
+    name: ClassVar[str]
+    chained_dim: ClassVar[int]
+    inputs: ClassVar[tuple[str, ...]]
+    #: Names of the chained transforms that fit (see :meth:`transform`).
+    transforms: ClassVar[tuple[str, ...]]
+    #: The shipped reference the CLI tracks by default.
+    default_reference: ClassVar[str]
+    registry: ClassVar[dict[str, type["Vehicle"]]] = {}
+
+    def __init_subclass__(cls, **kwargs):
+        super().__init_subclass__(**kwargs)
+        Vehicle.registry[cls.name] = cls
+
+    def __init__(self, root: RootCoordinates, joints: JointLayout, constraints: RollingConstraints,
+                 driven: list[str], steering: list[SteeringJoint], offset, track: float):
+        self.root, self.joints, self.constraints = root, joints, constraints
+        self.wheels: list[Wheel] = constraints.wheels
+        self.driven = list(driven)
+        self.steering = list(steering)
+        self.offset = np.asarray(offset, dtype=float)
+        self.track = float(track)
+        self._ox, self._oy, self._oth = (float(o) for o in self.offset)
+        self._map = _offset_map(self.offset)
+        nv = constraints.model.nv
+        self.k = 2 + joints.nf
+        self.constant = constraints.constant
+        w = np.ones(nv)
+        w[2] = (0.5 * self.track) ** 2
+        for wh in self.wheels:
+            w[wh.idx_v] = wh.radius**2
+        self._weights = w
+        q0 = pin.neutral(constraints.model)
+        J = constraints.jacobian_body(q0)
+        # the spin columns of J do not depend on q (steering turns the rows, not the spin entries)
+        self._Jspin_pinv = np.linalg.pinv(J[:, joints.spin])
+        self._others = joints.others
+        self._cache = (None, None, None)
+        R0 = self._null_space_from(J, self.state(q0))
+        residual = float(np.abs(J @ R0).max()) if R0.size else 0.0
+        if residual > 1e-9:
+            raise VehicleError(
+                f"the wheels {[w.joint_name for w in self.wheels]} cannot roll as a {self.name}: |J R| = "
+                f"{residual:.3g} (the wheels' lateral constraints disagree with its motion)")
+        if self.constant:
+            R0.flags.writeable = False
+            self._R_const, self._P_const = R0, self._projection(R0)
+
+    # ------------------------------------------------------------------ recognition
+    @classmethod
+    @abstractmethod
+    def mismatch(cls, layout: WheelLayout) -> str | None:
+        """Why the wheel layout is not this vehicle class, or None when it is."""
+
+    @classmethod
+    @abstractmethod
+    def ordered(cls, layout: WheelLayout) -> list[str]:
+        """The rolling wheels' joints in the class's order (a layout :meth:`mismatch` accepted)."""
+
+    @classmethod
+    @abstractmethod
+    def from_layout(cls, layout: WheelLayout, root: RootCoordinates, joints: JointLayout,
+                    constraints: RollingConstraints, steering: dict[str, SteeringJoint]) -> "Vehicle":
+        """Build the vehicle from a layout :meth:`mismatch` accepted (constraints in :meth:`ordered` order)."""
+
+    # ------------------------------------------------------------------ data of the class
+    @abstractmethod
+    def state(self, q: np.ndarray) -> np.ndarray:
+        """Vehicle state s in the world: (x, y, th) of the vehicle frame (+ shape coordinates)."""
+
+    @abstractmethod
+    def set_shape(self, q: np.ndarray, s: np.ndarray) -> None:
+        """Write the shape coordinates of s (a steering angle) into q, in place."""
+
+    @abstractmethod
+    def base_map(self, s: np.ndarray) -> np.ndarray:
+        """Base body velocity (vx, vy, omega) per unit (nu_1, nu_2); shape (3, 2)."""
+
+    @abstractmethod
+    def base_map_dot(self, s: np.ndarray, nu: np.ndarray) -> np.ndarray:
+        """(d/dt base_map) nu along the motion, shape (3,)."""
+
+    @abstractmethod
+    def steering_columns(self) -> tuple[tuple[int, int, float], ...]:
+        """(velocity index, input column, sign): v[index] = sign * nu[column] for each steering joint."""
+
+    @abstractmethod
+    def transform(self, name: str | None = None) -> ChainedTransform:
+        """The chained transform ``name`` built for this vehicle (default: the first that fits).
+
+        Raises
+        ------
+        VehicleError
+            ``name`` does not fit this vehicle class (the message lists those that do).
+        """
+
+    def describe(self) -> list[str]:
+        """Geometry lines for a summary."""
+        return [f"track {self.track:.4f} m", f"frame offset {np.round(self.offset, 4).tolist()} (m, m, rad)"]
+
+    # ------------------------------------------------------------------ shared mechanism
+    def pose(self, q: np.ndarray) -> np.ndarray:
+        """(x m, y m, th rad) of the vehicle frame in the world."""
+        x, y, th, c, s = self.root.pose(q)
+        ox, oy = self._ox, self._oy
+        return np.array([x + c * ox - s * oy, y + s * ox + c * oy, th + self._oth])
+
+    def configuration(self, q: np.ndarray, s: np.ndarray) -> np.ndarray:
+        """q (a copy) with the vehicle state s; joints other than base and shape as in q."""
+        q = np.array(q, dtype=float)
+        tb = s[2] - self._oth
+        c, sn = math.cos(tb), math.sin(tb)
+        self.root.set_pose(q, s[0] - (c * self._ox - sn * self._oy), s[1] - (sn * self._ox + c * self._oy), tb)
+        self.set_shape(q, s)
+        return q
+
+    def check_transform(self, transform: ChainedTransform) -> None:
+        """Refuse a transform this vehicle cannot use (wrong form, or built on another geometry)."""
+        if transform.name not in self.transforms:
+            raise VehicleError(
+                f"a {self.name} cannot track a reference in the {transform.name!r} chained form; it fits "
+                f"{', '.join(repr(t) for t in self.transforms)} (e.g. nonholo_pin.SinePath(transform="
+                f"robot.vehicle.transform({self.transforms[0]!r})))", transform=transform.name)
+        mine = self.transform(transform.name).vehicle_parameters()
+        for key, value in transform.vehicle_parameters().items():
+            if abs(value - mine[key]) > 1e-9 * max(1.0, abs(mine[key])):
+                raise VehicleError(
+                    f"the {transform.name!r} transform is built with {key} = {value:g}, but this {self.name} has "
+                    f"{key} = {mine[key]:g}; use robot.vehicle.transform({transform.name!r})", transform=transform.name)
+
+    def _null_space_from(self, J: np.ndarray, s: np.ndarray) -> np.ndarray:
+        nv = J.shape[1]
+        R = np.zeros((nv, self.k))
+        R[:3, :2] = self.base_map(s)
+        for iv, col, sign in self.steering_columns():
+            R[iv, col] = sign
+        for col, i in enumerate(self.joints.free):
+            R[i, 2 + col] = 1.0
+        R[self.joints.spin] = -self._Jspin_pinv @ (J[:, self._others] @ R[self._others])
+        return R
+
+    def _projection(self, R: np.ndarray) -> np.ndarray:
+        """(R^T W R)^-1 R^T W, shape (k, nv)."""
+        RtW = R.T * self._weights
+        try:
+            return np.linalg.solve(RtW @ R, RtW)
+        except np.linalg.LinAlgError as exc:
+            raise VehicleError(f"{self.name}: R^T W R is singular ({exc}); the vehicle's inputs are not independent") \
+                from None
+
+    def _at(self, q: np.ndarray):
+        """(R_b, projection) at q, cached per steering configuration."""
+        key = tuple(q[st.idx_q] for st in self.steering)
+        if self._cache[0] != key:
+            R = self._null_space_from(self.constraints.jacobian_body(q), self.state(q))
+            R.flags.writeable = False
+            self._cache = (key, R, self._projection(R))
+        return self._cache[1], self._cache[2]
+
+    def null_space_body(self, q: np.ndarray) -> np.ndarray:
+        """R in body-frame base coordinates, shape (nv, k): v_b = R_b nu (read-only)."""
+        return self._R_const if self.constant else self._at(q)[0]
+
+    def inputs_from_velocity(self, q: np.ndarray, v_b: np.ndarray) -> np.ndarray:
+        """nu, shape (k,): the W-weighted projection of v_b onto the admissible velocities (module doc)."""
+        return (self._P_const if self.constant else self._at(q)[1]) @ v_b
+
+    def body_acceleration(self, q: np.ndarray, v_b: np.ndarray, nu: np.ndarray, nu_dot: np.ndarray) -> np.ndarray:
+        """v_b' = R_b nu' + R_b' nu for v_b = R_b nu, analytic.
+
+        Base and steering rows come from the class's ``base_map`` and ``base_map_dot``; the wheel spin
+        rows are what the rolling constraints leave: J_spin a_spin = -(J' v_b + J_rest a_rest).
+        """
+        if self.constant:
+            return self._R_const @ nu_dot
+        s = self.state(q)
+        a = np.zeros(v_b.shape[0])
+        a[:3] = self.base_map(s) @ nu_dot[:2] + self.base_map_dot(s, nu)
+        for iv, col, sign in self.steering_columns():
+            a[iv] = sign * nu_dot[col]
+        for col, i in enumerate(self.joints.free):
+            a[i] = nu_dot[2 + col]
+        J = self.constraints.jacobian_body(q)
+        rhs = self.constraints.drift_body(q, v_b) + J[:, self._others] @ a[self._others]
+        a[self.joints.spin] = -self._Jspin_pinv @ rhs
+        return a
+
+
+class DifferentialDrive(Vehicle):
+    """Two coaxial driven wheels on the base; any further support adds no constraint."""
+
+    name = "diffdrive"
+    chained_dim = 3
+    inputs = ("v_m_per_s", "omega_rad_per_s")
+    transforms = ("heading", "x-aligned")
+    default_reference = "circle"
+
+    @classmethod
+    def mismatch(cls, layout):
+        if len(layout.fixed) != 2:
+            return f"needs exactly two wheels on the base (a coaxial pair), found {len(layout.fixed)}"
+        if layout.steered:
+            return f"has no steered wheel, found {len(layout.steered)}"
+        return _coaxial_reason(*layout.fixed)
+
+    #: Which way is forward for an axle: the side of base +x (base +y when the axle lies along x).
+    _FORWARD_HINT = np.array([1.0, 1e-9])
+
+    @classmethod
+    def ordered(cls, layout):
+        left, right, _ = _left_right(*layout.fixed, cls._FORWARD_HINT)
+        return [left.joint, right.joint]
+
+    @classmethod
+    def from_layout(cls, layout, root, joints, constraints, steering):
+        left, right, fwd = _left_right(*layout.fixed, cls._FORWARD_HINT)
+        mid, _, track = _axle_geometry(left, right)
+        return cls(root, joints, constraints, [left.joint, right.joint], [],
+                   (mid[0], mid[1], math.atan2(fwd[1], fwd[0])), track)
+
+    def state(self, q):
+        return self.pose(q)
+
+    def set_shape(self, q, s):
+        pass
+
+    def base_map(self, s):
+        return self._map
+
+    def base_map_dot(self, s, nu):
+        return np.zeros(3)
+
+    def steering_columns(self):
+        return ()
+
+    def transform(self, name=None):
+        name = name or self.transforms[0]
+        if name == "heading":
+            return Heading()
+        if name == "x-aligned":
+            return XAligned()
+        raise VehicleError(f"a {self.name} has no {name!r} chained form; it fits {', '.join(self.transforms)}",
+                           transform=name)
+
+
+class CarLike(Vehicle):
+    """Rear axle of two driven wheels, one steered front wheel on the centre line (tricycle).
+
+    Attributes
+    ----------
+    wheelbase : float
+        L, rear-axle midpoint to the front contact along the heading, m.
+    steering_joint : SteeringJoint
+    max_steering : float
+        |phi| (rad) beyond which a state is refused: the joint's limit, at most 60 degrees (the
+        chained form is singular at pi/2).
+    """
+
+    name = "carlike"
+    chained_dim = 4
+    inputs = ("v_m_per_s", "steering_rate_rad_per_s")
+    transforms = ("car-x-aligned",)
+    default_reference = "sine"
+
+    def __init__(self, root, joints, constraints, driven, steering, offset, track, *, wheelbase: float,
+                 max_steering: float):
+        self.wheelbase = float(wheelbase)
+        self.max_steering = float(max_steering)
+        st = steering[0]
+        self.steering_joint = st
+        self.steering_idx_q, self.steering_idx_v, self._sign = st.idx_q, st.idx_v, st.sign
+        M = _offset_map(offset)
+        self._m0, self._m1 = M[:, 0].copy(), M[:, 1].copy()
+        super().__init__(root, joints, constraints, driven, steering, offset, track)
+
+    @classmethod
+    def mismatch(cls, layout):
+        if len(layout.fixed) != 2:
+            return f"needs a rear axle of two wheels on the base, found {len(layout.fixed)} wheels on the base"
+        if len(layout.steered) != 1:
+            return f"needs exactly one steered wheel, found {len(layout.steered)}"
+        reason = _coaxial_reason(*layout.fixed)
+        if reason:
+            return reason
+        mid, lat, _ = _axle_geometry(*layout.fixed)
+        d = layout.steered[0].centre[:2] - mid
+        aside = abs(float(d @ lat))
+        if aside > 1e-6:
+            return (f"the steered wheel {layout.steered[0].joint!r} must be on the centre line of the rear axle "
+                    f"(found {aside:.4f} m aside)")
+        return None
+
+    @staticmethod
+    def _axle(layout):
+        front = layout.steered[0]
+        mid, _, _ = _axle_geometry(*layout.fixed)
+        left, right, fwd = _left_right(*layout.fixed, front.centre[:2] - mid)
+        return left, right, front, fwd
+
+    @classmethod
+    def ordered(cls, layout):
+        left, right, front, _ = cls._axle(layout)
+        return [left.joint, right.joint, front.joint]
+
+    @classmethod
+    def from_layout(cls, layout, root, joints, constraints, steering):
+        left, right, front, fwd = cls._axle(layout)
+        mid, _, track = _axle_geometry(left, right)
+        L = float((front.centre[:2] - mid) @ fwd)
+        if L <= 0:
+            raise VehicleError(f"car-like: the steered wheel {front.joint!r} must be ahead of the rear axle")
+        st = steering[front.mount]
+        model = constraints.model
+        # the physical angle is sign * joint angle: its limits are the joint's, mirrored for a -z axis
+        lo, hi = model.lowerPositionLimit[st.idx_q], model.upperPositionLimit[st.idx_q]
+        limit = min(abs(lo), abs(hi)) if abs(lo) < 1e6 and abs(hi) < 1e6 else math.inf
+        return cls(root, joints, constraints, [left.joint, right.joint], [st],
+                   (mid[0], mid[1], math.atan2(fwd[1], fwd[0])), track,
+                   wheelbase=L, max_steering=min(math.radians(60.0), limit))
+
+    def describe(self):
+        return super().describe() + [
+            f"wheelbase {self.wheelbase:.4f} m, steering {self.steering_joint.name} "
+            f"(axis {'+z' if self._sign > 0 else '-z'}: phi = {'+' if self._sign > 0 else '-'}joint angle), "
+            f"|phi| <= {self.max_steering:.4f} rad"]
+
+    def state(self, q):
+        x, y, th = self.pose(q)
+        return np.array([x, y, th, self._sign * q[self.steering_idx_q]])
+
+    def set_shape(self, q, s):
+        if len(s) > 3:
+            q[self.steering_idx_q] = self._sign * s[3]
+
+    def base_map(self, s):
+        """omega = v tan(phi) / L: the forward column carries the yaw rate; shape (3, 2)."""
+        out = np.zeros((3, 2))
+        out[:, 0] = self._m0 + self._m1 * (math.tan(s[3]) / self.wheelbase)
+        return out
+
+    def base_map_dot(self, s, nu):
+        """(d/dt base_map) nu = v phi' / (L cos^2 phi) along the yaw-rate map."""
+        c = math.cos(s[3])
+        return self._m1 * (nu[0] * nu[1] / (self.wheelbase * c * c))
+
+    def steering_columns(self):
+        return ((self.steering_idx_v, 1, self._sign),)
+
+    def transform(self, name=None):
+        name = name or self.transforms[0]
+        if name in ("car-x-aligned", "x-aligned"):
+            return CarXAligned(wheelbase=self.wheelbase, max_steering=self.max_steering)
+        raise VehicleError(f"a {self.name} has no {name!r} chained form; it fits {', '.join(self.transforms)} "
+                           "(the heading form exists for the differential drive only)", transform=name)
+
+
+VEHICLE_CLASSES = tuple(Vehicle.registry)
+
+
+def select_vehicle(layout: WheelLayout, name: str | None = None) -> type[Vehicle]:
+    """The vehicle class of a wheel layout: ``name`` if given (checked), else the one class that fits.
+
+    Raises
+    ------
+    VehicleError
+        Unknown name, wheels off one ground plane, or a layout no class (or ``name``) fits: the
+        message says what was found and which arguments to pass.
+    """
+    hint = ("pass wheels=[...] (--wheels) to name the wheel joints, steering=[...] (--steering) for a steered "
+            "wheel's joint, or vehicle=... (--vehicle)")
+    if layout.ignored:
+        hint += "; not taken as wheels: " + "; ".join(f"{j} ({why})" for j, why in layout.ignored)
+    spread = layout.ground_spread()
+    if spread > GROUND_TOL:
+        heights = ", ".join(f"{w.joint} {w.contact_height:.4f} m" for w in layout.rolling + layout.casters)
+        raise VehicleError(f"the wheels do not share one ground plane (contact heights {heights}; spread "
+                           f"{spread:.3g} m > {GROUND_TOL:g} m); {hint}", found=layout.found())
+    if name is not None:
+        if name not in Vehicle.registry:
+            raise VehicleError(f"unknown vehicle class {name!r}; known: {', '.join(Vehicle.registry)}")
+        reason = Vehicle.registry[name].mismatch(layout)
+        if reason:
+            raise VehicleError(f"these wheels cannot form a {name}: it {reason}. Found {layout.found()}; {hint}",
+                               found=layout.found())
+        return Vehicle.registry[name]
+    fits = [cls for cls in Vehicle.registry.values() if cls.mismatch(layout) is None]
+    if len(fits) == 1:
+        return fits[0]
+    why = "; ".join(f"{cls.name}: it {cls.mismatch(layout)}" for cls in Vehicle.registry.values())
+    raise VehicleError(f"no vehicle class fits the wheels found ({layout.found()}): {why}. Supported: two coaxial "
+                       f"driven wheels (diffdrive), or a driven rear axle and one steered wheel (carlike); {hint}",
+                       found=layout.found())

@@ -1,0 +1,114 @@
+"""Figures of a run (matplotlib, no display needed): paths, chained errors, z, torques, lambda, |J v|.
+
+Every axis is labelled with its unit. :func:`write_plots` writes one PNG per figure and returns the
+paths; file names are fixed (``PLOT_FILES``) so scripts can rely on them.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+
+from .results import atomic_write
+
+__all__ = ["write_plots", "PLOT_FILES"]
+
+PLOT_FILES = (
+    "path_xy.png",
+    "chained_errors.png",
+    "backstepping_error.png",
+    "torques.png",
+    "constraint_forces.png",
+    "constraint_violation.png",
+)
+
+_FLOOR = 1e-18  # log axes: exact zeros drawn at the floor
+
+
+def _save(fig, path: Path) -> Path:
+    out = atomic_write(path, lambda fh: fig.savefig(fh, format="png", dpi=110))
+    import matplotlib.pyplot as plt
+
+    plt.close(fig)
+    return out
+
+
+def write_plots(run, out_dir: str | os.PathLike) -> list[Path]:
+    """Write the run's figures as PNG files into ``out_dir``; returns their paths (``PLOT_FILES`` order)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    a, s = run.arrays, run.summary
+    out = Path(out_dir)
+    t = a["t"]
+    paths = []
+    title = f"{Path(s['robot']).stem}, {s['reference']} ({s['transform']} transform)"
+
+    fig, ax = plt.subplots(figsize=(6.4, 5.6))
+    ax.plot(a["pose_d"][:, 0], a["pose_d"][:, 1], "--", color="tab:green", label="desired")
+    ax.plot(a["pose"][:, 0], a["pose"][:, 1], color="tab:red", label="actual")
+    ax.plot(*a["pose"][0, :2], "o", color="tab:red", label="start")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_title(f"x-y path: {title}")
+    ax.legend()
+    ax.grid(True, alpha=0.3)
+    paths.append(_save(fig, out / PLOT_FILES[0]))
+
+    fig, ax = plt.subplots(figsize=(7.2, 4.4))
+    units = ["rad", "m", "m"] if s["transform"] == "heading" else ["m", "1", "m"] + ["1"] * 3
+    for i in range(a["y"].shape[1]):
+        ax.semilogy(t, np.maximum(np.abs(a["y"][:, i]), _FLOOR), label=f"|y{i + 1}| [{units[i] if i < len(units) else '-'}]")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("chained error |y_i| [units of x_i]")
+    ax.set_title("chained-form tracking errors y = x - x_d")
+    ax.legend()
+    ax.grid(True, which="both", alpha=0.3)
+    paths.append(_save(fig, out / PLOT_FILES[1]))
+
+    fig, ax = plt.subplots(figsize=(7.2, 4.4))
+    for i in range(min(a["z"].shape[1], 12)):
+        ax.semilogy(t, np.maximum(np.abs(a["z"][:, i]), _FLOOR), label=f"|z{i + 1}|")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("backstepping error |z_i| = |u_i - u_c,i| [units of u_i]")
+    ax.set_title("backstepping error z = u - u_c")
+    ax.legend(ncol=2)
+    ax.grid(True, which="both", alpha=0.3)
+    paths.append(_save(fig, out / PLOT_FILES[2]))
+
+    fig, ax = plt.subplots(figsize=(7.2, 4.4))
+    names = s["actuators"]
+    for i in range(a["tau"].shape[1]):
+        ax.plot(t, a["tau"][:, i], lw=1.0, label=names[i] if i < 10 else None)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("torque / force [N m or N]")
+    ax.set_title("actuator commands tau")
+    ax.legend(fontsize="small", ncol=2)
+    ax.grid(True, alpha=0.3)
+    paths.append(_save(fig, out / PLOT_FILES[3]))
+
+    m = a["lam"].shape[1]
+    fig, axes = plt.subplots(m, 1, figsize=(7.2, 2.2 * m + 0.8), sharex=True, squeeze=False)
+    for i, ax in enumerate(axes[:, 0]):
+        ax.plot(t, a["lam_d"][:, i], "--", color="tab:green", label="lambda_d")
+        ax.plot(t, a["lam"][:, i], color="tab:blue", lw=1.0, label="lambda")
+        ax.set_ylabel(f"{s['constraint_labels'][i].replace(':', chr(10))} [N]", fontsize="small")
+        ax.grid(True, alpha=0.3)
+    axes[0, 0].legend()
+    axes[0, 0].set_title("constraint forces lambda vs lambda_d (per contact row)")
+    axes[-1, 0].set_xlabel("t [s]")
+    paths.append(_save(fig, out / PLOT_FILES[4]))
+
+    fig, ax = plt.subplots(figsize=(7.2, 4.0))
+    ax.semilogy(t, np.maximum(a["constraint_violation"], _FLOOR), color="tab:purple")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("|J(q) v| [m/s]")
+    ax.set_title("constraint violation (rolling without slipping)")
+    ax.grid(True, which="both", alpha=0.3)
+    paths.append(_save(fig, out / PLOT_FILES[5]))
+    return paths

@@ -1,0 +1,276 @@
+"""A tracking scenario end to end: reference check, controller, simulation, logged arrays, summary.
+
+The layers meet here and only here: the scenario builds the controller and the plant, hands the
+controller to the simulator as a plain callable (recording each control step on the way), and turns
+the logs into arrays and a summary with units in every name.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..control.controller import ConstraintForceAlongReference, MotionForceController
+from ..control.references import Circle, SinePath, check_reference
+from ..errors import NonholoError, VehicleError
+from ..model.chained import wrap_angle
+from .simulator import ConstrainedPlant, check_timing, simulate
+
+__all__ = ["TrackingRun", "make_reference", "references_for", "initial_state", "run_tracking", "REFERENCES"]
+
+#: Shipped references: name -> (chained form kind the vehicle is asked for, class, its CLI parameters).
+_SHIPPED = {
+    "circle": ("heading", Circle, ("speed", "radius")),
+    "sine": ("x-aligned", SinePath, ("speed", "amplitude", "wavenumber")),
+}
+REFERENCES = tuple(_SHIPPED)
+
+
+def references_for(vehicle) -> list[str]:
+    """Names of the shipped references whose chained form the vehicle can use."""
+    out = []
+    for name, (kind, _, _) in _SHIPPED.items():
+        try:
+            vehicle.transform(kind)
+        except VehicleError:
+            continue
+        out.append(name)
+    return out
+
+
+def make_reference(name: str, *, speed: float | None = None, radius: float | None = None,
+                   amplitude: float | None = None, wavenumber: float | None = None, vehicle=None,
+                   origin=(0.0, 0.0, 0.0)):
+    """A shipped reference by name, in the chained form the vehicle gives for it.
+
+    ``"circle"`` needs a heading form (differential drive), ``"sine"`` an x-aligned one (the
+    differential drive's n = 3 form, the car's n = 4 form). ``origin`` = (x m, y m, theta rad): the
+    pose of the frame the reference is defined in. Without ``vehicle``: the differential drive's forms.
+
+    Raises
+    ------
+    NonholoError
+        Unknown name, or a non-positive radius.
+    VehicleError
+        The vehicle has no chained form for this reference (the message lists those that fit).
+    """
+    if name not in _SHIPPED:
+        raise NonholoError(f"unknown reference {name!r}; choose one of {', '.join(REFERENCES)}")
+    kind, cls, params = _SHIPPED[name]
+    given = {"speed": speed, "radius": radius, "amplitude": amplitude, "wavenumber": wavenumber}
+    kw = {k: given[k] for k in params if given[k] is not None}
+    if "radius" in kw and not kw["radius"] > 0:
+        raise NonholoError(f"circle radius must be positive (m), got {kw['radius']}")
+    if vehicle is not None:
+        try:
+            kw["transform"] = vehicle.transform(kind)
+        except VehicleError as exc:
+            raise VehicleError(f"{exc}. References that fit a {vehicle.name}: {', '.join(references_for(vehicle))} "
+                               "(--reference)", reference=name) from None
+    return cls(origin=tuple(float(o) for o in origin), **kw)
+
+
+def initial_state(robot, reference, offset=(0.0, 0.5, 0.3), q_joints=None) -> tuple[np.ndarray, np.ndarray]:
+    """Start at the reference pose at t = 0 plus ``offset`` = (dx m, dy m, dth rad), world frame, at rest.
+
+    ``q_joints`` (nq,) places the other joints (default: neutral).
+    """
+    x_d, _, _ = reference.evaluate(0.0)
+    s = np.array(reference.pose(x_d), dtype=float)
+    s[:3] += offset  # a steering angle, if any, starts at the reference's
+    return robot.configuration_from_state(s, q_joints), np.zeros(robot.nv)
+
+
+#: TIAGo's arm "home" pose (rad) and a smooth torso/arm motion (amplitude rad or m, frequency rad/s).
+TIAGO_HOME = {"torso_lift_joint": 0.15, "arm_1_joint": 0.2, "arm_2_joint": -1.34, "arm_3_joint": -0.2,
+              "arm_4_joint": 1.94, "arm_5_joint": -1.57, "arm_6_joint": 1.37, "arm_7_joint": 0.0}
+TIAGO_MOTION = {"torso_lift_joint": (0.05, 0.4), "arm_1_joint": (0.3, 0.5), "arm_2_joint": (0.2, 0.7),
+                "arm_4_joint": (0.3, 0.6), "arm_6_joint": (0.4, 0.9)}
+#: Joint presets of the named robots: (centre positions, moves). Data only; the controller is generic.
+JOINT_PRESETS = {"tiago": (TIAGO_HOME, TIAGO_MOTION), "tiago_no_hand": (TIAGO_HOME, TIAGO_MOTION),
+                 "tiago_dual": ({}, {})}
+
+
+def joint_preset(robot, name: str | None):
+    """(q_joints, JointTarget or None) for a named robot's preset arm motion; (None, None) if it has none."""
+    from ..control.controller import JointTarget
+
+    if name not in JOINT_PRESETS or not robot.free_indices:
+        return None, None
+    centre, moves = JOINT_PRESETS[name]
+    q = robot.neutral()
+    for jn, val in centre.items():
+        jm = robot.model.joints[robot.model.getJointId(jn)]
+        q[jm.idx_q] = val
+    return q, JointTarget.sinusoids(robot, q, moves)
+
+
+@dataclass
+class TrackingRun:
+    """A finished run: arrays at the instants t_k (see :func:`run_tracking`) and a summary dict."""
+
+    arrays: dict[str, np.ndarray]
+    summary: dict
+    robot: object = field(repr=False)
+    controller: object = field(repr=False)
+
+
+def run_tracking(
+    robot,
+    reference,
+    *,
+    duration: float = 25.0,
+    dt: float = 1e-3,
+    offset=(0.0, 0.5, 0.3),
+    gains=None,
+    Kz=10.0,
+    actuated=None,
+    force_reference=None,
+    joint_target=None,
+    baumgarte: float = 10.0,
+    progress=None,
+    q0: np.ndarray | None = None,
+    q_joints: np.ndarray | None = None,
+    sampling: str = "zoh",
+) -> TrackingRun:
+    """Run the paper's controller on the constrained simulation.
+
+    Parameters
+    ----------
+    robot : Robot
+    reference : Circle, SinePath or UserReference
+    duration, dt : float
+        s.
+    offset : (float, float, float)
+        Start = reference pose at t = 0 plus (dx m, dy m, dth rad), world frame, at rest
+        (ignored when ``q0`` is given).
+    gains, Kz, actuated, force_reference, joint_target
+        See :class:`nonholo_pin.controller.MotionForceController`. Without ``force_reference`` the
+        logged lambda_d is the constraint force along the reference (constrained inverse dynamics).
+    baumgarte : float
+        Simulator's k_b, 1/s.
+    progress : callable, optional
+        ``progress(k, N)`` after each step.
+    q0 : ndarray, optional
+        Initial configuration (at rest), instead of the reference pose plus ``offset``.
+    q_joints : ndarray, optional
+        Configuration giving the initial positions of the joints other than the base.
+    sampling : {"zoh", "stage"}
+        Controller held over each step (default), or evaluated at every RK4 stage (see
+        :func:`nonholo_pin.simulator.simulate`).
+
+    Returns
+    -------
+    TrackingRun
+        ``arrays``: t (N+1,) s; q (N+1, nq); v (N+1, nv); tau (N+1, r) N m; generalized_force
+        (N+1, nv) = B tau in the model's v coordinates; lam, lam_controller, lam_d (N+1, m) N
+        (simulator's, controller's, desired); x, x_d, y (N+1, n); z (N+1, k); pose, pose_d (N+1, 3)
+        (x m, y m, th rad); position_error (N+1,) m; heading_error (N+1,) rad;
+        constraint_violation (N+1,) m/s = |J v|.
+    """
+    check_timing(duration, dt)
+    robot.vehicle.check_transform(reference.transform)
+    ref_check = check_reference(reference, duration, dt)
+    if q0 is None:
+        q0, v0 = initial_state(robot, reference, offset, q_joints)
+    else:
+        v0 = np.zeros(robot.nv)
+    controller = MotionForceController(
+        robot, reference, gains=gains, Kz=Kz, actuated=actuated, force_reference=force_reference,
+        joint_target=joint_target, q_hold=q0,
+    )
+    lam_d_of_t = force_reference or ConstraintForceAlongReference(controller, q0)
+    plant = ConstrainedPlant(robot, controller.B, baumgarte)
+    outputs = []
+
+    def control(t, q, v):
+        out = controller.step(t, q, v)
+        outputs.append(out)
+        return out.tau
+
+    start = time.perf_counter()
+    log = simulate(plant, control, q0, v0, duration, dt, progress=progress, sampling=sampling,
+                   stage_controller=controller)
+    arrays = _arrays(robot, reference, controller, log, outputs, lam_d_of_t)
+    wall = time.perf_counter() - start
+    summary = _summary(robot, reference, controller, arrays, ref_check, duration, dt, offset, wall, sampling)
+    return TrackingRun(arrays=arrays, summary=summary, robot=robot, controller=controller)
+
+
+def _arrays(robot, reference, controller, log, outputs, lam_d_of_t) -> dict[str, np.ndarray]:
+    stack = lambda name: np.array([getattr(o, name) for o in outputs])  # noqa: E731
+    x_d = stack("x_d")
+    pose = np.array([robot.vehicle_pose(q) for q in log.q])
+    pose_d = reference.pose(x_d.T)[:, :3]
+    lam_d = np.array([lam_d_of_t(t) for t in log.t])
+    joint_error = np.zeros((len(log.t), 0))
+    if controller.nf:
+        qf = np.array([robot.free_positions(q) for q in log.q])
+        qf_d = np.array([controller.joint_reference(t)[0] for t in log.t])
+        joint_error = qf - qf_d
+    return {
+        "t": log.t,
+        "q": log.q,
+        "v": log.v,
+        "tau": log.tau,
+        "generalized_force": log.tau @ controller.B.T,
+        "lam": log.lam,
+        "lam_controller": stack("lam"),
+        "lam_d": lam_d,
+        "x": stack("x"),
+        "x_d": x_d,
+        "y": stack("y"),
+        "z": stack("z"),
+        "u": stack("u"),
+        "u_c": stack("u_c"),
+        "pose": pose,
+        "pose_d": pose_d,
+        "position_error": np.hypot(pose[:, 0] - pose_d[:, 0], pose[:, 1] - pose_d[:, 1]),
+        "heading_error": wrap_angle(pose[:, 2] - pose_d[:, 2]),
+        "constraint_violation": np.linalg.norm(log.jv, axis=1),
+        "joint_error": joint_error,
+    }
+
+
+def _summary(robot, reference, controller, a, ref_check, duration, dt, offset, wall, sampling) -> dict:
+    N = a["t"].size
+    last_quarter = slice(int(0.75 * (N - 1)), N)
+    g = controller.gains
+    return {
+        "robot": str(robot.source.path),
+        "root": robot.root,
+        "vehicle": robot.vehicle.name,
+        "reference": reference.name,
+        "transform": reference.transform.name,
+        "reference_origin": list(reference.frame.origin),
+        "chained_dim": reference.transform.n,
+        "duration_s": duration,
+        "dt_s": dt,
+        "steps": N - 1,
+        "sampling": sampling,
+        "offset": list(map(float, offset)),
+        "k1_per_s": g.k1,
+        "poles_s_time": [float(p) for p in np.real(g.poles)],
+        "c": [float(c) for c in g.c],
+        "Kz_per_s": [float(k) for k in controller.Kz],
+        "actuators": controller.actuator_names,
+        "force_case": controller.allocation.case,
+        "assumption1_D": ref_check.D,
+        "assumption1_T": ref_check.T,
+        "designed_slowest_rate_per_s": g.slowest_rate(abs(ref_check.D) - ref_check.T),
+        "final_position_error_m": float(a["position_error"][-1]),
+        "final_heading_error_rad": float(abs(a["heading_error"][-1])),
+        "rms_position_error_m": float(np.sqrt(np.mean(a["position_error"] ** 2))),
+        "final_chained_error_norm": float(np.linalg.norm(a["y"][-1])),
+        "final_z_norm": float(np.linalg.norm(a["z"][-1])),
+        "max_force_error_N": float(np.abs(a["lam"][last_quarter] - a["lam_d"][last_quarter]).max()),
+        "max_lambda_mismatch_N": float(np.abs(a["lam"] - a["lam_controller"]).max()),
+        "max_constraint_violation": float(a["constraint_violation"].max()),
+        "final_joint_error_max": float(np.abs(a["joint_error"][-1]).max()) if a["joint_error"].size else 0.0,
+        "peak_torque_Nm": float(np.abs(a["tau"]).max()),
+        "constraint_labels": robot.constraint_labels,
+        "wall_time_s": wall,
+        "realtime_factor": duration / wall,
+    }

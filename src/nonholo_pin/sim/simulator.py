@@ -1,0 +1,232 @@
+"""Constrained simulation of (1)-(2): KKT forward dynamics, Baumgarte, RK4 on the Lie group.
+
+    D a + h = B tau + J^T lambda,    J a + gamma = 0,    gamma = J' v + k_b J v   (DESIGN.md section 6)
+
+The controller is a plain callable tau = f(t, q, v), sampled once per step and held over the RK4
+stages (zero-order hold). RK4 stages live in the tangent space at the step's start: a stage at
+q_i = q_0 (+) delta_i moves delta at delta' = Jr(delta)^-1 v_i with Jr = d integrate / d delta
+(``pin.dIntegrate``, ARG1); without that correction a Lie-group RK4 is only second order.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from scipy.linalg.lapack import dgesv as _dgesv
+from scipy.linalg.lapack import dposv as _dposv
+
+from ..errors import SimulationError
+
+__all__ = ["constrained_forward_dynamics", "ConstrainedPlant", "SimulationLog", "simulate", "check_timing"]
+
+
+def constrained_forward_dynamics(
+    model: pin.Model,
+    data: pin.Data,
+    q: np.ndarray,
+    v: np.ndarray,
+    f: np.ndarray,
+    J: np.ndarray,
+    gamma: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Solve the KKT system of (1)-(2) by its Schur complement.
+
+    a_free = D^-1 (f - h) by ABA, D^-1 from ``computeMinverse``; then
+    (J D^-1 J^T) lambda = -gamma - J a_free (Cholesky, LAPACK dposv) and a = a_free + D^-1 J^T lambda.
+
+    Parameters
+    ----------
+    f : ndarray, shape (nv,)
+        Generalized force B tau.
+    J : ndarray, shape (m, nv)
+        Constraint Jacobian (full row rank).
+    gamma : ndarray, shape (m,)
+        Drift so that J a + gamma = 0.
+
+    Returns
+    -------
+    a : ndarray, shape (nv,)
+        Acceleration (model's velocity coordinates).
+    lam : ndarray, shape (m,)
+        Multipliers with D a + h = f + J^T lam (newtons for contact-velocity rows).
+    """
+    a_free = pin.aba(model, data, q, v, f)
+    DinvJt = pin.computeMinverse(model, data, q) @ J.T
+    _, lam, info = _dposv(J @ DinvJt, -gamma - J @ a_free)
+    if info != 0:
+        raise SimulationError(
+            f"constraint matrix J D^-1 J^T is singular (LAPACK info {info}): the constraint rows are dependent",
+            info=int(info))
+    return a_free + DinvJt @ lam, lam
+
+
+class ConstrainedPlant:
+    """The robot as the simulator sees it: (q, v, tau) -> (a, lambda).
+
+    Parameters
+    ----------
+    robot : Robot
+    B : ndarray, shape (nv, r)
+        Actuation matrix.
+    baumgarte : float
+        k_b in 1/s: J v decays as exp(-k_b t) if it ever leaves zero.
+    """
+
+    def __init__(self, robot, B: np.ndarray, baumgarte: float = 10.0):
+        if not np.isfinite(baumgarte) or baumgarte < 0:
+            raise SimulationError(f"baumgarte gain must be >= 0 (1/s), got {baumgarte}")
+        self.robot = robot
+        self.model = robot.model
+        self.data = robot.model.createData()
+        self.B = np.asarray(B, dtype=float)
+        self.kb = float(baumgarte)
+        # A Lie-group correction is needed only for non-vector-space joints with nv > 1 (the planar
+        # root); unbounded revolute joints commute, so their Jr is the identity.
+        self._lie = robot.root_coordinates.lie_group
+
+    def acceleration(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(a, lambda) at (q, v) under torque tau (r,)."""
+        J = self.robot.constraint_jacobian(q)
+        gamma = self.robot.constraint_drift(q, v) + self.kb * (J @ v)
+        return constrained_forward_dynamics(self.model, self.data, q, v, self.B @ tau, J, gamma)
+
+    def _tangent_rate(self, q0: np.ndarray, delta: np.ndarray, v: np.ndarray) -> np.ndarray:
+        if not self._lie:
+            return v
+        Jr = pin.dIntegrate(self.model, q0, delta, pin.ArgumentPosition.ARG1)
+        out = v.copy()
+        _, _, out[:3], info = _dgesv(Jr[:3, :3], v[:3])
+        if info != 0:
+            raise SimulationError(f"the Lie-group Jacobian of the RK4 stage is singular (LAPACK info {info}); reduce dt",
+                                  info=int(info))
+        return out
+
+    def rk4_step(self, q, v, tau, dt, a1=None, torque_at=None, t: float = 0.0):
+        """One RK4 step of length dt (s).
+
+        With ``torque_at`` None, tau is held over the step (zero-order hold); otherwise the stages
+        use ``torque_at(t + c dt, q_c, v_c)`` (the controller sampled at every stage, c = 1/2, 1/2, 1).
+        a1 = acceleration at (q, v) under tau, if known.
+        """
+        model = self.model
+        tau_at = (lambda c, qq, vv: tau) if torque_at is None else (lambda c, qq, vv: torque_at(t + c * dt, qq, vv))
+        if a1 is None:
+            a1 = self.acceleration(q, v, tau)[0]
+        k1 = v
+        d2 = 0.5 * dt * k1
+        v2 = v + 0.5 * dt * a1
+        q2 = pin.integrate(model, q, d2)
+        a2 = self.acceleration(q2, v2, tau_at(0.5, q2, v2))[0]
+        k2 = self._tangent_rate(q, d2, v2)
+        d3 = 0.5 * dt * k2
+        v3 = v + 0.5 * dt * a2
+        q3 = pin.integrate(model, q, d3)
+        a3 = self.acceleration(q3, v3, tau_at(0.5, q3, v3))[0]
+        k3 = self._tangent_rate(q, d3, v3)
+        d4 = dt * k3
+        v4 = v + dt * a3
+        q4 = pin.integrate(model, q, d4)
+        a4 = self.acceleration(q4, v4, tau_at(1.0, q4, v4))[0]
+        k4 = self._tangent_rate(q, d4, v4)
+        q_new = pin.integrate(model, q, dt / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4))
+        v_new = v + dt / 6.0 * (a1 + 2 * a2 + 2 * a3 + a4)
+        return q_new, v_new
+
+
+@dataclass
+class SimulationLog:
+    """Arrays at the instants t_k = k dt, k = 0..N (SI units).
+
+    t (N+1,) s; q (N+1, nq); v (N+1, nv); tau (N+1, r) N m (held over [t_k, t_k+1));
+    lam (N+1, m) N, the constrained dynamics' multipliers at (q_k, v_k, tau_k); jv (N+1, m) m/s,
+    the constraint violation J(q_k) v_k; wall_time_s.
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    v: np.ndarray
+    tau: np.ndarray
+    lam: np.ndarray
+    jv: np.ndarray
+    wall_time_s: float
+
+
+def check_timing(duration: float, dt: float) -> int:
+    """Number of steps N = duration / dt; refuses non-positive, non-finite or mismatched values."""
+    if not (np.isfinite(dt) and dt > 0):
+        raise SimulationError(f"time step dt must be a positive number of seconds, got {dt}; try --dt 0.001")
+    if not (np.isfinite(duration) and duration > 0):
+        raise SimulationError(f"duration must be a positive number of seconds, got {duration}; try --duration 25")
+    if dt > duration:
+        raise SimulationError(f"time step dt = {dt} s is longer than the duration {duration} s")
+    return int(round(duration / dt))
+
+
+SAMPLINGS = ("zoh", "stage")
+
+
+def simulate(plant: ConstrainedPlant, controller, q0, v0, duration: float, dt: float, progress=None,
+             sampling: str = "zoh", stage_controller=None) -> SimulationLog:
+    """Simulate the closed loop from (q0, v0) for ``duration`` seconds at fixed step ``dt``.
+
+    Parameters
+    ----------
+    plant : ConstrainedPlant
+    controller : callable
+        ``tau = controller(t, q, v)``, called at every step start t_k.
+    progress : callable, optional
+        ``progress(k, N)`` called after every step.
+    sampling : {"zoh", "stage"}
+        ``"zoh"``: tau held over each step (a digital controller at 1/dt). ``"stage"``: the
+        controller is also evaluated at the RK4 stages (a continuous-time controller); the logged
+        tau and lambda stay those of the step starts.
+    stage_controller : callable, optional
+        What the stages call with ``sampling="stage"`` (default ``controller``), e.g. one that does
+        not record.
+
+    Raises
+    ------
+    SimulationError
+        Bad timing, or a state that stops being finite (the step index and time are named).
+    """
+    N = check_timing(duration, dt)
+    if sampling not in SAMPLINGS:
+        raise SimulationError(f"sampling must be one of {SAMPLINGS}, got {sampling!r}")
+    torque_at = None if sampling == "zoh" else (stage_controller or controller)
+    q, v = np.array(q0, dtype=float), np.array(v0, dtype=float)
+    nq, nv, m = plant.model.nq, plant.model.nv, plant.robot.m
+    if q.shape != (nq,) or v.shape != (nv,):
+        raise SimulationError(f"initial state has shapes {q.shape}, {v.shape}; the model needs ({nq},), ({nv},)")
+    r = plant.B.shape[1]
+    T = np.arange(N + 1) * dt
+    Q, V = np.empty((N + 1, nq)), np.empty((N + 1, nv))
+    TAU, LAM, JV = np.empty((N + 1, r)), np.empty((N + 1, m)), np.empty((N + 1, m))
+    start = time.perf_counter()
+    for k in range(N + 1):
+        t = T[k]
+        tau = np.asarray(controller(t, q, v), dtype=float)
+        if tau.shape != (r,) or not np.isfinite(np.sum(tau)):
+            raise SimulationError(f"step {k} (t = {t:.6g} s): controller returned tau = {tau} (need {r} finite values)",
+                                  step=k, t=float(t))
+        try:
+            a, lam = plant.acceleration(q, v, tau)
+            Q[k], V[k], TAU[k], LAM[k] = q, v, tau, lam
+            JV[k] = plant.robot.constraint_jacobian(q) @ v
+            if k == N:
+                break
+            q, v = plant.rk4_step(q, v, tau, dt, a1=a, torque_at=torque_at, t=t)
+        except SimulationError as exc:
+            if getattr(exc, "step", None) is not None:
+                raise
+            raise SimulationError(f"step {k} (t = {t:.6g} s): {exc}", step=k, t=float(t)) from None
+        if not np.isfinite(np.sum(q) + np.sum(v)):
+            raise SimulationError(
+                f"step {k + 1} (t = {T[k + 1]:.6g} s): the state became NaN/inf; reduce dt or the gains",
+                step=k + 1, t=float(T[k + 1]))
+        if progress is not None:
+            progress(k + 1, N)
+    return SimulationLog(T, Q, V, TAU, LAM, JV, time.perf_counter() - start)
