@@ -18,9 +18,7 @@ import pinocchio as pin
 
 import nonholo_pin as nh
 from nonholo_pin.controller import MotionForceController
-from nonholo_pin.chained import CarXAligned
-from nonholo_pin.references import Circle, SinePath
-from nonholo_pin.scenario import initial_state
+from nonholo_pin.scenario import initial_state, make_reference
 from nonholo_pin.simulator import ConstrainedPlant
 
 
@@ -43,7 +41,7 @@ def main() -> None:
     args = p.parse_args()
 
     robot = nh.load_robot(args.robot)
-    reference = Circle() if robot.vehicle.name == "diffdrive" else SinePath(transform=CarXAligned(robot.vehicle.wheelbase))
+    reference = make_reference(robot.vehicle.default_reference, vehicle=robot.vehicle)
     ctrl = MotionForceController(robot, reference)
     plant = ConstrainedPlant(robot, ctrl.B)
     q, _ = initial_state(robot, reference)

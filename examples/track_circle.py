@@ -15,7 +15,7 @@ from nonholo_pin.scenario import initial_state
 from nonholo_pin.simulator import ConstrainedPlant, simulate
 
 duration = float(sys.argv[1]) if len(sys.argv) > 1 else 20.0
-robot = nh.load_robot("diffdrive")                        # planar root, wheels found by name
+robot = nh.load_robot("diffdrive")                        # planar root, wheels found from the geometry
 reference = Circle(radius=1.0, speed=0.5)                  # heading chained form, u1d = 0.5 rad/s
 controller = MotionForceController(robot, reference, gains=gains_from_poles([-1.5, -1.5], k1=1.0), Kz=10.0)
 q0, v0 = initial_state(robot, reference, offset=(0.0, 0.5, 0.3))  # 0.5 m, 0.3 rad off, at rest
@@ -23,7 +23,7 @@ plant = ConstrainedPlant(robot, controller.B)             # KKT forward dynamics
 log = simulate(plant, controller, q0, v0, duration, 1e-3)
 
 x_d, _, _ = reference.evaluate(log.t[-1])
-pose_d = reference.transform.state_from_x(x_d)
+pose_d = reference.pose(x_d)                               # chained values -> world pose
 pose = robot.vehicle_pose(log.q[-1])
 lam_d = ConstraintForceAlongReference(controller, log.q[-1])(log.t[-1])
 print(f"after {log.t[-1]:.1f} s:")

@@ -180,6 +180,9 @@ class MotionForceController:
         self.reference = reference
         self.transform = reference.transform
         self.frame = reference.frame
+        self._to_local = None if self.frame.identity else self.frame.to_local
+        # constant structure (wheels on the base): nu = P v_b and v_b' = R nu' with constant P, R
+        self._P, self._R = robot.vehicle.constant_projection, robot.vehicle.constant_null_space
         n = self.transform.n
         if gains is None:
             gains = gains_from_poles(list(DEFAULT_POLES) + [-1.5] * (n - 3), 1.0)
@@ -243,17 +246,19 @@ class MotionForceController:
             )
         robot, tr = self.robot, self.transform
         x_d, u_d, u_d_dot = self.reference.evaluate(t)
-        if not self.sigma * u_d[0] >= U1_MIN:
+        if not self.sigma * float(u_d[0]) >= U1_MIN:
             raise TrajectoryError(
                 f"t = {t:.6g} s: u1d = {float(u_d[0]):.6g} breaks Assumption 1 (the law was built with sign(u1d) = "
                 f"{self.sigma:+.0f} and needs |u1d| >= {U1_MIN:g}); {tr.u1_hint}, or split the reference where it "
                 "reverses", t=float(t), u1d=float(u_d[0]))
-        s = self.frame.to_local(robot.vehicle_state(q))
+        s = robot.vehicle_state(q)
+        if self._to_local is not None:
+            s = self._to_local(s)
         why = tr.singularity(s)
         if why is not None:
             raise StateError(f"t = {t:.6g} s: {why}", t=float(t))
         v_b = robot.body_velocity(q, v)
-        nu = robot.inputs_from_velocity(q, v_b)
+        nu = self._P @ v_b if self._P is not None else robot.inputs_from_velocity(q, v_b)
         u = tr.u_from_nu(s, nu)
         x = tr.psi(s)
         y = x - x_d
@@ -277,7 +282,8 @@ class MotionForceController:
             z = np.concatenate((z2, z_f))
         else:
             u_full, uc_full, z = u, u_c, z2
-        a = robot.model_acceleration(q, v_b, robot.body_acceleration(q, v_b, nu, nu_dot))
+        a_b = self._R @ nu_dot if self._R is not None else robot.body_acceleration(q, v_b, nu, nu_dot)
+        a = robot.model_acceleration(q, v_b, a_b)
         w = pin.rnea(self._model, self._data, q, v, a)
         lam_d = self.force_reference(t) if self.force_reference is not None else None
         tau, lam = self.allocate(q, robot.body_force(q, w), lam_d, t)

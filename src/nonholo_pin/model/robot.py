@@ -112,6 +112,8 @@ class Robot:
                 f"the wheels {[w.joint_name for w in self.wheels]} give {self.m} independent rolling "
                 f"constraints on nv = {self.nv}, leaving {self.nv - self.m} motion directions, but a "
                 f"{self.vehicle.name} has {k} (2 + {self.joints.nf} free joints): these wheels cannot form it")
+        self._no_drift = np.zeros(self.m)
+        self._no_drift.flags.writeable = False
         # the hot paths call these directly
         self.vehicle_state = self.vehicle.state
         self.vehicle_pose = self.vehicle.pose
@@ -271,7 +273,7 @@ class Robot:
     def constraint_drift(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         """(d/dt J) v, shape (m,), m/s^2: the gamma of DESIGN.md section 6 without Baumgarte."""
         rc = self.root_coordinates
-        drift_b = self.constraints.drift_body(q, rc.body_velocity(q, v))
+        drift_b = self._no_drift if self.constant else self.constraints.drift_body(q, rc.body_velocity(q, v))
         return rc.drift(q, v, self.constraints.jacobian_body(q), drift_b)
 
     def constraint_jacobian_generic(self, q: np.ndarray) -> np.ndarray:

@@ -149,9 +149,14 @@ class Vehicle(ABC):
             raise VehicleError(
                 f"the wheels {[w.joint_name for w in self.wheels]} cannot roll as a {self.name}: |J R| = "
                 f"{residual:.3g} (the wheels' lateral constraints disagree with its motion)")
+        #: R_b and the projection P (nu = P v_b) when they are constant (wheels on the base), else None.
+        self.constant_null_space = self.constant_projection = None
         if self.constant:
             R0.flags.writeable = False
-            self._R_const, self._P_const = R0, self._projection(R0)
+            P = self._projection(R0)
+            P.flags.writeable = False
+            self._R_const = self.constant_null_space = R0
+            self._P_const = self.constant_projection = P
 
     # ------------------------------------------------------------------ recognition
     @classmethod
