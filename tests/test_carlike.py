@@ -3,6 +3,8 @@ and the least-squares force channel of the in-between actuation case (3 actuator
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -199,8 +201,6 @@ def test_precomputed_and_per_step_force_splits_agree():
 
 
 def test_steering_axis_off_the_wheel_centre_is_refused(tmp_path):
-    from pathlib import Path
-
     text = (Path(__file__).resolve().parents[1] / "urdf" / "carlike.urdf").read_text()
     text = text.replace('<parent link="steering_link"/>\n    <child link="front_wheel_link"/>\n    <origin xyz="0 0 0"',
                         '<parent link="steering_link"/>\n    <child link="front_wheel_link"/>\n    <origin xyz="0.05 0 0"')
@@ -210,3 +210,19 @@ def test_steering_axis_off_the_wheel_centre_is_refused(tmp_path):
     with pytest.raises(nh.VehicleError, match="vertical axis through the wheel's centre"):
         nh.load_robot(f, vehicle="carlike", wheels=("wheel_left_joint", "wheel_right_joint", "front_wheel_joint"),
                       steering=("steering_joint",))
+    # searched instead of named: a swivel with 0.05 m of trail is a caster (passive, locked), so a diffdrive
+    robot = nh.load_robot(f)
+    assert robot.vehicle.name == "diffdrive" and [w.joint for w in robot.layout.casters] == ["front_wheel_joint"]
+    assert robot.m == 3 and robot.nv == 5 and not robot.model.existJointName("steering_joint")
+
+
+def test_a_car_loaded_by_its_path_is_a_car():
+    """The vehicle class comes from the geometry, not from the name the file is loaded by."""
+    by_path = nh.load_robot(str(Path(__file__).resolve().parents[1] / "urdf" / "carlike.urdf"))
+    by_name = nh.load_robot("carlike")
+    assert by_path.vehicle.name == "carlike" and by_path.m == 5
+    assert by_path.constraint_labels == by_name.constraint_labels
+    rng = np.random.default_rng(8)
+    for _ in range(5):
+        q = by_name.random_configuration(rng)
+        assert np.array_equal(by_path.constraint_jacobian(q), by_name.constraint_jacobian(q))

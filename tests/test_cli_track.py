@@ -133,3 +133,31 @@ def test_bad_vehicle_combinations_are_refused(tmp_path, args, message):
     assert res.returncode == 2, res.stdout + res.stderr
     assert message in res.stderr and "Traceback" not in res.stderr
     assert not out.exists()
+
+
+RENAMES = {"wheel_left": "rl_spin", "wheel_right": "rr_spin", "front_wheel": "fork_spin", "steering": "fork_yaw",
+           "base_link": "chassis"}
+
+
+@pytest.mark.parametrize("name,vehicle,n", [("carlike", "carlike", 4), ("diffdrive", "diffdrive", 3)])
+def test_track_a_users_urdf_with_nothing_named(tmp_path, name, vehicle, n):
+    """A URDF the library has never seen (every joint and link renamed): wheels, steering and the vehicle
+    class come from the geometry, with no --wheels/--steering/--vehicle."""
+    text = (ROOT / "urdf" / f"{name}.urdf").read_text()
+    for old, new in RENAMES.items():
+        text = text.replace(old, new)
+    assert "wheel_left" not in text and "steering_joint" not in text
+    path = tmp_path / f"my_{name}.urdf"
+    path.write_text(text)
+    res = run_cli("track", "--robot", str(path), "--duration", "1", "--out", str(tmp_path / "run"), "--quiet")
+    assert res.returncode == 0, res.stderr
+    summary = json.loads((tmp_path / "run" / "summary.json").read_text())
+    assert summary["vehicle"] == vehicle and summary["chained_dim"] == n
+    assert set(summary["actuators"]) >= {"rl_spin_joint", "rr_spin_joint"}
+    info = run_cli("info", str(path))
+    assert info.returncode == 0, info.stderr
+    assert f"vehicle    {vehicle}" in info.stdout and f"class      " in info.stdout
+    assert "fixed    rl_spin_joint" in info.stdout
+    if vehicle == "carlike":
+        assert "steered  fork_spin_joint" in info.stdout and "fork_yaw_joint" in info.stdout
+        assert "not diffdrive: it has no steered wheel" in info.stdout

@@ -72,9 +72,16 @@ def test_animation_is_downsampled_to_30_fps(diffdrive_run):
 
 
 def _browser_shots(html: Path, waits_ms=(1500, 4000)):
-    playwright = pytest.importorskip("playwright.sync_api")
-    if not CHROMIUM.exists():
-        pytest.skip("Debian chromium not installed (.ci/run installs it)")
+    # CI installs Chromium and playwright: there a missing browser is a failure, not a skip
+    in_ci = os.environ.get("CI", "").lower() == "true"
+    if in_ci:
+        import playwright.sync_api as playwright
+
+        assert CHROMIUM.exists(), "CI=true but Debian chromium is not at /usr/bin/chromium (.ci/run installs it)"
+    else:
+        playwright = pytest.importorskip("playwright.sync_api")
+        if not CHROMIUM.exists():
+            pytest.skip("Debian chromium not installed (.ci/run installs it)")
     errors, console, requests = [], [], []
     shots = []
     with playwright.sync_playwright() as p:
@@ -169,11 +176,13 @@ def _run_tty(args, timeout=300):
 
 
 def test_progress_bar_on_a_terminal_only_and_not_with_quiet(tmp_path):
-    rc, text = _run_tty(["track", "--duration", "12", "--out", str(tmp_path / "a")])
-    assert rc == 0 and "step/s" in text and "%|" in text
-    rc, text = _run_tty(["track", "--duration", "12", "--quiet", "--out", str(tmp_path / "b")])
+    """--progress-delay 0 draws the bar from the first step, so this holds on a machine of any speed."""
+    fast = ["--duration", "1", "--progress-delay", "0"]
+    rc, text = _run_tty(["track", *fast, "--out", str(tmp_path / "a")])
+    assert rc == 0 and "step/s" in text and "%|" in text, text
+    rc, text = _run_tty(["track", *fast, "--quiet", "--out", str(tmp_path / "b")])
     assert rc == 0 and "step/s" not in text and text.strip() == ""
-    res = subprocess.run([sys.executable, "-m", "nonholo_pin", "track", "--duration", "12", "--out", str(tmp_path / "c")],
+    res = subprocess.run([sys.executable, "-m", "nonholo_pin", "track", *fast, "--out", str(tmp_path / "c")],
                          capture_output=True, text=True, timeout=300)
     assert res.returncode == 0 and "step/s" not in res.stderr and "%|" not in res.stderr
 

@@ -67,12 +67,19 @@ def test_backstepping_error_decays_at_Kz(circle60):
 
 
 def test_lambda_d_is_the_reference_constraint_force(circle60):
-    """On the circle at constant speed the ground supplies the centripetal force m V^2 / rho (total lateral)."""
+    """On the circle at constant speed every point of the rigid robot accelerates at -omega^2 (x_i, y_i - rho)
+    (body frame, from the circle's centre), so the ground supplies in total a lateral force M V^2 / rho and a
+    longitudinal force -omega^2 S_x, with M = 14.5 kg and S_x = 12 * 0.05 - 0.5 * 0.2 = 0.5 kg m read from the
+    URDF by hand (tests/test_closed_form_dynamics.py checks them). Exact in the model: asserted to 1e-9 N."""
     lam_d = circle60.arrays["lam_d"][-1]
-    lat = circle60.robot.constraint_labels.index("wheel_left_joint:lateral")
-    # lateral row carries both wheels' lateral force (the right wheel's row is dependent)
-    m_total = 14.5
-    assert lam_d[lat] == pytest.approx(m_total * 0.5**2 / 1.0, rel=0.05)
+    labels = circle60.robot.constraint_labels
+    V, rho, M, S_x = 0.5, 1.0, 14.5, 0.5
+    omega = V / rho
+    # the lateral row carries both wheels' lateral force (the right wheel's row is dependent)
+    assert lam_d[labels.index("wheel_left_joint:lateral")] == pytest.approx(M * V**2 / rho, abs=1e-9)
+    longitudinal = lam_d[labels.index("wheel_left_joint:longitudinal")] + lam_d[
+        labels.index("wheel_right_joint:longitudinal")]
+    assert longitudinal == pytest.approx(-(omega**2) * S_x, abs=1e-9)
 
 
 def test_fully_actuated_robot_tracks_a_desired_lateral_force(robot):

@@ -39,6 +39,7 @@ def cmd_info(args) -> int:
 
 def robot_summary(robot) -> str:
     """Human-readable model summary: joints, sizes, mass, what the geometry showed, the vehicle, constraints."""
+    from ..model.vehicles import explain_vehicle
     from ..sim.scenario import references_for
 
     m = robot.model
@@ -54,6 +55,7 @@ def robot_summary(robot) -> str:
         f"detected   {robot.layout.found()}" + (" (wheels named by the caller)" if robot.layout.named else ""),
     ]
     lines.extend("  " + line for line in robot.layout.describe().splitlines())
+    lines.append(f"class      {explain_vehicle(robot.layout)}")
     lines.append("joints:")
     for j in range(1, m.njoints):
         jm = m.joints[j]

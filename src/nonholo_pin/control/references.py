@@ -79,7 +79,7 @@ class Circle(Reference):
     speed : float
         Forward speed, m/s (> 0).
     center : tuple of float
-        m.
+        m, in the frame at ``origin``.
     ccw : bool
         Counter-clockwise (yaw rate > 0).
     heading0 : float

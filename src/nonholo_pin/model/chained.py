@@ -59,6 +59,8 @@ class ChainedTransform(ABC):
     angle_coordinate: int | None
     #: What Assumption 1 (u1d away from zero, one sign) asks of a path in this form, in words.
     u1_hint: str = "keep u1d away from zero"
+    #: Unit of each chained coordinate x_1..x_n.
+    units: tuple[str, ...] = ()
 
     @abstractmethod
     def psi(self, s: np.ndarray) -> np.ndarray:
@@ -116,6 +118,7 @@ class XAligned(ChainedTransform):
     n: int = 3
     angle_coordinate: int | None = None  # no chained coordinate is an angle
     u1_hint: str = "keep moving along the reference frame's x axis (a nonzero speed)"
+    units: tuple[str, ...] = ("m", "1", "m")
 
     def psi(self, s: np.ndarray) -> np.ndarray:
         """x = Psi(s), shape (3,): (m, 1, m)."""
@@ -177,6 +180,7 @@ class Heading(ChainedTransform):
     n: int = 3
     angle_coordinate: int | None = 0  # x1 is an angle: errors in it are wrapped
     u1_hint: str = "keep turning (a nonzero yaw rate)"
+    units: tuple[str, ...] = ("rad", "m", "m")
 
     def psi(self, s: np.ndarray) -> np.ndarray:
         """x = Psi(s), shape (3,): (rad, m, m)."""
@@ -242,6 +246,7 @@ class CarXAligned(ChainedTransform):
     n: int = 4
     angle_coordinate: int | None = None
     u1_hint: str = "keep moving along the reference frame's x axis (a nonzero speed)"
+    units: tuple[str, ...] = ("m", "1/m", "1", "m")
 
     def psi(self, s: np.ndarray) -> np.ndarray:
         """x = Psi(s), shape (4,): (m, 1/m, 1, m)."""

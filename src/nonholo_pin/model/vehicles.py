@@ -45,7 +45,7 @@ from .joints import JointLayout
 from .roots import RootCoordinates
 from .wheels import SteeringJoint, Wheel
 
-__all__ = ["Vehicle", "DifferentialDrive", "CarLike", "select_vehicle", "VEHICLE_CLASSES"]
+__all__ = ["Vehicle", "DifferentialDrive", "CarLike", "select_vehicle", "explain_vehicle", "VEHICLE_CLASSES"]
 
 
 def _axle_geometry(a, b):
@@ -144,11 +144,7 @@ class Vehicle(ABC):
         self._others = joints.others
         self._cache = (None, None, None)
         R0 = self._null_space_from(J, self.state(q0))
-        residual = float(np.abs(J @ R0).max()) if R0.size else 0.0
-        if residual > 1e-9:
-            raise VehicleError(
-                f"the wheels {[w.joint_name for w in self.wheels]} cannot roll as a {self.name}: |J R| = "
-                f"{residual:.3g} (the wheels' lateral constraints disagree with its motion)")
+        self._check_rolls(q0, J, R0)
         #: R_b and the projection P (nu = P v_b) when they are constant (wheels on the base), else None.
         self.constant_null_space = self.constant_projection = None
         if self.constant:
@@ -157,6 +153,28 @@ class Vehicle(ABC):
             P.flags.writeable = False
             self._R_const = self.constant_null_space = R0
             self._P_const = self.constant_projection = P
+
+    def _check_rolls(self, q0: np.ndarray, J0: np.ndarray, R0: np.ndarray) -> None:
+        """|J R| <= 1e-9 at the neutral configuration and, for steered wheels, across the steering range
+        (the joints' limits, at most +-1.2 rad): the class's kinematics must fit the wheels' constraints."""
+        model = self.constraints.model
+        checks = [(q0, J0, R0)]
+        for frac in (-0.9, -0.45, 0.45, 0.9):
+            q = q0.copy()
+            for st in self.steering:
+                lo, hi = max(model.lowerPositionLimit[st.idx_q], -1.2), min(model.upperPositionLimit[st.idx_q], 1.2)
+                q[st.idx_q] = 0.5 * (lo + hi) + frac * 0.5 * (hi - lo)
+            if self.steering:
+                J = self.constraints.jacobian_body(q)
+                checks.append((q, J, self._null_space_from(J, self.state(q))))
+        for q, J, R in checks:
+            residual = float(np.abs(J @ R).max()) if R.size else 0.0
+            if residual > 1e-9:
+                angles = [round(float(q[st.idx_q]), 4) for st in self.steering]
+                raise VehicleError(
+                    f"the wheels {[w.joint_name for w in self.wheels]} cannot roll as a {self.name}: |J R| = "
+                    f"{residual:.3g} at steering joint angles {angles} rad (the wheels' constraints disagree "
+                    "with its motion)")
 
     # ------------------------------------------------------------------ recognition
     @classmethod
@@ -208,7 +226,7 @@ class Vehicle(ABC):
 
     def describe(self) -> list[str]:
         """Geometry lines for a summary."""
-        return [f"track {self.track:.4f} m", f"frame offset {np.round(self.offset, 4).tolist()} (m, m, rad)"]
+        return [f"track {self.track:.4f} m", f"frame offset {(np.round(self.offset, 4) + 0.0).tolist()} (m, m, rad)"]
 
     # ------------------------------------------------------------------ shared mechanism
     def pose(self, q: np.ndarray) -> np.ndarray:
@@ -502,3 +520,12 @@ def select_vehicle(layout: WheelLayout, name: str | None = None) -> type[Vehicle
     raise VehicleError(f"no vehicle class fits the wheels found ({layout.found()}): {why}. Supported: two coaxial "
                        f"driven wheels (diffdrive), or a driven rear axle and one steered wheel (carlike); {hint}",
                        found=layout.found())
+
+
+def explain_vehicle(layout: WheelLayout) -> str:
+    """Which vehicle classes the wheel layout fits, and why each other one does not."""
+    parts = []
+    for cls in Vehicle.registry.values():
+        reason = cls.mismatch(layout)
+        parts.append(f"{cls.name} fits" if reason is None else f"not {cls.name}: it {reason}")
+    return "; ".join(parts)

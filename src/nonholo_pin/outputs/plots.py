@@ -61,7 +61,7 @@ def write_plots(run, out_dir: str | os.PathLike) -> list[Path]:
     paths.append(_save(fig, out / PLOT_FILES[0]))
 
     fig, ax = plt.subplots(figsize=(7.2, 4.4))
-    units = ["rad", "m", "m"] if s["transform"] == "heading" else ["m", "1", "m"] + ["1"] * 3
+    units = s.get("chained_units", [])
     for i in range(a["y"].shape[1]):
         ax.semilogy(t, np.maximum(np.abs(a["y"][:, i]), _FLOOR), label=f"|y{i + 1}| [{units[i] if i < len(units) else '-'}]")
     ax.set_xlabel("t [s]")

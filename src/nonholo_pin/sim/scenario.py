@@ -246,6 +246,7 @@ def _summary(robot, reference, controller, a, ref_check, duration, dt, offset, w
         "transform": reference.transform.name,
         "reference_origin": list(reference.frame.origin),
         "chained_dim": reference.transform.n,
+        "chained_units": list(reference.transform.units),
         "duration_s": duration,
         "dt_s": dt,
         "steps": N - 1,

@@ -1,0 +1,173 @@
+"""The controller's contract: frame invariance, Assumption 1 at every step, transforms the vehicle can use,
+an immutable joint target, lambda_d before any step, nu from v one way, solver failures named."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import nonholo_pin as nh
+from nonholo_pin.controller import ConstraintForceAlongReference, JointTarget
+from nonholo_pin.scenario import initial_state, run_tracking
+
+OFFSET = (0.0, 0.5, 0.3)
+MOVED = (20.0, -7.0, 0.7)  # the same task, translated and rotated in the world
+
+
+def _rotated_offset(offset, theta):
+    c, s = math.cos(theta), math.sin(theta)
+    return (c * offset[0] - s * offset[1], s * offset[0] + c * offset[1], offset[2])
+
+
+def _car_sine(robot, origin):
+    return nh.SinePath(transform=robot.vehicle.transform("car-x-aligned"), origin=origin)
+
+
+@pytest.mark.parametrize(
+    "name,root,make",
+    [
+        ("diffdrive", "planar", lambda robot, o: nh.Circle(origin=o)),
+        ("diffdrive", "xyyaw", lambda robot, o: nh.Circle(origin=o)),
+        ("diffdrive", "planar", lambda robot, o: nh.SinePath(origin=o)),
+        ("carlike", "planar", _car_sine),
+    ],
+    ids=["heading", "heading-xyyaw", "x-aligned", "car"],
+)
+def test_same_task_anywhere_in_the_world_gives_the_same_torques(name, root, make):
+    """Reference translated by (20, -7) m and rotated by 0.7 rad, start at the same pose relative to it:
+    the torques agree to 1e-9 relative at every step (the chained forms are taken in the reference's frame)."""
+    robot = nh.load_robot(name, root=root)
+    here = run_tracking(robot, make(robot, (0.0, 0.0, 0.0)), duration=3.0, offset=OFFSET)
+    there = run_tracking(robot, make(robot, MOVED), duration=3.0, offset=_rotated_offset(OFFSET, MOVED[2]))
+    tau_here, tau_there = here.arrays["tau"], there.arrays["tau"]
+    assert np.abs(tau_there - tau_here).max() <= 1e-9 * np.abs(tau_here).max()
+    # and the task really moved: the reference poses differ by the rigid motion
+    c, s = math.cos(MOVED[2]), math.sin(MOVED[2])
+    p = here.arrays["pose_d"]
+    moved = np.column_stack((MOVED[0] + c * p[:, 0] - s * p[:, 1], MOVED[1] + s * p[:, 0] + c * p[:, 1]))
+    assert np.abs(there.arrays["pose_d"][:, :2] - moved).max() <= 1e-9
+    assert there.arrays["position_error"][-1] == pytest.approx(here.arrays["position_error"][-1], rel=1e-6)
+
+
+def _stopping_line(V=0.5, T=2.0):
+    """x_d = (V (t - t^2 / 2T), 0, 0) on the x-aligned form: u1d = V (1 - t / T) reaches zero at t = T.
+    Consistent with (8): x1' = u1, x2' = u2 = 0, x3' = x2 u1 = 0."""
+    return nh.UserReference(
+        transform=nh.XAligned(),
+        x_d=lambda t: np.array([V * (t - t * t / (2 * T)), 0.0, 0.0]),
+        u_d=lambda t: np.array([V * (1 - t / T), 0.0]),
+        u_d_dot=lambda t: np.array([-V / T, 0.0]),
+        name="stopping-line",
+    )
+
+
+def test_assumption_1_is_guarded_at_every_step_on_the_lower_level_path():
+    """examples/track_circle.py's path (controller + plant + simulate, no pre-check): a reference whose
+    u1d runs to zero stops the run at the first step where |u1d| < U1_MIN, with the time and value."""
+    from nonholo_pin.references import U1_MIN
+
+    robot = nh.load_robot("diffdrive")
+    ref = _stopping_line()
+    controller = nh.MotionForceController(robot, ref)
+    q0, v0 = initial_state(robot, ref, offset=(0.0, 0.1, 0.0))
+    plant = nh.ConstrainedPlant(robot, controller.B)
+    with pytest.raises(nh.TrajectoryError, match="breaks Assumption 1") as info:
+        nh.simulate(plant, controller, q0, v0, 3.0, 1e-3)
+    t_expected = 2.0 * (1 - U1_MIN / 0.5)  # u1d = U1_MIN there
+    assert info.value.t == pytest.approx(t_expected, abs=1.5e-3)
+    assert abs(info.value.u1d) < U1_MIN
+
+
+def test_a_reference_that_reverses_is_refused_at_the_step_where_it_changes_sign():
+    robot = nh.load_robot("diffdrive")
+    ref = nh.UserReference(nh.XAligned(), x_d=lambda t: np.array([0.5 * t, 0.0, 0.0]),
+                           u_d=lambda t: np.array([0.5 if t < 1.0 else -0.5, 0.0]),
+                           u_d_dot=lambda t: np.zeros(2), name="reversing")
+    controller = nh.MotionForceController(robot, ref)
+    q = robot.configuration(0.0, 0.0, 0.0)
+    controller.step(0.5, q, np.zeros(robot.nv))
+    with pytest.raises(nh.TrajectoryError) as info:
+        controller.step(1.0, q, np.zeros(robot.nv))
+    assert info.value.t == 1.0 and info.value.u1d == -0.5
+
+
+def test_controller_refuses_a_transform_the_vehicle_cannot_use():
+    car = nh.load_robot("carlike")
+    with pytest.raises(nh.VehicleError, match="cannot track a reference in the 'heading' chained form") as info:
+        nh.MotionForceController(car, nh.Circle())
+    assert info.value.transform == "heading"
+    with pytest.raises(nh.VehicleError, match="'x-aligned'"):
+        nh.MotionForceController(car, nh.SinePath())  # the unicycle's n = 3 form
+    with pytest.raises(nh.VehicleError, match="wheelbase = 0.7"):
+        nh.MotionForceController(car, nh.SinePath(transform=nh.CarXAligned(wheelbase=0.7)))
+    with pytest.raises(nh.VehicleError, match="car-x-aligned"):
+        nh.MotionForceController(nh.load_robot("diffdrive"), _car_sine(car, (0, 0, 0)))
+    with pytest.raises(nh.VehicleError):  # whatever path the user takes
+        run_tracking(car, nh.Circle(), duration=1.0)
+
+
+def test_joint_target_is_never_mutated_and_lambda_d_works_before_any_step():
+    robot = nh.load_robot("tiago_no_hand")
+    ref = nh.Circle()
+    target = JointTarget()
+    rng = np.random.default_rng(4)
+    q_a = robot.set_free_positions(initial_state(robot, ref)[0], rng.uniform(-0.2, 0.2, len(robot.free_indices)))
+    q_b = robot.set_free_positions(q_a, rng.uniform(-0.2, 0.2, len(robot.free_indices)))
+    first = nh.MotionForceController(robot, ref, joint_target=target)
+    first.step(0.0, q_a, np.zeros(robot.nv))
+    assert target.hold is None and target.fn is None
+    assert np.array_equal(first.hold_position, robot.free_positions(q_a))
+    second = nh.MotionForceController(robot, ref, joint_target=target)
+    second.step(0.0, q_b, np.zeros(robot.nv))
+    assert np.array_equal(second.hold_position, robot.free_positions(q_b))  # not q_a's stale hold
+    # the constraint force along the reference, asked before any control step
+    fresh = nh.MotionForceController(robot, ref, joint_target=target)
+    lam_d = ConstraintForceAlongReference(fresh, q_a)(0.0)
+    assert lam_d.shape == (robot.m,) and np.all(np.isfinite(lam_d))
+    with pytest.raises(AttributeError):
+        target.hold = np.zeros(3)
+
+
+def test_nu_is_the_weighted_projection_onto_the_admissible_velocities():
+    """nu = argmin |v_b - R_b nu|_W with every row a velocity in m/s (yaw rate times half the track, spins
+    times their radius); exact on the manifold. Checked for both vehicles with an independent least squares."""
+    for name in ("diffdrive", "carlike"):
+        robot = nh.load_robot(name)
+        rng = np.random.default_rng(5)
+        half_track = 0.5 * (0.40 if name == "diffdrive" else 0.44)  # from the URDFs' wheel positions
+        for _ in range(5):
+            q = robot.random_configuration(rng)
+            R = robot.null_space_body(q)
+            nu = rng.normal(size=R.shape[1])
+            assert np.abs(robot.inputs_from_velocity(q, R @ nu) - nu).max() <= 1e-12
+            v_b = R @ nu + 0.01 * rng.normal(size=robot.nv)  # off the manifold
+            sw = np.ones(robot.nv)
+            sw[2] = half_track
+            for w in robot.wheels:
+                sw[w.idx_v] = 0.1  # every shipped wheel has r = 0.1 m
+            expected = np.linalg.lstsq(sw[:, None] * R, sw * v_b, rcond=None)[0]
+            assert np.abs(robot.inputs_from_velocity(q, v_b) - expected).max() <= 1e-12
+
+
+def test_a_singular_constraint_system_names_the_step_and_time():
+    robot = nh.load_robot("diffdrive")
+    ref = nh.Circle()
+    controller = nh.MotionForceController(robot, ref)
+    plant = nh.ConstrainedPlant(robot, controller.B)
+    q0, v0 = initial_state(robot, ref)
+    good = robot.constraint_jacobian
+
+    def dependent_rows(q):
+        J = np.array(good(q))
+        J[-1] = J[0]  # J D^-1 J^T singular: LAPACK's info > 0
+        return J
+
+    robot.constraint_jacobian = dependent_rows
+    try:
+        with pytest.raises(nh.SimulationError, match=r"step 0 \(t = 0 s\).*LAPACK info") as info:
+            nh.simulate(plant, controller, q0, v0, 0.01, 1e-3)
+    finally:
+        del robot.constraint_jacobian
+    assert info.value.step == 0 and info.value.t == 0.0
