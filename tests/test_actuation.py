@@ -221,12 +221,6 @@ def test_allocate_with_singular_J_JT_raises_with_info_and_time():
     assert exc.value.info != 0 and not str(exc.value).startswith("t =")
 
 
-@pytest.mark.xfail(
-    reason="allocate relies on LAPACK dposv's info alone: for an exactly singular J J^T (two equal rows of J) "
-    "the Cholesky pivot is often a round-off residue > 0, dposv reports info = 0 and allocate returns a "
-    "meaningless lambda instead of raising SimulationError (about 1 random J in 3)",
-    strict=True,
-)
 def test_allocate_refuses_every_random_J_with_two_equal_rows():
     missed = []
     for seed in range(30):
@@ -244,11 +238,6 @@ def test_allocate_refuses_every_random_J_with_two_equal_rows():
     assert not missed, f"no SimulationError for seeds {missed}"
 
 
-@pytest.mark.xfail(
-    reason="ForceAllocation relies on numpy.linalg.solve raising LinAlgError for a singular J J^T; with two "
-    "equal rows of J the LU pivot is often a round-off residue and no VehicleError is raised",
-    strict=True,
-)
 def test_force_allocation_refuses_every_random_J_with_two_equal_rows():
     missed = []
     for seed in range(30):

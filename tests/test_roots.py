@@ -329,7 +329,7 @@ def test_root_coordinates_names_and_bogus():
     with pytest.raises(nh.RobotLoadError, match=r"unknown root 'bogus'.*planar.*xyyaw"):
         root_coordinates("bogus")
     # load_robot checks the name itself (a NonholoError, the base class of RobotLoadError)
-    with pytest.raises(nh.NonholoError, match=r"root must be one of \('planar', 'xyyaw'\), got 'bogus'"):
+    with pytest.raises(nh.RobotLoadError, match=r"unknown root 'bogus'.*planar.*xyyaw"):
         nh.load_robot("diffdrive", root="bogus")
 
 

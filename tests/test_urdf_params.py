@@ -333,7 +333,9 @@ def test_wheel_radius_of_the_shipped_diffdrive():
     ids=["not-xml", "empty", "mismatched-tag", "no-robot-name", "bad-number"],
 )
 def test_parse_urdf_of_broken_text_raises_robot_load_error(text):
-    with pytest.raises(nh.RobotLoadError, match=r"yourdfpy cannot parse my_robot\.urdf"):
+    # malformed XML is reported with the parser's line and column; well-formed but bad URDF by yourdfpy
+    with pytest.raises(nh.RobotLoadError, match=r"(malformed XML in my_robot\.urdf, line \d+|yourdfpy cannot parse "
+                       r"my_robot\.urdf)"):
         parse_urdf(text, "my_robot.urdf")
 
 

@@ -252,6 +252,7 @@ def diffdrive_urdf(*, left="ship+y", right="ship-y", footprint=None, caster=Fals
 
 FOOT = ((0.0, 0.0, 0.1), (0.0, 0.0, 0.0))  # base_link 0.1 m (one wheel radius) above base_footprint
 FOOT_OFFSET_YAWED = ((0.25, 0.05, 0.1), (0.0, 0.0, PI))  # root mid-chassis, base_link turned round
+FOOT_SIDEWAYS = ((0.1, -0.2, 0.1), (0.0, 0.0, PI / 2))  # the axle lies along the root's x axis
 
 CAR_VARIANTS = [
     Variant("shipped", "carlike"),
@@ -272,6 +273,7 @@ CAR_VARIANTS = [
             dict(footprint=FOOT_OFFSET_YAWED, steer_rpy=(PI, 0.0, 0.4), left="axisx+y", right="yawpi_roll+y",
                  front="pitch-y", limits=(-0.9, 0.6))),
     Variant("combo_caster", "carlike", dict(footprint=FOOT, steer_axis=-1.0, caster=True)),
+    Variant("combo_sideways_root", "carlike", dict(footprint=FOOT_SIDEWAYS, steer_axis=-1.0, front="axisx-y")),
 ]
 DIFF_VARIANTS = [
     Variant("shipped", "diffdrive"),
@@ -282,6 +284,7 @@ DIFF_VARIANTS = [
     Variant("combo_offset_yawed_root", "diffdrive", dict(footprint=FOOT_OFFSET_YAWED, left="pitch-y", right="flip+y")),
     Variant("caster", "diffdrive", dict(caster=True)),
     Variant("combo_caster_footprint", "diffdrive", dict(caster=True, footprint=FOOT, left="axisx+y", right="pitch-y")),
+    Variant("combo_sideways_root", "diffdrive", dict(footprint=FOOT_SIDEWAYS, right="flip+y")),
 ]
 ALL_VARIANTS = CAR_VARIANTS + DIFF_VARIANTS
 
@@ -347,6 +350,7 @@ def geometry(text: str) -> Geometry:
             T[:3, 3] = _vec(o.get("xyz"))
         ax = j.find("axis")
         a = _vec(ax.get("xyz")) if ax is not None else np.array([1.0, 0, 0])
+        a = a if np.linalg.norm(a) > 0 else np.array([1.0, 0, 0])  # fixed joints may say "0 0 0"
         lim = j.find("limit")
         lo = float(lim.get("lower")) if lim is not None and lim.get("lower") is not None else None
         hi = float(lim.get("upper")) if lim is not None and lim.get("upper") is not None else None
@@ -432,7 +436,8 @@ def check_vehicle(robot, rng, kind: str | None = None):
     - the detected class is ``kind`` (car when the text has a steering joint, else diffdrive);
     - wheelbase and steering sign are those of the text's geometry;
     - at N_CONFIGS random q: |J R| <= 1e-12; the fast-path J equals the frame-Jacobian J entry by
-      entry to 1e-12; R nu equals the closed-form kinematics (textbook coordinates) to 1e-12.
+      entry to 1e-12 (and the fast-path drift (d/dt J) v the generic one, at a random v); R nu equals
+      the closed-form kinematics (textbook coordinates) to 1e-12.
     """
     geo = geometry(robot.source.xml)
     kind = kind or ("carlike" if STEER in geo.joints else "diffdrive")
@@ -458,6 +463,9 @@ def check_vehicle(robot, rng, kind: str | None = None):
         J, R = robot.constraint_jacobian(q), robot.null_space(q)
         worst_jr = max(worst_jr, float(np.abs(J @ R).max()))
         worst_generic = max(worst_generic, float(np.abs(robot.constraint_jacobian_generic(q) - J).max()))
+        v_any = rng.normal(size=robot.nv)  # the drift's fast path against its frame-acceleration reference
+        worst_generic = max(worst_generic, float(np.abs(robot.constraint_drift_generic(q, v_any)
+                                                        - robot.constraint_drift(q, v_any)).max()))
         nu = rng.normal(size=2)
         qt, vt = robot.textbook_state(q, R @ nu)
         phi = sign * q[iq] if kind == "carlike" else 0.0
@@ -467,7 +475,7 @@ def check_vehicle(robot, rng, kind: str | None = None):
         assert set(got) == set(want)
         worst_kin = max(worst_kin, max(abs(got[k] - want[k]) for k in want))
     assert worst_jr <= TOL, f"|J R| = {worst_jr:.3g}"
-    assert worst_generic <= TOL, f"|J_fast - J_generic| = {worst_generic:.3g}"
+    assert worst_generic <= TOL, f"|fast path - generic| (J and drift) = {worst_generic:.3g}"
     assert worst_kin <= TOL, f"|R nu - closed form| = {worst_kin:.3g}"
 
 

@@ -19,10 +19,8 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
-from scipy.linalg.lapack import dgesv as _dgesv
-from scipy.linalg.lapack import dposv as _dposv
-
-from ..errors import SimulationError, VehicleError
+from ..errors import VehicleError
+from ..linalg import solve_general, solve_spd
 
 __all__ = ["actuation_matrix", "ForceAllocation", "allocate"]
 
@@ -96,10 +94,10 @@ class ForceAllocation:
         self.B = B
         self.P0 = np.linalg.pinv(M) @ R.T  # (r, nv): tau_0 = P0 w
         self.N = Vt[rank:].T  # (r, r - k)
-        try:
-            self.L = np.linalg.solve(J @ J.T, J)  # (m, nv): lambda = L (w - B tau)
-        except np.linalg.LinAlgError:
-            raise VehicleError("J J^T is singular: the constraint rows are dependent (check the wheels)") from None
+        sj = np.linalg.svd(J, compute_uv=False)
+        if sj[-1] < 1e-10 * sj[0]:
+            raise VehicleError(f"the constraint rows are dependent (singular values of J: {sj}); check the wheels")
+        self.L = np.linalg.solve(J @ J.T, J)  # (m, nv): lambda = L (w - B tau)
         self.LB = self.L @ B
         # [tau_0; lambda_0] = K w in one product
         self._K = np.vstack((self.P0, self.L - self.LB @ self.P0))
@@ -129,18 +127,6 @@ class ForceAllocation:
         return tau, lam
 
 
-def _checked(result, what: str, t: float | None):
-    """The solution of a LAPACK (d)posv/gesv call, or SimulationError when its info says it failed."""
-    info = result[-1]
-    if info != 0:
-        when = "" if t is None else f"t = {t:.6g} s: "
-        kind = "an illegal argument" if info < 0 else "a singular (or not positive definite) matrix"
-        raise SimulationError(
-            f"{when}the force split could not solve {what} (LAPACK info {info}: {kind}); the actuators or the "
-            "constraints are degenerate at this state (a steering angle near 90 degrees?)", t=t, info=int(info))
-    return result[-2]
-
-
 def allocate(R: np.ndarray, J: np.ndarray, B: np.ndarray, w: np.ndarray, lam_d: np.ndarray | None,
              t: float | None = None):
     """The same split as :class:`ForceAllocation` for matrices that change every step (steered wheels).
@@ -156,16 +142,17 @@ def allocate(R: np.ndarray, J: np.ndarray, B: np.ndarray, w: np.ndarray, lam_d: 
     Raises
     ------
     SimulationError
-        A LAPACK solve reports failure (its info; ``t`` in s, when given, is named in the message).
+        A solve fails or is singular to round-off (:mod:`nonholo_pin.linalg`; ``t`` in s, when given,
+        is named in the message).
     """
     M = R.T @ B
-    L = _checked(_dposv(J @ J.T, J), "J J^T", t)  # (J J^T)^-1 J, Cholesky
+    L = solve_spd(J @ J.T, J, "the force split's J J^T (dependent constraint rows)", t)  # (J J^T)^-1 J
     Lw = L @ w
     rhs_m = R.T @ w
     if M.shape[0] == M.shape[1]:
-        tau = _checked(_dgesv(M, rhs_m), "R^T B tau = R^T w", t)
+        tau = solve_general(M, rhs_m, "the force split's R^T B (actuators miss a motion direction)", t)
     elif lam_d is None:
-        tau = M.T @ _checked(_dposv(M @ M.T, rhs_m), "the motion rows (M M^T)", t)
+        tau = M.T @ solve_spd(M @ M.T, rhs_m, "the force split's motion rows M M^T", t)
     else:
         A = L @ B
         r, k = M.shape[1], M.shape[0]
@@ -173,5 +160,5 @@ def allocate(R: np.ndarray, J: np.ndarray, B: np.ndarray, w: np.ndarray, lam_d: 
         K[:r, :r] = A.T @ A
         K[:r, r:] = M.T
         K[r:, :r] = M
-        tau = _checked(_dgesv(K, np.concatenate((A.T @ (Lw - lam_d), rhs_m))), "the force rows' KKT system", t)[:r]
+        tau = solve_general(K, np.concatenate((A.T @ (Lw - lam_d), rhs_m)), "the force split's KKT system", t)[:r]
     return tau, Lw - L @ (B @ tau)

@@ -23,12 +23,12 @@ from collections.abc import Sequence
 import numpy as np
 import pinocchio as pin
 
-from ..errors import NonholoError, VehicleError
+from ..errors import NonholoError, VehicleError, WheelError
 from . import dynamics
 from .constraints import RollingConstraints
 from .detection import WheelLayout, detect_wheels
 from .joints import JointLayout
-from .roots import ROOTS, root_coordinates, root_link_name
+from .roots import root_coordinates, root_link_name
 from .sources import UrdfSource, read_urdf
 from .urdf_params import parse_urdf, wheel_radius
 from .vehicles import Vehicle, select_vehicle
@@ -339,8 +339,7 @@ def load_robot(
     >>> robot.nq, robot.nv, robot.m, robot.vehicle.name
     (8, 5, 3, 'diffdrive')
     """
-    if root not in ROOTS:
-        raise NonholoError(f"root must be one of {ROOTS}, got {root!r}")
+    root_coordinates(root)  # an unknown root is refused before any file is read
     src = read_urdf(source, package_dirs)
     urdf = parse_urdf(src.xml, str(src.path))
     for name in steering or ():
@@ -361,6 +360,11 @@ def load_robot(
                 raise NonholoError(f"{len(per)} wheel radii given for {len(names)} wheels {list(names)}")
             radii = dict(zip(names, map(float, per)))
     layout = detect_wheels(urdf, names=names, radii=radii, steering=steering)
+    for w in layout.rolling + layout.casters:
+        if w.radius is None:
+            raise WheelError(
+                f"wheel joint {w.joint!r}: its link has no cylinder about the joint axis nor a sphere centred on it to "
+                "read the radius from; pass wheel_radius=<metres> (--wheel-radius)", joint=w.joint)
     if steering:
         mounts = {w.mount for w in layout.steered}
         missing = [s for s in steering if s not in mounts]

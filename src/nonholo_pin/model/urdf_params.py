@@ -19,6 +19,13 @@ __all__ = ["parse_urdf", "wheel_radius", "LinkInertia", "rigid_links_in_root"]
 
 def parse_urdf(xml: str, name: str = "<urdf>") -> yourdfpy.URDF:
     """Parse URDF text with yourdfpy (no meshes loaded, no scene graph)."""
+    import xml.etree.ElementTree as ET
+
+    try:  # yourdfpy's own message for malformed XML is unhelpful: report the parser's, with the line
+        ET.fromstring(xml.encode("utf-8"))
+    except ET.ParseError as exc:
+        line, col = exc.position
+        raise RobotLoadError(f"malformed XML in {name}, line {line}, column {col}: {exc}") from None
     try:
         return yourdfpy.URDF.load(
             io.StringIO(xml),

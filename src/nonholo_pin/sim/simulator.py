@@ -16,10 +16,8 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from scipy.linalg.lapack import dgesv as _dgesv
-from scipy.linalg.lapack import dposv as _dposv
-
 from ..errors import SimulationError
+from ..linalg import solve_general, solve_spd
 
 __all__ = ["constrained_forward_dynamics", "ConstrainedPlant", "SimulationLog", "simulate", "check_timing"]
 
@@ -56,11 +54,7 @@ def constrained_forward_dynamics(
     """
     a_free = pin.aba(model, data, q, v, f)
     DinvJt = pin.computeMinverse(model, data, q) @ J.T
-    _, lam, info = _dposv(J @ DinvJt, -gamma - J @ a_free)
-    if info != 0:
-        raise SimulationError(
-            f"constraint matrix J D^-1 J^T is singular (LAPACK info {info}): the constraint rows are dependent",
-            info=int(info))
+    lam = solve_spd(J @ DinvJt, -gamma - J @ a_free, "the constraint matrix J D^-1 J^T (dependent constraint rows)")
     return a_free + DinvJt @ lam, lam
 
 
@@ -99,10 +93,7 @@ class ConstrainedPlant:
             return v
         Jr = pin.dIntegrate(self.model, q0, delta, pin.ArgumentPosition.ARG1)
         out = v.copy()
-        _, _, out[:3], info = _dgesv(Jr[:3, :3], v[:3])
-        if info != 0:
-            raise SimulationError(f"the Lie-group Jacobian of the RK4 stage is singular (LAPACK info {info}); reduce dt",
-                                  info=int(info))
+        out[:3] = solve_general(Jr[:3, :3], v[:3], "the Lie-group Jacobian of an RK4 stage (reduce dt)")
         return out
 
     def rk4_step(self, q, v, tau, dt, a1=None, torque_at=None, t: float = 0.0):

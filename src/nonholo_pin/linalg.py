@@ -1,0 +1,52 @@
+"""Small dense solves with their failure checked: every LAPACK status is read, and a numerically
+singular matrix is refused even when LAPACK reports success (a rounding-level pivot)."""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.linalg.lapack import dgesv as _dgesv
+from scipy.linalg.lapack import dposv as _dposv
+
+from .errors import SimulationError
+
+__all__ = ["solve_spd", "solve_general", "PIVOT_RATIO"]
+
+#: A Cholesky factor whose smallest diagonal entry is below PIVOT_RATIO times its largest means a
+#: condition number above about 1 / PIVOT_RATIO^2 (1e12): singular for this purpose (rows of J are unit
+#: contact directions and their Gram matrices are well conditioned, about 1 to 10 on the shipped robots).
+PIVOT_RATIO = 1e-6
+
+
+def _fail(what: str, info: int, t: float | None, kind: str):
+    when = "" if t is None else f"t = {t:.6g} s: "
+    raise SimulationError(f"{when}{what} is {kind} (LAPACK info {info})", t=t, info=int(info))
+
+
+def solve_spd(A: np.ndarray, B: np.ndarray, what: str, t: float | None = None) -> np.ndarray:
+    """X with A X = B for A symmetric positive definite (Cholesky, LAPACK dposv).
+
+    Raises
+    ------
+    SimulationError
+        ``info != 0`` (not positive definite, or a bad argument), or a pivot ratio below
+        PIVOT_RATIO (singular to round-off); ``.info`` holds LAPACK's status (-1 for the ratio),
+        ``.t`` the time when given.
+    """
+    c, x, info = _dposv(A, B)
+    if info != 0:
+        _fail(what, info, t, "singular or not positive definite" if info > 0 else "malformed")
+    d = np.abs(np.diag(c))
+    if d.min() < PIVOT_RATIO * d.max():
+        _fail(what, -1, t, f"singular to round-off (Cholesky pivot ratio {d.min() / d.max():.2g})")
+    return x
+
+
+def solve_general(A: np.ndarray, B: np.ndarray, what: str, t: float | None = None) -> np.ndarray:
+    """X with A X = B (LU with partial pivoting, LAPACK dgesv); same checks as :func:`solve_spd`."""
+    lu, _, x, info = _dgesv(A, B)
+    if info != 0:
+        _fail(what, info, t, "singular" if info > 0 else "malformed")
+    d = np.abs(np.diag(lu))
+    if d.min() < PIVOT_RATIO**2 * d.max():
+        _fail(what, -1, t, f"singular to round-off (LU pivot ratio {d.min() / d.max():.2g})")
+    return x
