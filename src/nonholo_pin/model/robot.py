@@ -84,7 +84,9 @@ class Robot:
         self.root_coordinates = root_coordinates(root)
         self.layout = layout
         locked = {w.joint for w in layout.casters} | {w.mount for w in layout.casters}
-        self.model, self.xml = self.root_coordinates.build_model(_lock_joints(source.xml, locked))
+        #: The URDF text the model describes before the root is added (casters' joints fixed).
+        self.locked_xml = _lock_joints(source.xml, locked)
+        self.model, self.xml = self.root_coordinates.build_model(self.locked_xml)
         self.data = self.model.createData()
         self.urdf = parse_urdf(source.xml, str(source.path))
         self.root_link = root_link_name(ET.fromstring(source.xml.encode("utf-8")))
@@ -104,6 +106,8 @@ class Robot:
         self.vehicle = vehicle_class.from_layout(layout, self.root_coordinates, self.joints, self.constraints,
                                                  {st.name: st for st in steering})
         self.constant = self.constraints.constant
+        #: z of the ground plane in the base frame (the wheels' contact height), m.
+        self.ground_height = float(np.mean([w.centre_base[2] - w.radius for w in self.wheels]))
         self.constraint_labels = self.constraints.labels
         self.dropped_rows = self.constraints.dropped
         k = self.vehicle.k

@@ -177,6 +177,10 @@ class RootCoordinates(ABC):
         """v' = T a_b + T' v_b."""
 
     @abstractmethod
+    def body_acceleration(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
+        """a_b = d/dt v_b = T^T a + (d/dt T^T) v (the inverse of :meth:`model_acceleration`)."""
+
+    @abstractmethod
     def jacobian(self, q: np.ndarray, J_b: np.ndarray) -> np.ndarray:
         """J = J_b T^T (model coordinates) from the body-frame J_b (m, nv)."""
 
@@ -218,6 +222,9 @@ class PlanarRoot(RootCoordinates):
 
     def model_acceleration(self, q, v_b, a_b):
         return a_b
+
+    def body_acceleration(self, q, v, a):
+        return a
 
     def jacobian(self, q, J_b):
         return J_b
@@ -268,6 +275,13 @@ class XYYawRoot(RootCoordinates):
         a[0] += w * (-s * v_b[0] - c * v_b[1])
         a[1] += w * (c * v_b[0] - s * v_b[1])
         return a
+
+    def body_acceleration(self, q, v, a):
+        a_b = self.body_velocity(q, a)
+        c, s, w = math.cos(q[2]), math.sin(q[2]), v[2]
+        a_b[0] += w * (-s * v[0] + c * v[1])
+        a_b[1] += w * (-c * v[0] - s * v[1])
+        return a_b
 
     def jacobian(self, q, J_b):
         c, s = math.cos(q[2]), math.sin(q[2])
