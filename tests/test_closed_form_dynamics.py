@@ -88,11 +88,11 @@ def test_D_dot_minus_2C_is_skew(diffdrive):
 
 
 def test_closed_form_parameters_match_urdf_by_hand(closed_form):
-    # Independent hand values from the URDF text: 12 kg box at x = 0.05, 0.5 kg caster at x = -0.2,
+    # Independent hand values from the URDF text: 12 kg box at x = 0.05, 0.5 kg caster at x = +0.2,
     # two 1 kg wheels at y = +-0.2.
     p = closed_form.p
     assert p.mass == pytest.approx(14.5, abs=1e-12)
-    assert p.first_moment == pytest.approx([12 * 0.05 - 0.5 * 0.2, 0.0], abs=1e-12)
+    assert p.first_moment == pytest.approx([12 * 0.05 + 0.5 * 0.2, 0.0], abs=1e-12)
     I_O = 0.2624 + 12 * 0.05**2 + 0.0005 + 0.5 * 0.2**2 + 2 * (0.0026333333333333334 + 1.0 * 0.2**2)
     assert p.yaw_inertia == pytest.approx(I_O, rel=1e-12)
     assert p.wheel_axes == pytest.approx(np.array([[0, 1.0], [0, -1.0]]), abs=1e-12)

@@ -1,4 +1,5 @@
-"""The paper's controller end to end on the shipped differential drive (planar root, Lie group)."""
+"""The paper's controller end to end on the shipped differential drive (planar root, Lie group): the ideal
+law (torque_limits=None), whose exact properties these tests check; tests/test_limits.py checks the bounded one."""
 
 from __future__ import annotations
 
@@ -20,12 +21,12 @@ def robot():
 
 @pytest.fixture(scope="module")
 def circle60(robot):
-    return run_tracking(robot, Circle(), duration=60.0, dt=1e-3, offset=OFFSET)
+    return run_tracking(robot, Circle(), duration=60.0, dt=1e-3, offset=OFFSET, torque_limits=None)
 
 
 @pytest.fixture(scope="module")
 def sine25(robot):
-    return run_tracking(robot, SinePath(), duration=25.0, dt=1e-3, offset=OFFSET)
+    return run_tracking(robot, SinePath(), duration=25.0, dt=1e-3, offset=OFFSET, torque_limits=None)
 
 
 def _at(run, t):
@@ -69,11 +70,11 @@ def test_backstepping_error_decays_at_Kz(circle60):
 def test_lambda_d_is_the_reference_constraint_force(circle60):
     """On the circle at constant speed every point of the rigid robot accelerates at -omega^2 (x_i, y_i - rho)
     (body frame, from the circle's centre), so the ground supplies in total a lateral force M V^2 / rho and a
-    longitudinal force -omega^2 S_x, with M = 14.5 kg and S_x = 12 * 0.05 - 0.5 * 0.2 = 0.5 kg m read from the
+    longitudinal force -omega^2 S_x, with M = 14.5 kg and S_x = 12 * 0.05 + 0.5 * 0.2 = 0.7 kg m read from the
     URDF by hand (tests/test_closed_form_dynamics.py checks them). Exact in the model: asserted to 1e-9 N."""
     lam_d = circle60.arrays["lam_d"][-1]
     labels = circle60.robot.constraint_labels
-    V, rho, M, S_x = 0.5, 1.0, 14.5, 0.5
+    V, rho, M, S_x = 0.5, 1.0, 14.5, 0.7
     omega = V / rho
     # the lateral row carries both wheels' lateral force (the right wheel's row is dependent)
     assert lam_d[labels.index("wheel_left_joint:lateral")] == pytest.approx(M * V**2 / rho, abs=1e-9)
@@ -84,7 +85,7 @@ def test_lambda_d_is_the_reference_constraint_force(circle60):
 
 def test_fully_actuated_robot_tracks_a_desired_lateral_force(robot):
     lam_d = np.array([0.0, 5.0, 0.0])  # 5 N of lateral friction at the left wheel row, held constant
-    run = run_tracking(robot, Circle(), duration=25.0, dt=1e-3, offset=OFFSET, actuated="all",
+    run = run_tracking(robot, Circle(), duration=25.0, dt=1e-3, offset=OFFSET, actuated="all", torque_limits=None,
                        force_reference=lambda t: lam_d)
     a = run.arrays
     assert run.summary["force_case"] == "exact"
@@ -94,8 +95,8 @@ def test_fully_actuated_robot_tracks_a_desired_lateral_force(robot):
 
 def test_textbook_root_gives_the_same_closed_loop(robot):
     rt = nh.load_robot("diffdrive", root="xyyaw")
-    a = run_tracking(rt, Circle(), duration=8.0, dt=1e-3, offset=OFFSET).arrays
-    b = run_tracking(robot, Circle(), duration=8.0, dt=1e-3, offset=OFFSET).arrays
+    a = run_tracking(rt, Circle(), duration=8.0, dt=1e-3, offset=OFFSET, torque_limits=None).arrays
+    b = run_tracking(robot, Circle(), duration=8.0, dt=1e-3, offset=OFFSET, torque_limits=None).arrays
     assert np.abs(a["lam_controller"] - a["lam"]).max() <= 1e-8
     assert np.abs(a["pose"][:, :2] - b["pose"][:, :2]).max() <= 1e-9
     assert np.abs(wrap_angle(a["pose"][:, 2] - b["pose"][:, 2])).max() <= 1e-9
@@ -117,8 +118,9 @@ def test_state_errors_are_refused(robot):
 def test_stage_sampling_removes_the_zero_order_hold_floor(robot):
     """With tau held for 1 ms the backstepping error z settles at an O(dt) floor; evaluating the law
     at every RK4 stage (a continuous-time controller) lets z keep decaying at Kz."""
-    zoh = run_tracking(robot, Circle(), duration=6.0, dt=1e-3, offset=OFFSET)
-    stage = run_tracking(robot, Circle(), duration=6.0, dt=1e-3, offset=OFFSET, sampling="stage")
+    zoh = run_tracking(robot, Circle(), duration=6.0, dt=1e-3, offset=OFFSET, torque_limits=None)
+    stage = run_tracking(robot, Circle(), duration=6.0, dt=1e-3, offset=OFFSET, sampling="stage",
+                         torque_limits=None)
     z_zoh, z_stage = zoh.summary["final_z_norm"], stage.summary["final_z_norm"]
     assert z_stage <= 1e-12 < 1e-9 <= z_zoh  # measured at 6 s: 3e-14 vs 1.8e-6
     assert np.abs(stage.arrays["lam_controller"] - stage.arrays["lam"]).max() <= 1e-8

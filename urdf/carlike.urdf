@@ -5,7 +5,8 @@
   Chassis 10 kg; two driven rear wheels r = 0.10 m at y = +-0.22 m (left spin axis +y, right -y);
   one steered front wheel r = 0.10 m on the centre line, wheelbase L = 0.50 m. The steering axis is
   vertical through the front wheel's centre, so every rolling constraint is consistent (tricycle).
-  The steering joint is actuated; the front wheel's spin is passive.
+  The steering joint is actuated (2 N m, 3 rad/s); the front wheel's spin is passive. Rear motors are
+  limited to 3 N m and 30 rad/s.
   Inertias are those of the solid primitives drawn.
 -->
 <robot name="carlike">
@@ -45,7 +46,7 @@
     <child link="wheel_left_link"/>
     <origin xyz="0 0.22 0" rpy="-1.5707963267948966 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit effort="20.0" velocity="30.0"/>
+    <limit effort="3.0" velocity="30.0"/>
   </joint>
 
   <link name="wheel_right_link">
@@ -61,7 +62,7 @@
     <child link="wheel_right_link"/>
     <origin xyz="0 -0.22 0" rpy="1.5707963267948966 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit effort="20.0" velocity="30.0"/>
+    <limit effort="3.0" velocity="30.0"/>
   </joint>
 
   <!-- steering fork: solid cylinder r = 0.02 m, height 0.08 m, 0.2 kg, centred on the steering axis -->
@@ -82,7 +83,7 @@
     <child link="steering_link"/>
     <origin xyz="0.50 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-1.0" upper="1.0" effort="10.0" velocity="3.0"/>
+    <limit lower="-1.0" upper="1.0" effort="2.0" velocity="3.0"/>
   </joint>
 
   <!-- front wheel: solid cylinder r = 0.10 m, width 0.04 m, 0.8 kg -->

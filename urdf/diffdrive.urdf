@@ -2,8 +2,10 @@
 <!--
   nonholo_pin differential-drive test platform.
   Base frame origin: axle midpoint (x forward, y left, z up). Ground plane: z = -0.10 m.
-  Chassis 12 kg, centre of mass 5 cm ahead of the axle; rear ball caster 0.5 kg on a fixed joint
-  (it carries load, adds no rolling constraint); two driven wheels r = 0.10 m at y = +-0.20 m.
+  Chassis 12 kg, centre of mass 5 cm ahead of the axle at axle height; front ball caster 0.5 kg on a
+  fixed joint 20 cm ahead of the axle (it carries load, adds no rolling constraint), so the centre of
+  mass (4.83 cm ahead) lies inside the support triangle of the two wheel contacts and the caster;
+  two driven wheels r = 0.10 m at y = +-0.20 m, motors limited to 3 N m and 30 rad/s.
   The wheel frames are rotated opposite ways (left spin axis +y, right spin axis -y) on purpose.
   Inertias are those of the solid primitives drawn (box, sphere, cylinders).
 -->
@@ -14,18 +16,18 @@
 
   <link name="base_link">
     <inertial>
-      <origin xyz="0.05 0 0.06" rpy="0 0 0"/>
+      <origin xyz="0.05 0 0.0" rpy="0 0 0"/>
       <mass value="12.0"/>
       <!-- solid box 0.40 x 0.32 x 0.12 m -->
       <inertia ixx="0.1168" ixy="0" ixz="0" iyy="0.1744" iyz="0" izz="0.2624"/>
     </inertial>
     <visual>
-      <origin xyz="0.05 0 0.06" rpy="0 0 0"/>
+      <origin xyz="0.05 0 0.0" rpy="0 0 0"/>
       <geometry><box size="0.40 0.32 0.12"/></geometry>
       <material name="chassis_blue"/>
     </visual>
     <collision>
-      <origin xyz="0.05 0 0.06" rpy="0 0 0"/>
+      <origin xyz="0.05 0 0.0" rpy="0 0 0"/>
       <geometry><box size="0.40 0.32 0.12"/></geometry>
     </collision>
   </link>
@@ -48,7 +50,7 @@
   <joint name="caster_joint" type="fixed">
     <parent link="base_link"/>
     <child link="caster_link"/>
-    <origin xyz="-0.20 0 -0.05" rpy="0 0 0"/>
+    <origin xyz="0.20 0 -0.05" rpy="0 0 0"/>
   </joint>
 
   <!-- solid cylinder r = 0.10 m, width 0.04 m, 1 kg: I_axis = m r^2 / 2, I_perp = m (3 r^2 + h^2) / 12 -->
@@ -71,7 +73,7 @@
     <child link="wheel_left_link"/>
     <origin xyz="0 0.20 0" rpy="-1.5707963267948966 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit effort="20.0" velocity="30.0"/>
+    <limit effort="3.0" velocity="30.0"/>
   </joint>
 
   <link name="wheel_right_link">
@@ -93,6 +95,6 @@
     <child link="wheel_right_link"/>
     <origin xyz="0 -0.20 0" rpy="1.5707963267948966 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit effort="20.0" velocity="30.0"/>
+    <limit effort="3.0" velocity="30.0"/>
   </joint>
 </robot>

@@ -66,6 +66,15 @@ def robot_summary(robot) -> str:
             f"  {w.joint_name:<32} radius {w.radius:.4f} m  centre {w.centre_base.round(4).tolist()} m  "
             f"axis {w.axis_base.round(4).tolist()}" + ("  driven" if w.joint_name in v.driven else "")
         )
+    from ..control.actuation import actuation_matrix
+    from ..model.limits import actuator_limits
+
+    lim = actuator_limits(robot, actuation_matrix(robot)[1])
+    lines.append("actuators (default: driven wheels, steering, free joints), limits from the URDF:")
+    for name, e, vel, unit in zip(lim.names, lim.effort, lim.velocity, lim.units):
+        vunit = "m/s" if unit == "N" else "rad/s"
+        lines.append(f"  {name:<32} effort {'none' if e != e else f'{e:g} {unit}':<12} "
+                     f"velocity {'none' if vel != vel else f'{vel:g} {vunit}'}")
     lines.append(f"constraint rank m = {robot.m} ({', '.join(robot.constraint_labels)})")
     if robot.dropped_rows:
         lines.append(f"  dropped as dependent: {', '.join(robot.dropped_rows)}")
@@ -86,6 +95,9 @@ def build_parser() -> argparse.ArgumentParser:
         add_track_parser = None
     if add_track_parser is not None:
         add_track_parser(sub, _add_robot_options)
+    from .tune import add_tune_parser
+
+    add_tune_parser(sub, _add_robot_options)
     return parser
 
 

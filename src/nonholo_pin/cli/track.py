@@ -6,7 +6,8 @@ import argparse
 import sys
 from pathlib import Path
 
-__all__ = ["add_track_parser", "cmd_track", "format_summary"]
+__all__ = ["add_track_parser", "add_scenario_options", "build_scenario", "cmd_track", "format_summary",
+           "limit_warnings"]
 
 
 def _floats(count: int | None = None):
@@ -22,13 +23,8 @@ def _floats(count: int | None = None):
     return parse
 
 
-def add_track_parser(sub, add_robot_options) -> None:
-    p = sub.add_parser(
-        "track",
-        help="run the motion/force tracking controller on the constrained simulation",
-        description="Track a reference with the cascaded-backstepping controller and save the run. "
-        "Values starting with '-' go after '=' (e.g. --offset=-0.2,0.5,0.3).",
-    )
+def add_scenario_options(p: argparse.ArgumentParser, add_robot_options) -> None:
+    """Options that define a scenario (robot, reference, start, gains, limits): shared by track and tune."""
     p.add_argument("--robot", default="diffdrive",
                    help="diffdrive, carlike, tiago, tiago_no_hand, or a URDF path whose wheels, steering and vehicle "
                    "class are found from its geometry (default: diffdrive)")
@@ -39,6 +35,8 @@ def add_track_parser(sub, add_robot_options) -> None:
     p.add_argument("--radius", type=float, default=None, help="circle radius, m (default 1)")
     p.add_argument("--amplitude", type=float, default=None, help="sine amplitude, m (default 0.5)")
     p.add_argument("--wavenumber", type=float, default=None, help="sine wavenumber, rad/m (default 0.5)")
+    p.add_argument("--origin", type=_floats(3), default=[0.0, 0.0, 0.0], metavar="X,Y,THETA",
+                   help="pose of the reference's frame in the world (m, m, rad; default 0,0,0)")
     p.add_argument("--duration", type=float, default=25.0, metavar="S", help="simulated time, s (default 25)")
     p.add_argument("--dt", type=float, default=1e-3, metavar="S", help="time step, s (default 0.001)")
     p.add_argument("--offset", type=_floats(3), default=[0.0, 0.5, 0.3], metavar="DX,DY,DTHETA",
@@ -47,23 +45,51 @@ def add_track_parser(sub, add_robot_options) -> None:
                    help="Sigma2 poles in s-time, n-1 values with negative real part (default -1.5 -1.5)")
     p.add_argument("--k1", type=float, default=1.0, help="Sigma1 gain, 1/s (default 1)")
     p.add_argument("--kz", type=float, default=10.0, help="backstepping gain, 1/s (default 10)")
+    p.add_argument("--hold-joints", action="store_true",
+                   help="hold every free joint (an arm) still instead of the robot's preset joint motion")
+    p.add_argument("--torque-limit", default="urdf", metavar="urdf|none|VALUE",
+                   help="actuator bounds kept by the controller: the URDF's effort limits (default), none, "
+                   "or one value in N m for every actuator")
+    p.add_argument("--friction", type=float, default=0.8, metavar="MU",
+                   help="tyre-ground friction coefficient for friction use and slip prediction (default 0.8)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar, no table, no warnings")
+    p.add_argument("--progress-delay", type=float, default=2.0, metavar="S",
+                   help="show the progress bar (on a terminal) once a run has taken S s of wall time (default 2)")
+
+
+def build_scenario(args):
+    """(robot, reference, q_joints, joint_target, poles) from the scenario options."""
+    from ..model.robot import load_robot
+    from ..sim.scenario import joint_preset, make_reference
+
+    robot = load_robot(args.robot, root=args.root, wheels=args.wheels, wheel_radius=args.wheel_radius,
+                       vehicle=args.vehicle, steering=args.steering)
+    ref_name = args.reference or robot.vehicle.default_reference
+    reference = make_reference(ref_name, speed=args.speed, radius=args.radius, amplitude=args.amplitude,
+                               wavenumber=args.wavenumber, vehicle=robot.vehicle, origin=args.origin)
+    q_joints, joint_target = (None, None) if args.hold_joints else joint_preset(robot, args.robot)
+    poles = [p for group in args.poles for p in group] if args.poles else [-1.5] * (reference.transform.n - 1)
+    return robot, reference, q_joints, joint_target, poles
+
+
+def add_track_parser(sub, add_robot_options) -> None:
+    p = sub.add_parser(
+        "track",
+        help="run the motion/force tracking controller on the constrained simulation",
+        description="Track a reference with the cascaded-backstepping controller and save the run. "
+        "Values starting with '-' go after '=' (e.g. --offset=-0.2,0.5,0.3).",
+    )
+    add_scenario_options(p, add_robot_options)
     p.add_argument("--actuated", default=None, metavar="all|J1,J2,...",
                    help="actuated joints; 'all' = B = I (fully actuated, lambda assignable); default: wheels + free joints")
     p.add_argument("--lambda-d", type=_floats(), default=None, metavar="N,...",
                    help="constant desired constraint force per constraint row, N (with --actuated all)")
     p.add_argument("--sampling", choices=("zoh", "stage"), default="zoh",
                    help="zoh: torque held over each step (default); stage: controller evaluated at every RK4 stage")
-    p.add_argument("--hold-joints", action="store_true",
-                   help="hold every free joint (an arm) still instead of the robot's preset joint motion")
     p.add_argument("--out", default="runs/track", metavar="DIR", help="output directory (default runs/track)")
     p.add_argument("--html", default=None, metavar="FILE",
                    help="also write a standalone HTML replay (meshcat, opens offline in a browser)")
     p.add_argument("--plots", default=None, metavar="DIR", help="also write PNG figures into DIR")
-    p.add_argument("--quiet", action="store_true", help="no progress bar, no table")
-    p.add_argument("--progress-delay", type=float, default=2.0, metavar="S",
-                   help="show the progress bar (on a terminal) once a run has taken S s of wall time (default 2)")
-    p.add_argument("--origin", type=_floats(3), default=[0.0, 0.0, 0.0], metavar="X,Y,THETA",
-                   help="pose of the reference's frame in the world (m, m, rad; default 0,0,0)")
     p.set_defaults(func=cmd_track)
 
 
@@ -79,7 +105,13 @@ def format_summary(summary: dict) -> str:
         ("max |lambda - lambda_d| (last quarter)", f"{summary['max_force_error_N']:.3e}", "N"),
         ("max |lambda ctrl - lambda sim|", f"{summary['max_lambda_mismatch_N']:.3e}", "N"),
         ("max |J v|", f"{summary['max_constraint_violation']:.3e}", "m/s"),
-        ("peak torque", f"{summary['peak_torque_Nm']:.3f}", "N m"),
+        ("peak torque (revolute joints)", f"{summary['peak_torque_Nm']:.3f}", "N m"),
+        ("peak |tau| / limit", "-" if summary.get("peak_torque_ratio") is None
+         else f"{summary['peak_torque_ratio']:.3f}", ""),
+        ("saturated steps", f"{100 * summary.get('saturated_fraction', 0.0):.1f}", "%"),
+        ("min normal force", f"{summary['min_normal_force_N']:.2f}", "N"),
+        ("peak friction use (mu = {:g})".format(summary["friction_coefficient"]),
+         "-" if summary.get("peak_friction_use") is None else f"{summary['peak_friction_use']:.3f}", ""),
         ("force case", summary["force_case"], ""),
         ("wall time", f"{summary['wall_time_s']:.2f}", "s"),
         ("realtime factor", f"{summary['realtime_factor']:.2f}", "x"),
@@ -111,17 +143,10 @@ def _progress_bar(enabled: bool, delay_s: float = 2.0):
 
 def cmd_track(args) -> int:
     from ..control.cascade import gains_from_poles
-    from ..model.robot import load_robot
     from ..outputs.results import save_run
-    from ..sim.scenario import joint_preset, make_reference, run_tracking
+    from ..sim.scenario import run_tracking
 
-    robot = load_robot(args.robot, root=args.root, wheels=args.wheels, wheel_radius=args.wheel_radius,
-                       vehicle=args.vehicle, steering=args.steering)
-    ref_name = args.reference or robot.vehicle.default_reference
-    reference = make_reference(ref_name, speed=args.speed, radius=args.radius, amplitude=args.amplitude,
-                               wavenumber=args.wavenumber, vehicle=robot.vehicle, origin=args.origin)
-    q_joints, joint_target = (None, None) if args.hold_joints else joint_preset(robot, args.robot)
-    poles = [p for group in args.poles for p in group] if args.poles else [-1.5] * (reference.transform.n - 1)
+    robot, reference, q_joints, joint_target, poles = build_scenario(args)
     gains = gains_from_poles(poles, args.k1)
     actuated = None
     if args.actuated:
@@ -143,7 +168,7 @@ def cmd_track(args) -> int:
         run = run_tracking(robot, reference, duration=args.duration, dt=args.dt, offset=tuple(args.offset),
                            gains=gains, Kz=args.kz, actuated=actuated, force_reference=force_reference,
                            joint_target=joint_target, q_joints=q_joints, progress=progress,
-                           sampling=args.sampling)
+                           sampling=args.sampling, torque_limits=args.torque_limit, friction=args.friction)
     finally:
         if close:
             close()
@@ -160,4 +185,21 @@ def cmd_track(args) -> int:
     if not args.quiet:
         print(format_summary(run.summary))
         print("wrote " + ", ".join(str(p) for p in written))
+        for line in limit_warnings(run.summary):
+            print(f"nonholo-pin: warning: {line}", file=sys.stderr)
     return 0
+
+
+def limit_warnings(summary: dict) -> list[str]:
+    """One line per physical limit the run reached: saturation, predicted slip, predicted tip-over."""
+    out = []
+    if summary.get("saturated_fraction", 0.0) > 0:
+        out.append(f"actuators saturated on {100 * summary['saturated_fraction']:.1f} % of the steps (torques kept "
+                   "within the limits; tracking slower than designed; `nonholo-pin tune` finds gains that fit)")
+    if summary.get("slip_predicted"):
+        out.append(f"slip predicted: peak friction use {summary['peak_friction_use']:.2f} > 1 at mu = "
+                   f"{summary['friction_coefficient']:g} (softer gains, a slower reference or more grip)")
+    if summary.get("tip_over_predicted"):
+        out.append(f"tip-over predicted: a support's normal force reaches {summary['min_normal_force_N']:.2f} N < 0 "
+                   f"(supports: {', '.join(summary['supports'])})")
+    return out

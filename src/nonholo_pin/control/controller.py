@@ -17,6 +17,15 @@ inverted, not approximated), and z -> 0 drives the cascade as a vanishing pertur
 The controller refuses, when it is built, a reference whose chained transform the robot's vehicle
 cannot use, and at every step a u1d that breaks Assumption 1 (sign(u1d) must stay the sigma the
 law was built with, and |u1d| >= U1_MIN).
+
+Actuator limits (``torque_limits``): tau is clipped to |tau_i| <= bound_i. The law is then no longer
+the one above while it saturates: z' = -Kz z (and so the exponential guarantee) holds only on the
+steps where nothing saturates; the cascade has no integrator, so there is no windup, and tracking
+resumes at Kz once the demand falls back inside the limits (convergence is slower, not lost, as long
+as the limits can hold the robot on the reference). lambda stays exact: on a saturated step it is
+recomputed from the constrained dynamics under the applied tau,
+    lambda = (J D^-1 J^T)^-1 (J D^-1 (h - B tau) - J' v),
+which is what the plant produces (the same KKT system, without Baumgarte's term, zero on the manifold).
 """
 
 from __future__ import annotations
@@ -31,6 +40,8 @@ from .actuation import ForceAllocation, actuation_matrix, allocate
 from .cascade import CascadeGains, gains_from_poles, virtual_control
 from ..errors import GainError, StateError, TrajectoryError
 from ..model.chained import wrap_angle
+from ..model.dynamics import constrained_forward_dynamics
+from ..model.limits import actuator_limits, torque_limits as _torque_limits
 from .references import U1_MIN
 
 __all__ = ["MotionForceController", "ControlOutput", "JointTarget", "DEFAULT_POLES", "DEFAULT_KZ"]
@@ -48,7 +59,8 @@ class ControlOutput:
     """Everything one control step computed (SI units).
 
     tau (r,) N m; lam, lam_d (m,) N; x, x_d, y (n,) chained state, reference, error;
-    u, u_c, z (k,) actual input, virtual input, backstepping error (k = 2 + free joints).
+    u, u_c, z (k,) actual input, virtual input, backstepping error (k = 2 + free joints);
+    saturated: some actuator was clipped to its limit on this step (tau is the applied torque).
     """
 
     tau: np.ndarray
@@ -60,6 +72,7 @@ class ControlOutput:
     u: np.ndarray
     u_c: np.ndarray
     z: np.ndarray
+    saturated: bool = False
 
 
 class JointTarget:
@@ -151,6 +164,10 @@ class MotionForceController:
     q_hold : ndarray, shape (nq,), optional
         Configuration whose free-joint positions are held when ``joint_target`` gives none; default:
         those of the first state :meth:`step` sees (kept in ``hold_position``, never in the target).
+    torque_limits : "urdf", "none", None, float or sequence of float
+        Bounds |tau_i| <= bound_i (N m, or N for a prismatic joint) kept at every step; ``"urdf"``:
+        the URDF's effort limits; None (default) or ``"none"``: the ideal law, unbounded. See the
+        module docstring for what saturation does to the guarantees.
 
     Raises
     ------
@@ -174,6 +191,7 @@ class MotionForceController:
         joint_target: JointTarget | None = None,
         Kq: float = DEFAULT_KQ,
         q_hold: np.ndarray | None = None,
+        torque_limits=None,
     ):
         robot.vehicle.check_transform(reference.transform)
         self.robot = robot
@@ -204,6 +222,9 @@ class MotionForceController:
                 f"{self.transform.u1_hint})", t=0.0, u1d=u1d0)
         self.sigma = 1.0 if u1d0 > 0 else -1.0
         self.B, self.actuator_names = actuation_matrix(robot, actuated)
+        self.limits = actuator_limits(robot, self.actuator_names)
+        #: |tau_i| <= torque_bound[i] (inf: unlimited), or None for the ideal law.
+        self.torque_bound = _torque_limits(torque_limits, self.limits)
         self._B_moves_base = bool(np.any(self.B[:3]))
         q0 = robot.neutral()
         # checked once at the neutral configuration (actuators must move every motion direction)
@@ -287,6 +308,12 @@ class MotionForceController:
         w = pin.rnea(self._model, self._data, q, v, a)
         lam_d = self.force_reference(t) if self.force_reference is not None else None
         tau, lam = self.allocate(q, robot.body_force(q, w), lam_d, t)
+        saturated = False
+        if self.torque_bound is not None and np.any(np.abs(tau) > self.torque_bound):
+            tau = np.clip(tau, -self.torque_bound, self.torque_bound)
+            saturated = True
+            lam = constrained_forward_dynamics(self._model, self._data, q, v, self.B @ tau,
+                                               robot.constraint_jacobian(q), robot.constraint_drift(q, v))[1]
         return ControlOutput(
             tau=tau,
             lam=lam,
@@ -297,6 +324,7 @@ class MotionForceController:
             u=u_full,
             u_c=uc_full,
             z=z,
+            saturated=saturated,
         )
 
     def __call__(self, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:

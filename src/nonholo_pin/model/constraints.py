@@ -180,6 +180,16 @@ class RollingConstraints:
         self.rows = kept
         self.labels = [labels[i] for i in kept]
         self.dropped = [labels[i] for i in range(len(labels)) if i not in kept]
+        #: dropped label -> (index of the kept row it repeats, sign): two coaxial wheels share a lateral
+        #: row, whose multiplier then carries the sum of both wheels' forces along it.
+        self.duplicates = {}
+        for i in range(len(labels)):
+            if i in kept:
+                continue
+            for k, j in enumerate(kept):
+                for sign in (1.0, -1.0):
+                    if np.abs(J_all[i] - sign * J_all[j]).max() <= ROW_TOL * max(1.0, np.abs(J_all[j]).max()):
+                        self.duplicates[labels[i]] = (k, sign)
         # At the neutral configuration (heading 0) the model's J is the body-frame J, for both roots.
         self._J0 = J_all[kept].copy()
         self._J0.flags.writeable = False

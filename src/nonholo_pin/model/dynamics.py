@@ -10,6 +10,8 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
+from ..linalg import solve_spd
+
 __all__ = [
     "mass_matrix",
     "coriolis_matrix",
@@ -17,6 +19,7 @@ __all__ = [
     "nonlinear_effects",
     "gravity",
     "inverse_dynamics",
+    "constrained_forward_dynamics",
 ]
 
 
@@ -51,3 +54,39 @@ def inverse_dynamics(
 ) -> np.ndarray:
     """D(q) a + C(q, v) v + G(q) by RNEA; shape (nv,)."""
     return pin.rnea(model, data, q, v, a).copy()
+
+
+def constrained_forward_dynamics(
+    model: pin.Model,
+    data: pin.Data,
+    q: np.ndarray,
+    v: np.ndarray,
+    f: np.ndarray,
+    J: np.ndarray,
+    gamma: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Solve the KKT system of (1)-(2) by its Schur complement.
+
+    a_free = D^-1 (f - h) by ABA, D^-1 from ``computeMinverse``; then
+    (J D^-1 J^T) lambda = -gamma - J a_free (Cholesky, LAPACK dposv) and a = a_free + D^-1 J^T lambda.
+
+    Parameters
+    ----------
+    f : ndarray, shape (nv,)
+        Generalized force B tau.
+    J : ndarray, shape (m, nv)
+        Constraint Jacobian (full row rank).
+    gamma : ndarray, shape (m,)
+        Drift so that J a + gamma = 0.
+
+    Returns
+    -------
+    a : ndarray, shape (nv,)
+        Acceleration (model's velocity coordinates).
+    lam : ndarray, shape (m,)
+        Multipliers with D a + h = f + J^T lam (newtons for contact-velocity rows).
+    """
+    a_free = pin.aba(model, data, q, v, f)
+    DinvJt = pin.computeMinverse(model, data, q) @ J.T
+    lam = solve_spd(J @ DinvJt, -gamma - J @ a_free, "the constraint matrix J D^-1 J^T (dependent constraint rows)")
+    return a_free + DinvJt @ lam, lam

@@ -1,4 +1,5 @@
-"""Figures of a run (matplotlib, no display needed): paths, chained errors, z, torques, lambda, |J v|.
+"""Figures of a run (matplotlib, no display needed): paths, chained errors, z, torques with their
+limits, lambda, |J v|, normal forces at the supports, friction use of the wheels.
 
 Every axis is labelled with its unit. :func:`write_plots` writes one PNG per figure and returns the
 paths; file names are fixed (``PLOT_FILES``) so scripts can rely on them.
@@ -22,6 +23,8 @@ PLOT_FILES = (
     "torques.png",
     "constraint_forces.png",
     "constraint_violation.png",
+    "normal_forces.png",
+    "friction_use.png",
 )
 
 _FLOOR = 1e-18  # log axes: exact zeros drawn at the floor
@@ -83,11 +86,15 @@ def write_plots(run, out_dir: str | os.PathLike) -> list[Path]:
 
     fig, ax = plt.subplots(figsize=(7.2, 4.4))
     names = s["actuators"]
+    limits = s.get("torque_limits") or [None] * len(names)
     for i in range(a["tau"].shape[1]):
-        ax.plot(t, a["tau"][:, i], lw=1.0, label=names[i] if i < 10 else None)
+        (line,) = ax.plot(t, a["tau"][:, i], lw=1.0, label=names[i] if i < 10 else None)
+        if limits[i] is not None and i < 10:
+            for sign in (1, -1):
+                ax.axhline(sign * limits[i], color=line.get_color(), ls=":", lw=1.0)
     ax.set_xlabel("t [s]")
     ax.set_ylabel("torque / force [N m or N]")
-    ax.set_title("actuator commands tau")
+    ax.set_title("actuator commands tau (dotted: URDF effort limits)")
     ax.legend(fontsize="small", ncol=2)
     ax.grid(True, alpha=0.3)
     paths.append(_save(fig, out / PLOT_FILES[3]))
@@ -111,4 +118,27 @@ def write_plots(run, out_dir: str | os.PathLike) -> list[Path]:
     ax.set_title("constraint violation (rolling without slipping)")
     ax.grid(True, which="both", alpha=0.3)
     paths.append(_save(fig, out / PLOT_FILES[5]))
+
+    fig, ax = plt.subplots(figsize=(7.2, 4.4))
+    for i, name in enumerate(s["supports"]):
+        ax.plot(t, a["normal_force"][:, i], lw=1.0, label=name)
+    ax.axhline(0.0, color="k", lw=0.8)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("normal force N [N]")
+    ax.set_title("normal forces at the supports (below 0: the support lifts, tip-over)")
+    ax.legend(fontsize="small", ncol=2)
+    ax.grid(True, alpha=0.3)
+    paths.append(_save(fig, out / PLOT_FILES[6]))
+
+    fig, ax = plt.subplots(figsize=(7.2, 4.4))
+    wheels = s["supports"][: a["friction_use"].shape[1]]
+    for i, name in enumerate(wheels):
+        ax.plot(t, np.minimum(a["friction_use"][:, i], 10.0), lw=1.0, label=name)
+    ax.axhline(1.0, color="tab:red", ls="--", lw=1.2, label="slip (use = 1)")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("friction use |f_t| / (mu N) [1]")
+    ax.set_title(f"friction use of the wheels, mu = {s['friction_coefficient']:g}")
+    ax.legend(fontsize="small")
+    ax.grid(True, alpha=0.3)
+    paths.append(_save(fig, out / PLOT_FILES[7]))
     return paths

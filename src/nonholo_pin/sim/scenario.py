@@ -14,8 +14,10 @@ import numpy as np
 
 from ..control.controller import ConstraintForceAlongReference, MotionForceController
 from ..control.references import Circle, SinePath, check_reference
-from ..errors import NonholoError, VehicleError
+from ..errors import NonholoError, SimulationError, VehicleError
 from ..model.chained import wrap_angle
+from ..model.friction import friction_use, wheel_forces
+from ..model.loads import GroundLoads
 from .simulator import ConstrainedPlant, check_timing, simulate
 
 __all__ = ["TrackingRun", "make_reference", "references_for", "initial_state", "run_tracking", "REFERENCES"]
@@ -26,6 +28,8 @@ _SHIPPED = {
     "sine": ("x-aligned", SinePath, ("speed", "amplitude", "wavenumber")),
 }
 REFERENCES = tuple(_SHIPPED)
+#: Tyre-ground friction coefficient assumed when none is given (rubber on dry concrete is about 0.8).
+DEFAULT_FRICTION = 0.8
 
 
 def references_for(vehicle) -> list[str]:
@@ -134,6 +138,8 @@ def run_tracking(
     q0: np.ndarray | None = None,
     q_joints: np.ndarray | None = None,
     sampling: str = "zoh",
+    torque_limits="urdf",
+    friction: float = DEFAULT_FRICTION,
 ) -> TrackingRun:
     """Run the paper's controller on the constrained simulation.
 
@@ -160,6 +166,12 @@ def run_tracking(
     sampling : {"zoh", "stage"}
         Controller held over each step (default), or evaluated at every RK4 stage (see
         :func:`nonholo_pin.simulator.simulate`).
+    torque_limits : "urdf", "none", None, float or sequence of float
+        Actuator bounds kept by the controller (default: the URDF's effort limits); see
+        :class:`nonholo_pin.controller.MotionForceController`.
+    friction : float
+        Tyre-ground friction coefficient mu used to report friction use and predict slip (the ideal
+        plant itself never slips).
 
     Returns
     -------
@@ -168,9 +180,22 @@ def run_tracking(
         (N+1, nv) = B tau in the model's v coordinates; lam, lam_controller, lam_d (N+1, m) N
         (simulator's, controller's, desired); x, x_d, y (N+1, n); z (N+1, k); pose, pose_d (N+1, 3)
         (x m, y m, th rad); position_error (N+1,) m; heading_error (N+1,) rad;
-        constraint_violation (N+1,) m/s = |J v|.
+        constraint_violation (N+1,) m/s = |J v|; normal_force (N+1, supports) N (``summary["supports"]``
+        order; negative: that support would lift); friction_use (N+1, wheels) = |f_t| / (mu N);
+        saturated (N+1,) bool.
+
+    Raises
+    ------
+    VehicleError
+        The robot's supports cannot carry it (fewer than three, or all on one line).
+    SimulationError
+        friction not a positive finite number, bad timing, a diverging state.
     """
+    if not (np.isfinite(friction) and friction > 0):
+        raise SimulationError(f"friction coefficient mu must be a positive number, got {friction}; e.g. 0.8 "
+                              "(rubber on concrete), 0.02 (ice)", friction=friction)
     check_timing(duration, dt)
+    loads = GroundLoads(robot)
     robot.vehicle.check_transform(reference.transform)
     ref_check = check_reference(reference, duration, dt)
     if q0 is None:
@@ -179,7 +204,7 @@ def run_tracking(
         v0 = np.zeros(robot.nv)
     controller = MotionForceController(
         robot, reference, gains=gains, Kz=Kz, actuated=actuated, force_reference=force_reference,
-        joint_target=joint_target, q_hold=q0,
+        joint_target=joint_target, q_hold=q0, torque_limits=torque_limits,
     )
     lam_d_of_t = force_reference or ConstraintForceAlongReference(controller, q0)
     plant = ConstrainedPlant(robot, controller.B, baumgarte)
@@ -194,8 +219,11 @@ def run_tracking(
     log = simulate(plant, control, q0, v0, duration, dt, progress=progress, sampling=sampling,
                    stage_controller=controller)
     arrays = _arrays(robot, reference, controller, log, outputs, lam_d_of_t)
+    arrays.update(_contact_arrays(robot, loads, log, friction))
+    arrays["saturated"] = np.array([o.saturated for o in outputs], dtype=bool)
     wall = time.perf_counter() - start
     summary = _summary(robot, reference, controller, arrays, ref_check, duration, dt, offset, wall, sampling)
+    summary.update(_limits_summary(controller, loads, arrays, friction))
     return TrackingRun(arrays=arrays, summary=summary, robot=robot, controller=controller)
 
 
@@ -234,6 +262,40 @@ def _arrays(robot, reference, controller, log, outputs, lam_d_of_t) -> dict[str,
     }
 
 
+def _contact_arrays(robot, loads, log, friction) -> dict[str, np.ndarray]:
+    """Normal forces at every support (spatial balance) and each wheel's friction use."""
+    normal = loads.normal_forces_many(log.q, log.v, log.a)
+    k = len(robot.wheels)  # the wheels come first among the supports
+    forces = wheel_forces(robot.constraints, log.lam, normal[:, :k])
+    return {"normal_force": normal, "friction_use": friction_use(forces, normal[:, :k], friction)}
+
+
+def _limits_summary(controller, loads, a, friction) -> dict:
+    lim = controller.limits
+    tau = a["tau"]
+    bound = controller.torque_bound
+    finite = ~np.isnan(lim.effort)
+    ratio = float(np.max(np.abs(tau[:, finite]) / lim.effort[finite])) if finite.any() and tau.size else None
+    use = a["friction_use"]
+    held = np.isfinite(use)
+    tip = bool((a["normal_force"] < 0).any())
+    return {
+        "supports": loads.names,
+        "actuators": lim.names,
+        "torque_limits": lim.as_json(),
+        "torque_limit_units": lim.units,
+        "torque_limits_applied": None if bound is None else [None if not np.isfinite(b) else float(b) for b in bound],
+        "peak_torque_Nm": float(np.abs(tau[:, lim.revolute]).max()) if lim.revolute.any() else 0.0,
+        "peak_torque_ratio": ratio,
+        "saturated_fraction": float(np.mean(a["saturated"])),
+        "min_normal_force_N": float(a["normal_force"].min()),
+        "peak_friction_use": float(use[held].max()) if held.any() else None,
+        "friction_coefficient": float(friction),
+        "slip_predicted": bool((use > 1.0).any()),
+        "tip_over_predicted": tip,
+    }
+
+
 def _summary(robot, reference, controller, a, ref_check, duration, dt, offset, wall, sampling) -> dict:
     N = a["t"].size
     last_quarter = slice(int(0.75 * (N - 1)), N)
@@ -256,7 +318,6 @@ def _summary(robot, reference, controller, a, ref_check, duration, dt, offset, w
         "poles_s_time": [float(p) for p in np.real(g.poles)],
         "c": [float(c) for c in g.c],
         "Kz_per_s": [float(k) for k in controller.Kz],
-        "actuators": controller.actuator_names,
         "force_case": controller.allocation.case,
         "assumption1_D": ref_check.D,
         "assumption1_T": ref_check.T,
@@ -270,7 +331,6 @@ def _summary(robot, reference, controller, a, ref_check, duration, dt, offset, w
         "max_lambda_mismatch_N": float(np.abs(a["lam"] - a["lam_controller"]).max()),
         "max_constraint_violation": float(a["constraint_violation"].max()),
         "final_joint_error_max": float(np.abs(a["joint_error"][-1]).max()) if a["joint_error"].size else 0.0,
-        "peak_torque_Nm": float(np.abs(a["tau"]).max()),
         "constraint_labels": robot.constraint_labels,
         "wall_time_s": wall,
         "realtime_factor": duration / wall,

@@ -17,45 +17,10 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import SimulationError
-from ..linalg import solve_general, solve_spd
+from ..linalg import solve_general
+from ..model.dynamics import constrained_forward_dynamics
 
 __all__ = ["constrained_forward_dynamics", "ConstrainedPlant", "SimulationLog", "simulate", "check_timing"]
-
-
-def constrained_forward_dynamics(
-    model: pin.Model,
-    data: pin.Data,
-    q: np.ndarray,
-    v: np.ndarray,
-    f: np.ndarray,
-    J: np.ndarray,
-    gamma: np.ndarray,
-) -> tuple[np.ndarray, np.ndarray]:
-    """Solve the KKT system of (1)-(2) by its Schur complement.
-
-    a_free = D^-1 (f - h) by ABA, D^-1 from ``computeMinverse``; then
-    (J D^-1 J^T) lambda = -gamma - J a_free (Cholesky, LAPACK dposv) and a = a_free + D^-1 J^T lambda.
-
-    Parameters
-    ----------
-    f : ndarray, shape (nv,)
-        Generalized force B tau.
-    J : ndarray, shape (m, nv)
-        Constraint Jacobian (full row rank).
-    gamma : ndarray, shape (m,)
-        Drift so that J a + gamma = 0.
-
-    Returns
-    -------
-    a : ndarray, shape (nv,)
-        Acceleration (model's velocity coordinates).
-    lam : ndarray, shape (m,)
-        Multipliers with D a + h = f + J^T lam (newtons for contact-velocity rows).
-    """
-    a_free = pin.aba(model, data, q, v, f)
-    DinvJt = pin.computeMinverse(model, data, q) @ J.T
-    lam = solve_spd(J @ DinvJt, -gamma - J @ a_free, "the constraint matrix J D^-1 J^T (dependent constraint rows)")
-    return a_free + DinvJt @ lam, lam
 
 
 class ConstrainedPlant:
@@ -134,7 +99,8 @@ class SimulationLog:
 
     t (N+1,) s; q (N+1, nq); v (N+1, nv); tau (N+1, r) N m (held over [t_k, t_k+1));
     lam (N+1, m) N, the constrained dynamics' multipliers at (q_k, v_k, tau_k); jv (N+1, m) m/s,
-    the constraint violation J(q_k) v_k; wall_time_s.
+    the constraint violation J(q_k) v_k; wall_time_s; a (N+1, nv), the acceleration at
+    (q_k, v_k, tau_k) (model coordinates).
     """
 
     t: np.ndarray
@@ -144,6 +110,7 @@ class SimulationLog:
     lam: np.ndarray
     jv: np.ndarray
     wall_time_s: float
+    a: np.ndarray | None = None
 
 
 def check_timing(duration: float, dt: float) -> int:
@@ -196,6 +163,7 @@ def simulate(plant: ConstrainedPlant, controller, q0, v0, duration: float, dt: f
     T = np.arange(N + 1) * dt
     Q, V = np.empty((N + 1, nq)), np.empty((N + 1, nv))
     TAU, LAM, JV = np.empty((N + 1, r)), np.empty((N + 1, m)), np.empty((N + 1, m))
+    ACC = np.empty((N + 1, nv))
     start = time.perf_counter()
     for k in range(N + 1):
         t = T[k]
@@ -205,7 +173,7 @@ def simulate(plant: ConstrainedPlant, controller, q0, v0, duration: float, dt: f
                                   step=k, t=float(t))
         try:
             a, lam = plant.acceleration(q, v, tau)
-            Q[k], V[k], TAU[k], LAM[k] = q, v, tau, lam
+            Q[k], V[k], TAU[k], LAM[k], ACC[k] = q, v, tau, lam, a
             JV[k] = plant.robot.constraint_jacobian(q) @ v
             if k == N:
                 break
@@ -220,4 +188,4 @@ def simulate(plant: ConstrainedPlant, controller, q0, v0, duration: float, dt: f
                 step=k + 1, t=float(T[k + 1]))
         if progress is not None:
             progress(k + 1, N)
-    return SimulationLog(T, Q, V, TAU, LAM, JV, time.perf_counter() - start)
+    return SimulationLog(T, Q, V, TAU, LAM, JV, time.perf_counter() - start, ACC)

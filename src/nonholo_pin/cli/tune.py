@@ -1,0 +1,100 @@
+"""``nonholo-pin tune``: search the gain scale for the fastest run that fits the robot's limits."""
+
+from __future__ import annotations
+
+import json
+import shlex
+import sys
+from pathlib import Path
+
+from .track import add_scenario_options, build_scenario, format_summary
+
+__all__ = ["add_tune_parser", "cmd_tune"]
+
+
+def add_tune_parser(sub, add_robot_options) -> None:
+    p = sub.add_parser(
+        "tune",
+        help="find gains (one scale on poles, k1 and Kz) for the fastest run that never saturates, slips or tips",
+        description="Scale the poles, k1 and Kz together and keep the fastest run from this start that never "
+        "saturates an actuator and predicts neither slip nor tip-over; write DIR/tuned.json and the tuned run. "
+        "Values starting with '-' go after '=' (e.g. --offset=-0.2,0.5,0.3).",
+    )
+    add_scenario_options(p, add_robot_options)
+    p.add_argument("--settle-tol", type=float, default=1e-3, metavar="M",
+                   help="settling tolerance on the position error, m (default 0.001)")
+    p.add_argument("--out", default="runs/tune", metavar="DIR", help="output directory (default runs/tune)")
+    p.set_defaults(func=cmd_tune, duration=30.0)
+
+
+def _command(args, row) -> str:
+    parts = ["nonholo-pin", "track", "--robot", str(args.robot)]
+    if args.reference:
+        parts += ["--reference", args.reference]
+    for flag, value in (("--speed", args.speed), ("--radius", args.radius), ("--amplitude", args.amplitude),
+                        ("--wavenumber", args.wavenumber), ("--wheels", args.wheels), ("--steering", args.steering),
+                        ("--vehicle", args.vehicle), ("--wheel-radius", args.wheel_radius)):
+        if value is not None:
+            parts += [flag, ",".join(value) if isinstance(value, list) else str(value)]
+    if args.root != "planar":
+        parts += ["--root", args.root]
+    if args.hold_joints:
+        parts.append("--hold-joints")
+    parts += [f"--origin={','.join(f'{o:g}' for o in args.origin)}", f"--offset={','.join(f'{o:g}' for o in args.offset)}",
+              "--duration", f"{args.duration:g}", "--dt", f"{args.dt:g}", "--poles", *[f"{p:.12g}" for p in row["poles"]],
+              "--k1", f"{row['k1']:.12g}", "--kz", f"{row['kz']:.12g}", "--torque-limit", str(args.torque_limit),
+              "--friction", f"{args.friction:g}", "--out", str(Path(args.out) / "track")]
+    return shlex.join(parts)
+
+
+def format_candidates(candidates: list[dict], best: int) -> str:
+    head = "| scale | k1 [1/s] | Kz [1/s] | saturated [%] | slip | tip-over | fits | settling [s] | final error [m] |"
+    lines = [head, "|" + "---|" * 9]
+    for i, r in enumerate(candidates):
+        settle = "never" if r["settling_time_s"] is None else f"{r['settling_time_s']:.2f}"
+        mark = " <- chosen" if i == best else ""
+        lines.append(f"| {r['scale']:.4g} | {r['k1']:.4g} | {r['kz']:.4g} | {100 * r['saturated_fraction']:.1f} | "
+                     f"{'yes' if r['slip_predicted'] else 'no'} | {'yes' if r['tip_over_predicted'] else 'no'} | "
+                     f"{'yes' if r['fits'] else 'no'} | {settle} | {r['final_position_error_m']:.2e} |{mark}")
+    return "\n".join(lines)
+
+
+def cmd_tune(args) -> int:
+    from ..outputs.results import atomic_write, save_run
+    from ..sim.tuning import tune_gains
+
+    robot, reference, q_joints, joint_target, poles = build_scenario(args)
+    bar = None
+    if not args.quiet:
+        from tqdm import tqdm
+
+        bar = tqdm(unit="run", desc="tuning", file=sys.stderr, leave=False, delay=args.progress_delay)
+
+    def progress(done, expected):
+        if bar is not None:
+            bar.total = expected
+            bar.update(done - bar.n)
+
+    try:
+        result = tune_gains(robot, reference, offset=tuple(args.offset), duration=args.duration, dt=args.dt,
+                            poles=poles, k1=args.k1, kz=args.kz, torque_limits=args.torque_limit,
+                            friction=args.friction, settle_tol_m=args.settle_tol, progress=progress,
+                            joint_target=joint_target, q_joints=q_joints)
+    finally:
+        if bar is not None:
+            bar.close()
+    out = Path(args.out)
+    row = result.chosen
+    tuned = {"poles": row["poles"], "k1": row["k1"], "kz": row["kz"], "scale": row["scale"],
+             "settling_time_s": row["settling_time_s"], "settle_tol_m": args.settle_tol,
+             "final_position_error_m": row["final_position_error_m"], "command": _command(args, row),
+             "candidates": result.candidates}
+    written = list(save_run(result.run, out))
+    text = json.dumps(tuned, indent=2).encode("utf-8")
+    written.append(atomic_write(out / "tuned.json", lambda fh: fh.write(text)))
+    if not args.quiet:
+        print(format_candidates(result.candidates, result.best))
+        print(format_summary(result.run.summary))
+        print(f"reproduce: {tuned['command']}")
+        print("wrote " + ", ".join(str(p) for p in written))
+    return 0

@@ -1,0 +1,118 @@
+"""Actuator limits from the URDF: effort (N m for a revolute joint, N for a prismatic one) and velocity.
+
+Read with yourdfpy from the robot's own URDF text (not from Pinocchio's ``effortLimit``, which the
+x-y-yaw root variant rewrites for its added joints). A joint without a ``<limit effort>`` has no
+effort limit (``nan`` here, ``null`` in summary.json). Base coordinates actuated as ``"all"``
+(``root_vx``, ``root_vy``, ``root_omega``) have none.
+
+:func:`torque_limits` turns the user's choice (``"urdf"``, ``"none"``, a number, or one number per
+actuator) into the per-actuator bound the controller clips tau to.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import GainError
+
+__all__ = ["ActuatorLimits", "actuator_limits", "torque_limits", "TORQUE_LIMIT_CHOICES"]
+
+TORQUE_LIMIT_CHOICES = ("urdf", "none")
+
+
+@dataclass(frozen=True)
+class ActuatorLimits:
+    """Limits of the actuators, one entry per column of B.
+
+    Attributes
+    ----------
+    names : list of str
+        Actuator labels (joint names, or root_vx / root_vy / root_omega).
+    effort : ndarray, shape (r,)
+        N m (revolute) or N (prismatic); nan where the URDF gives none.
+    velocity : ndarray, shape (r,)
+        rad/s or m/s; nan where the URDF gives none.
+    units : list of str
+        ``"N m"``, ``"N"``, or ``""`` for base coordinates.
+    revolute : ndarray of bool, shape (r,)
+        The actuator is a revolute (or continuous) joint: its effort is a torque.
+    """
+
+    names: list[str]
+    effort: np.ndarray
+    velocity: np.ndarray
+    units: list[str]
+    revolute: np.ndarray
+
+    def as_json(self) -> list[float | None]:
+        """Effort limits with None where there is none (for summary.json)."""
+        return [None if math.isnan(e) else float(e) for e in self.effort]
+
+
+def _value(limit, attr: str) -> float:
+    v = None if limit is None else getattr(limit, attr, None)
+    return float("nan") if v is None or not math.isfinite(float(v)) or float(v) <= 0 else float(v)
+
+
+def actuator_limits(robot, names: Sequence[str]) -> ActuatorLimits:
+    """Effort and velocity limits of the actuators ``names`` (labels of :func:`actuation_matrix`)."""
+    joints = robot.urdf.joint_map
+    effort, velocity, units, revolute = [], [], [], []
+    for name in names:
+        j = joints.get(name)
+        if j is None:  # a base coordinate
+            effort.append(float("nan"))
+            velocity.append(float("nan"))
+            units.append("")
+            revolute.append(False)
+            continue
+        effort.append(_value(j.limit, "effort"))
+        velocity.append(_value(j.limit, "velocity"))
+        units.append("N" if j.type == "prismatic" else "N m")
+        revolute.append(j.type in ("revolute", "continuous"))
+    return ActuatorLimits(list(names), np.array(effort), np.array(velocity), units, np.array(revolute, dtype=bool))
+
+
+def torque_limits(spec, limits: ActuatorLimits) -> np.ndarray | None:
+    """The per-actuator bound |tau_i| <= bound_i the controller keeps (inf where unlimited), or None.
+
+    Parameters
+    ----------
+    spec : "urdf", "none", None, float or sequence of float
+        ``"urdf"``: the URDF's effort limits (unlimited where it gives none); ``"none"`` / None: no
+        limit; a number: the same bound for every actuator (N m or N); a sequence: one per actuator.
+    limits : ActuatorLimits
+
+    Raises
+    ------
+    GainError
+        An unknown word, a negative, zero or non-finite value, a sequence of the wrong length, or a
+        value for a robot without actuators.
+    """
+    if spec is None or (isinstance(spec, str) and spec == "none"):
+        return None
+    r = len(limits.names)
+    if isinstance(spec, str):
+        if spec != "urdf":
+            try:
+                spec = float(spec)
+            except ValueError:
+                raise GainError(f"torque limit must be 'urdf', 'none' or a number of N m, got {spec!r}") from None
+        else:
+            bound = np.where(np.isnan(limits.effort), np.inf, limits.effort)
+            return None if not np.isfinite(bound).any() else bound
+    values = np.atleast_1d(np.asarray(spec, dtype=float))
+    if r == 0:
+        raise GainError("a torque limit was given, but the robot has no actuators")
+    if values.size == 1:
+        values = np.full(r, values[0])
+    if values.shape != (r,):
+        raise GainError(f"{values.size} torque limits given for {r} actuators ({', '.join(limits.names)})")
+    if not np.all(np.isfinite(values)) or np.any(values <= 0):
+        raise GainError(f"torque limits must be positive numbers (N m or N), got {values.tolist()}; "
+                        "use 'none' for no limit")
+    return values

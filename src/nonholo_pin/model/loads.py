@@ -1,0 +1,263 @@
+"""Normal forces at the supports from the spatial Newton-Euler balance of the robot (DESIGN.md section 10).
+
+The planar model has no vertical dynamics, so the normal forces come from a second Pinocchio model of
+the same URDF text (``robot.locked_xml``: casters' joints fixed) on a free-flyer root. The robot moves
+in the plane: base frame at its URDF height (free-flyer base at z = 0, ground at z = h =
+``robot.ground_height`` in the base frame), no roll, no pitch, heading irrelevant (every quantity
+below is in base axes, and gravity is vertical). With the body-frame base velocity
+v_b = (vx, vy, omega) and acceleration a_b = d/dt v_b (``robot.root_coordinates``, either root):
+
+    q_ff = (0, 0, 0, quaternion 1, joints),   v_ff = (vx, vy, 0, 0, 0, omega, joint rates),
+    a_ff = (ax, ay, 0, 0, 0, omega', joint accelerations)          (LOCAL free-flyer coordinates)
+
+and one ``pin.rnea`` gives tau_ff[:6] = (f, m_O): the wrench the ground must supply so that the robot
+follows that motion, at the base origin O, base axes (linear first). About the ground point
+G = (0, 0, h) under O:
+
+    F = f,    M_G = m_O + (O - G) x f = (m_Ox + h f_y,  m_Oy - h f_x,  m_Oz).
+
+Supports i at (x_i, y_i, h) push with N_i e_z plus a tangential force at ground level; about G the
+tangential forces add no roll or pitch moment, so
+
+    F_z = sum N_i,     M_Gx = sum y_i N_i,     M_Gy = -sum x_i N_i,
+
+i.e. A^T N = w with A = [1, x_i, y_i] (ns x 3) and w = (sum N, sum x N, sum y N) = (F_z, -M_Gy,
+M_Gx). Three supports not on one line: A is square and invertible, N = A^-T w exactly. More: the
+rigid body on equal springs (vertical deflection linear in x, y, so N_i = a + b x_i + c y_i = A c),
+which with A^T N = w gives
+
+    N = A (A^T A)^-1 w = K (F_z, M_Gx, M_Gy),      K = A (A^T A)^-1 P   (ns x 3),
+
+with P the signed permutation taking (F_z, M_Gx, M_Gy) to w. This N is unique (the minimum-norm N
+meeting the balance) and equal to the exact one for three supports. K is
+computed once; a step costs one RNEA and a (ns x 3) product. N_i < 0 means support i would have to
+pull: it lifts, the robot tips (reported by the caller, not refused here); fewer than three supports,
+or all on one line, cannot carry the robot at all and are refused.
+
+The wrench includes everything Pinocchio's RNEA does: gravity, the centripetal and Euler forces of
+every link, and gyroscopic moments (a spinning wheel's angular momentum turned by the yaw rate gives
+a roll moment I_spin * omega_spin * omega). Vertical motion the planar model cannot express (a
+suspension, a bump) is outside it.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+
+from ..errors import VehicleError
+from .supports import find_supports
+
+__all__ = ["GroundLoads", "COLLINEAR_TOL"]
+
+#: Smallest spread (m) of the supports across their best-fit line for a stance that can carry a moment.
+COLLINEAR_TOL = 1e-6
+
+
+def _stance_matrix(xy: np.ndarray) -> np.ndarray:
+    """K (ns, 3) mapping (F_z, M_Gx, M_Gy) to the equal-springs normal forces."""
+    A = np.column_stack([np.ones(len(xy)), xy[:, 0], xy[:, 1]])
+    # A^T N = (sum N, sum x N, sum y N) = (F_z, -M_Gy, M_Gx) = P (F_z, M_Gx, M_Gy)
+    P = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
+    return A @ np.linalg.solve(A.T @ A, P)
+
+
+class GroundLoads:
+    """Normal forces of the ground on the robot's supports along a planar motion.
+
+    Parameters
+    ----------
+    robot : Robot
+        A loaded robot (either root).
+    supports : sequence of Support, optional
+        Default :func:`nonholo_pin.model.supports.find_supports` (wheels first).
+
+    Attributes
+    ----------
+    supports : list of Support
+    names : list of str
+        Support names, in the column order of :meth:`normal_forces`.
+    mass : float
+        Total mass, kg.
+    gravity : float
+        |g|, m/s^2 (Pinocchio's model gravity).
+    model : pinocchio.Model
+        The free-flyer model (root joint first, then the URDF's joints by name).
+
+    Raises
+    ------
+    VehicleError
+        Fewer than three supports or all of them on one line: no stable stance (``.supports`` holds
+        their names).
+
+    Notes
+    -----
+    Not thread-safe: the methods reuse one set of work arrays.
+    """
+
+    def __init__(self, robot, supports=None):
+        self.robot = robot
+        self.supports = list(find_supports(robot) if supports is None else supports)
+        self.names = [s.name for s in self.supports]
+        self._check_stance()
+        self.ground_height = float(robot.ground_height)
+        self.model = pin.buildModelFromXML(robot.locked_xml, pin.JointModelFreeFlyer())
+        self.data = self.model.createData()
+        self.mass = float(pin.computeTotalMass(self.model))
+        self.gravity = float(np.linalg.norm(self.model.gravity.linear))
+        xy = np.array([s.position[:2] for s in self.supports], dtype=float)
+        self._xy = xy
+        self._K = _stance_matrix(xy)
+        self._K.flags.writeable = False
+        self._map_joints(robot.model)
+        self._q = pin.neutral(self.model)
+        self._v = np.zeros(self.model.nv)
+        self._a = np.zeros(self.model.nv)
+        self._w = np.zeros(3)
+        self._body_velocity = robot.root_coordinates.body_velocity
+        self._body_acceleration = robot.root_coordinates.body_acceleration
+
+    # ------------------------------------------------------------------ construction
+    def _check_stance(self):
+        pts = "; ".join(f"{s.name} ({s.kind}) at ({s.position[0]:.4g}, {s.position[1]:.4g}) m" for s in self.supports)
+        advice = ("add a caster (a fixed joint to a link with a sphere touching the wheels' ground plane) off the "
+                  "line of the others, so that at least three supports span a triangle around the centre of mass")
+        if len(self.supports) < 3:
+            raise VehicleError(
+                f"no stable stance: {len(self.supports)} support(s) found ({pts or 'none'}); a robot needs at least "
+                f"three supports not on one line to stand: {advice}", supports=list(self.names))
+        xy = np.array([s.position[:2] for s in self.supports], dtype=float)
+        spread = np.linalg.svd(xy - xy.mean(axis=0), compute_uv=False)
+        if spread[-1] < COLLINEAR_TOL:
+            raise VehicleError(
+                f"no stable stance: the {len(self.supports)} supports lie on one line ({pts}); they cannot carry "
+                f"a roll or pitch moment: {advice}", supports=list(self.names))
+
+    def _map_joints(self, rmodel: pin.Model):
+        """Index maps from the robot's (q, v) to the free-flyer model's, joint by joint (by name)."""
+        same_q_src, same_q_dst, v_src, v_dst = [], [], [], []
+        self._angle_to_cs = []  # (src idx_q, dst idx_q): plain angle -> (cos, sin)
+        self._cs_to_angle = []  # (src idx_q, dst idx_q): (cos, sin) -> plain angle
+        for j in range(2, self.model.njoints):
+            name = self.model.names[j]
+            if not rmodel.existJointName(name):
+                raise VehicleError(f"joint {name!r} of the free-flyer model is missing from the robot's model")
+            jr = rmodel.joints[rmodel.getJointId(name)]
+            jf = self.model.joints[j]
+            if jr.nv != jf.nv:
+                raise VehicleError(f"joint {name!r}: nv {jr.nv} in the robot's model, {jf.nv} in the free-flyer one")
+            v_src.extend(range(jr.idx_v, jr.idx_v + jr.nv))
+            v_dst.extend(range(jf.idx_v, jf.idx_v + jf.nv))
+            if jr.nq == jf.nq:
+                same_q_src.extend(range(jr.idx_q, jr.idx_q + jr.nq))
+                same_q_dst.extend(range(jf.idx_q, jf.idx_q + jf.nq))
+            elif jr.nq == 1 and jf.nq == 2:
+                self._angle_to_cs.append((jr.idx_q, jf.idx_q))
+            elif jr.nq == 2 and jf.nq == 1:
+                self._cs_to_angle.append((jr.idx_q, jf.idx_q))
+            else:
+                raise VehicleError(f"joint {name!r}: nq {jr.nq} in the robot's model, {jf.nq} in the free-flyer one")
+        self._qs, self._qd = np.array(same_q_src, dtype=int), np.array(same_q_dst, dtype=int)
+        self._vs, self._vd = np.array(v_src, dtype=int), np.array(v_dst, dtype=int)
+
+    # ------------------------------------------------------------------ hot path
+    def _rnea(self, q, v, a) -> np.ndarray:
+        """tau_ff[:6] = (f, m_O) for the robot's (q, v, a); v_b and a_b from the root strategy."""
+        qf, vf, af = self._q, self._v, self._a
+        qf[self._qd] = q[self._qs]
+        for s, d in self._angle_to_cs:
+            qf[d] = math.cos(q[s])
+            qf[d + 1] = math.sin(q[s])
+        for s, d in self._cs_to_angle:
+            qf[d] = math.atan2(q[s + 1], q[s])
+        vb = self._body_velocity(q, v)
+        ab = self._body_acceleration(q, v, a)
+        vf[0], vf[1], vf[5] = vb[0], vb[1], vb[2]
+        af[0], af[1], af[5] = ab[0], ab[1], ab[2]
+        vf[self._vd] = v[self._vs]
+        af[self._vd] = a[self._vs]
+        return pin.rnea(self.model, self.data, qf, vf, af)[:6]
+
+    def _ground_wrench(self, q, v, a) -> np.ndarray:
+        """(F_z, M_Gx, M_Gy) into the work array."""
+        t = self._rnea(q, v, a)
+        h, w = self.ground_height, self._w
+        w[0] = t[2]
+        w[1] = t[3] + h * t[1]
+        w[2] = t[4] - h * t[0]
+        return w
+
+    # ------------------------------------------------------------------ public
+    def wrench(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
+        """The ground's total wrench on the robot about G = (0, 0, ground height), base axes.
+
+        Parameters
+        ----------
+        q : ndarray, shape (nq,)
+        v, a : ndarray, shape (nv,)
+            The robot's own coordinates (``robot.model``), a = v'.
+
+        Returns
+        -------
+        ndarray, shape (6,)
+            (F N, M_G N m): force first, then moment about G.
+        """
+        t = self._rnea(q, v, a)
+        h = self.ground_height
+        return np.array([t[0], t[1], t[2], t[3] + h * t[1], t[4] - h * t[0], t[5]])
+
+    def normal_forces(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
+        """Normal forces N (ns,) in N, in :attr:`names` order (negative: that support lifts).
+
+        Parameters
+        ----------
+        q : ndarray, shape (nq,)
+        v, a : ndarray, shape (nv,)
+            The robot's own coordinates, a = v'.
+        """
+        return self._K @ self._ground_wrench(q, v, a)
+
+    def normal_forces_many(self, Q: np.ndarray, V: np.ndarray, A: np.ndarray) -> np.ndarray:
+        """Normal forces along a logged motion.
+
+        Parameters
+        ----------
+        Q : ndarray, shape (N, nq)
+        V, A : ndarray, shape (N, nv)
+
+        Returns
+        -------
+        ndarray, shape (N, ns)
+            N.
+        """
+        Q, V, A = np.asarray(Q, dtype=float), np.asarray(V, dtype=float), np.asarray(A, dtype=float)
+        if not (len(Q) == len(V) == len(A)):
+            raise ValueError(f"Q, V, A must have the same number of rows, got {len(Q)}, {len(V)}, {len(A)}")
+        W = np.empty((len(Q), 3))
+        for k in range(len(Q)):
+            W[k] = self._ground_wrench(Q[k], V[k], A[k])
+        return W @ self._K.T
+
+    def at_rest(self, q: np.ndarray | None = None) -> np.ndarray:
+        """Normal forces (ns,) in N with v = a = 0 at q (default ``robot.neutral()``)."""
+        q = self.robot.neutral() if q is None else np.asarray(q, dtype=float)
+        z = np.zeros(self.robot.nv)
+        return self.normal_forces(q, z, z)
+
+    def stance_margin(self, q: np.ndarray | None = None) -> float:
+        """min_i N_i at rest divided by m g (dimensionless; negative when the robot cannot stand at q).
+
+        Parameters
+        ----------
+        q : ndarray, shape (nq,), optional
+            Default ``robot.neutral()``.
+        """
+        return float(self.at_rest(q).min() / (self.mass * self.gravity))
+
+    def describe(self) -> list[str]:
+        """One line per support: name, kind, position (m) and normal force at rest (N)."""
+        n = self.at_rest()
+        return [f"{s.name:<28} {s.kind:<8} x = {s.position[0]: .4f}  y = {s.position[1]: .4f} m   N = {f:.3f} N at rest"
+                for s, f in zip(self.supports, n)]

@@ -1,0 +1,233 @@
+"""Ground supports found from the geometry: the points where the robot rests on the ground plane.
+
+A **support** is a point of the ground plane z = h (h = ``robot.ground_height``, the rolling wheels'
+contact height in the base frame) through which the ground pushes the robot up (DESIGN.md section 10).
+Everything is read at the neutral configuration, in the base (root link) frame:
+
+- every **rolling wheel** (``robot.wheels``, in that order) touches the ground at
+  ``centre_base - radius * e_z``. A steered wheel's contact lies on its vertical steering axis
+  (the axis passes through the wheel's centre, DESIGN.md section 9), so that point holds at every
+  steering angle; a fixed wheel's contact is fixed in the base.
+- every other **collision geometry** of a link rigidly attached to the base (reached from the root
+  link through fixed joints only, in ``robot.locked_xml``, where casters' swivel and wheel joints are
+  already fixed) whose lowest point lies within ``tol`` of the ground plane: ball casters, fixed
+  caster wheels (tiago's), skids, a chassis resting on the ground. Its candidate points are
+
+  ========  ===============================================================================
+  sphere    its bottom point c - r e_z
+  box       its 8 corners
+  cylinder  ``n`` points on each of its two rim circles, the angles measured from the rim's
+            lowest direction u = unit(-e_z + (e_z . a) a) (a: the cylinder's axis) so that the
+            lowest rim point is sampled exactly and the samples are symmetric about it
+            (a vertical axis: any u; the rim is level)
+  mesh      its vertices, times the URDF ``scale``, read with trimesh (STL, DAE, OBJ, ...; a DAE
+            ``<unit meter=...>`` is applied), from the file the URI resolves to (no download)
+  ========  ===============================================================================
+
+  and the support is the centroid of the points within ``tol`` of the lowest one, projected onto
+  the ground plane (z set to h): a flat box bottom gives its face centre, a level cylinder lying on
+  its side the middle of its bottom line, a sphere its bottom point.
+
+Choices. The lowest point is compared with the ground plane, not with zero: tiago's root frame is on
+the ground, the shipped robots' is at the axle. Geometry on links that move (an arm, a head, the
+torso on its prismatic joint) is never a support: in the planar model nothing but the base touches
+the ground. A rigid geometry reaching more than ``tol`` below the ground plane means the robot
+cannot rest on its wheels as modelled: it is warned about and left out (the wheels define the
+plane). The wheel links' own geometry is skipped (their contact is the wheel's).
+
+Names: a wheel contact is named by its wheel joint; any other support by its link, with ``#k``
+appended (k = the geometry's index among that link's ``<collision>`` elements) when the link has
+more than one touching geometry.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import warnings
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import RobotLoadError
+from .sources import resolve_package_uri
+from .urdf_params import link_poses, parse_urdf, rigid_links_in_root
+
+__all__ = ["Support", "find_supports", "SUPPORT_TOL", "RIM_SAMPLES"]
+
+#: Default largest height (m) above the ground plane of a geometry's lowest point for it to touch.
+SUPPORT_TOL = 2e-3
+#: Points sampled on each rim circle of a cylinder.
+RIM_SAMPLES = 64
+
+_EZ = np.array([0.0, 0.0, 1.0])
+
+
+@dataclass(frozen=True)
+class Support:
+    """One point where the ground carries the robot.
+
+    Attributes
+    ----------
+    name : str
+        The wheel joint's name for a wheel contact; ``"<link>"`` (or ``"<link>#<k>"``) otherwise.
+    position : ndarray, shape (3,)
+        In the base frame at the neutral configuration, on the ground plane (z = ground height), m.
+    wheel : str or None
+        The wheel joint when this is a rolling wheel's contact, else None.
+    kind : {"wheel", "sphere", "box", "cylinder", "mesh"}
+    """
+
+    name: str
+    position: np.ndarray
+    wheel: str | None
+    kind: str
+
+    def __post_init__(self):
+        p = np.array(self.position, dtype=float).reshape(3)
+        p.flags.writeable = False
+        object.__setattr__(self, "position", p)
+
+
+def _origin(o) -> np.ndarray:
+    return np.eye(4) if o is None else np.asarray(o, dtype=float)
+
+
+def _transform(T: np.ndarray, pts: np.ndarray) -> np.ndarray:
+    return pts @ T[:3, :3].T + T[:3, 3]
+
+
+def _sphere_points(T: np.ndarray, radius: float) -> np.ndarray:
+    return (T[:3, 3] - radius * _EZ)[None, :]
+
+
+def _box_points(T: np.ndarray, size) -> np.ndarray:
+    half = 0.5 * np.asarray(size, dtype=float)
+    signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], dtype=float)
+    return _transform(T, signs * half)
+
+
+def _cylinder_points(T: np.ndarray, radius: float, length: float, n: int = RIM_SAMPLES) -> np.ndarray:
+    a = T[:3, 2]  # a URDF cylinder's axis is its local z
+    c = T[:3, 3]
+    u = -_EZ + (_EZ @ a) * a
+    nu = np.linalg.norm(u)
+    if nu < 1e-12:  # vertical axis: the rims are level, any in-plane direction
+        u = T[:3, 0]
+    else:
+        u = u / nu
+    w = np.array([a[1] * u[2] - a[2] * u[1], a[2] * u[0] - a[0] * u[2], a[0] * u[1] - a[1] * u[0]])
+    th = 2.0 * np.pi * np.arange(n) / n
+    ring = radius * (np.cos(th)[:, None] * u + np.sin(th)[:, None] * w)
+    return np.vstack([c + 0.5 * length * a + ring, c - 0.5 * length * a + ring])
+
+
+@functools.lru_cache(maxsize=64)
+def _mesh_vertices(path: str) -> np.ndarray:
+    """Vertices (n, 3) of a mesh file in metres (a DAE's unit applied), read-only."""
+    import trimesh
+
+    try:
+        loaded = trimesh.load(path, process=False)
+    except Exception as exc:  # trimesh raises assorted types for unreadable files
+        raise RobotLoadError(f"cannot read mesh {path}: {exc}") from exc
+    units = getattr(loaded, "units", None)
+    if isinstance(loaded, trimesh.Scene):
+        if not loaded.geometry:
+            raise RobotLoadError(f"mesh {path} holds no geometry")
+        loaded = loaded.to_geometry() if hasattr(loaded, "to_geometry") else loaded.dump(concatenate=True)
+    vertices = np.asarray(getattr(loaded, "vertices", np.zeros((0, 3))), dtype=float)
+    if len(vertices) == 0:
+        raise RobotLoadError(f"mesh {path} has no vertices")
+    if units and Path(path).suffix.lower() == ".dae":
+        vertices = vertices * trimesh.units.unit_conversion(units, "meters")
+    vertices = vertices.copy()
+    vertices.flags.writeable = False
+    return vertices
+
+
+def _mesh_points(T: np.ndarray, mesh, robot) -> np.ndarray:
+    src = robot.source
+    path = resolve_package_uri(mesh.filename, src.package_dirs, Path(src.path).parent)
+    if path is None:
+        raise RobotLoadError(f"mesh {mesh.filename!r} cannot be resolved; searched "
+                             f"{[str(d) for d in src.package_dirs]}: pass package_dirs=[...]")
+    scale = np.ones(3) if mesh.scale is None else np.broadcast_to(np.asarray(mesh.scale, dtype=float), (3,))
+    return _transform(T, _mesh_vertices(str(path)) * scale)
+
+
+def _geometry_points(T: np.ndarray, geometry, robot) -> tuple[str, np.ndarray] | None:
+    """(kind, candidate points (n, 3) in the base frame) of one URDF geometry, or None (unknown kind)."""
+    if geometry.sphere is not None:
+        return "sphere", _sphere_points(T, float(geometry.sphere.radius))
+    if geometry.box is not None:
+        return "box", _box_points(T, geometry.box.size)
+    if geometry.cylinder is not None:
+        return "cylinder", _cylinder_points(T, float(geometry.cylinder.radius), float(geometry.cylinder.length))
+    if geometry.mesh is not None:
+        return "mesh", _mesh_points(T, geometry.mesh, robot)
+    return None
+
+
+def find_supports(robot, tol: float = SUPPORT_TOL) -> list[Support]:
+    """The robot's ground supports: rolling wheels' contacts, then touching rigid collision geometry.
+
+    Parameters
+    ----------
+    robot : Robot
+        A loaded robot (:func:`nonholo_pin.load_robot`); its ``wheels``, ``ground_height``,
+        ``locked_xml`` and ``source`` (mesh look-up) are read.
+    tol : float
+        m. A geometry touches the ground when its lowest point is within ``tol`` of the ground
+        plane; its support is the centroid of its points within ``tol`` of that lowest point.
+
+    Returns
+    -------
+    list of Support
+        Rolling wheels first (``robot.wheels`` order), then the other supports in the URDF's link
+        and collision order. Positions (3,) in the base frame, on the ground plane, m.
+
+    Raises
+    ------
+    RobotLoadError
+        A collision mesh that cannot be resolved or read.
+    """
+    if not (tol > 0 and math.isfinite(tol)):
+        raise ValueError(f"tol must be a positive number of metres, got {tol}")
+    h = float(robot.ground_height)
+    out = [
+        Support(w.joint_name, np.array([w.centre_base[0], w.centre_base[1], w.centre_base[2] - w.radius]),
+                w.joint_name, "wheel")
+        for w in robot.wheels
+    ]
+    urdf = parse_urdf(robot.locked_xml, str(robot.source.path))
+    poses = link_poses(urdf)
+    rigid = rigid_links_in_root(urdf)
+    wheel_links = {urdf.joint_map[w.joint_name].child for w in robot.wheels if w.joint_name in urdf.joint_map}
+    for link in urdf.robot.links:
+        if link.name not in rigid or link.name in wheel_links:
+            continue
+        touching = []
+        for k, col in enumerate(link.collisions):
+            got = _geometry_points(poses[link.name] @ _origin(col.origin), col.geometry, robot)
+            if got is None:
+                continue
+            kind, pts = got
+            zmin = float(pts[:, 2].min())
+            if zmin < h - tol:
+                warnings.warn(
+                    f"collision {kind} {k} of link {link.name!r} reaches {h - zmin:.4g} m below the wheels' ground "
+                    f"plane z = {h:g} m: the robot cannot rest on its wheels as modelled; left out of the supports",
+                    stacklevel=2)
+                continue
+            if zmin > h + tol:
+                continue
+            low = pts[pts[:, 2] <= zmin + tol]
+            p = low.mean(axis=0)
+            p[2] = h
+            touching.append((k, kind, p))
+        for k, kind, p in touching:
+            name = link.name if len(touching) == 1 else f"{link.name}#{k}"
+            out.append(Support(name, p, None, kind))
+    return out

@@ -1,0 +1,162 @@
+"""Gains that fit the robot: the fastest convergence that never saturates, slips or tips over.
+
+One scale s multiplies every gain of the law: the cascade's poles (s-time), k1 and Kz. Scaling all
+three keeps the shape of the closed-loop response (its designed rates scale with s) and the torque
+the law asks for grows with s, so the runs that fit the limits are (in practice) those below some
+s*. The search, from the user's own start and reference:
+
+1. s = 1 (the given gains); then up by factors of 2 while the run fits, or down by halves until one
+   fits (at most ``max_steps`` runs each way; s within [1/64, 8]);
+2. ``bisections`` bisections (geometric) between the largest scale that fits and the smallest that
+   does not;
+3. of the runs that fit, the fastest: the smallest settling time (the last time the position error
+   exceeds ``settle_tol_m``), ties broken by the final position error.
+
+"Fits" means: no step saturated (the controller's bounds are the URDF's, so z' = -Kz z holds at every
+step and the exponential guarantee is kept), no predicted slip (friction use <= 1) and no predicted
+tip-over (every normal force > 0). Every candidate is a whole run of ``duration``: slip and tip-over
+can happen late.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..control.cascade import gains_from_poles
+from ..errors import GainError
+from .scenario import TrackingRun, run_tracking
+
+__all__ = ["TuneResult", "tune_gains", "settling_time"]
+
+
+def settling_time(t: np.ndarray, position_error: np.ndarray, tol_m: float) -> float | None:
+    """Last time (s) the position error exceeds ``tol_m``; 0 if it never does, None if it ends above it."""
+    above = np.flatnonzero(position_error > tol_m)
+    if above.size == 0:
+        return 0.0
+    if above[-1] == len(t) - 1:
+        return None
+    return float(t[above[-1] + 1])
+
+
+@dataclass
+class TuneResult:
+    """What :func:`tune_gains` tried and chose.
+
+    Attributes
+    ----------
+    candidates : list of dict
+        One row per run, in the order tried: scale, poles, k1, kz, saturated_fraction,
+        slip_predicted, tip_over_predicted, fits, settling_time_s, final_position_error_m,
+        peak_torque_ratio.
+    best : int
+        Index of the chosen candidate.
+    run : TrackingRun
+        The chosen run.
+    """
+
+    candidates: list[dict]
+    best: int
+    run: TrackingRun = field(repr=False)
+
+    @property
+    def chosen(self) -> dict:
+        return self.candidates[self.best]
+
+
+def tune_gains(robot, reference, *, offset=(0.0, 0.5, 0.3), duration: float = 30.0, dt: float = 1e-3,
+               poles=None, k1: float = 1.0, kz: float = 10.0, torque_limits="urdf", friction: float = 0.8,
+               settle_tol_m: float = 1e-3, max_steps: int = 6, bisections: int = 3, progress=None,
+               **run_kwargs) -> TuneResult:
+    """Search one gain scale for the fastest run that fits the limits (module docstring).
+
+    Parameters
+    ----------
+    robot, reference
+        As for :func:`nonholo_pin.run_tracking`.
+    poles : sequence of float, optional
+        Base poles (s-time); default -1.5 repeated n - 1 times.
+    k1, kz : float
+        Base Sigma1 and backstepping gains, 1/s.
+    progress : callable, optional
+        ``progress(done, expected)`` after each run (expected is an upper bound).
+    run_kwargs
+        Passed to :func:`run_tracking` (joint_target, q_joints, ...).
+
+    Raises
+    ------
+    GainError
+        No scale in [1/64, 8] fits (the message gives the least saturated candidate).
+    """
+    n = reference.transform.n
+    base = np.asarray([-1.5] * (n - 1) if poles is None else poles, dtype=float)
+    gains_from_poles(base, k1)  # refuse bad base gains before any run
+    if not (math.isfinite(kz) and kz > 0):
+        raise GainError(f"kz must be positive (1/s), got {kz}")
+    tried: dict[float, tuple[dict, TrackingRun]] = {}
+    expected = 2 * max_steps + bisections + 1
+
+    def attempt(s: float) -> bool:
+        if s not in tried:
+            run = run_tracking(robot, reference, duration=duration, dt=dt, offset=offset,
+                               gains=gains_from_poles(s * base, s * k1), Kz=s * kz, torque_limits=torque_limits,
+                               friction=friction, **run_kwargs)
+            sm = run.summary
+            fits = sm["saturated_fraction"] == 0.0 and not sm["slip_predicted"] and not sm["tip_over_predicted"]
+            row = {"scale": s, "poles": (s * base).tolist(), "k1": s * k1, "kz": s * kz,
+                   "saturated_fraction": sm["saturated_fraction"], "slip_predicted": sm["slip_predicted"],
+                   "tip_over_predicted": sm["tip_over_predicted"], "fits": fits,
+                   "settling_time_s": settling_time(run.arrays["t"], run.arrays["position_error"], settle_tol_m),
+                   "final_position_error_m": sm["final_position_error_m"],
+                   "peak_torque_ratio": sm["peak_torque_ratio"]}
+            tried[s] = (row, run)
+            if progress is not None:
+                progress(len(tried), expected)
+        return tried[s][0]["fits"]
+
+    s = 1.0
+    if attempt(s):
+        lo, hi = s, None
+        for _ in range(max_steps):
+            if s * 2 > 8.0 or not attempt(s * 2):
+                hi = s * 2 if s * 2 <= 8.0 else None
+                break
+            s *= 2
+            lo = s
+    else:
+        hi, lo = s, None
+        for _ in range(max_steps):
+            s /= 2
+            if s < 1 / 64:
+                break
+            if attempt(s):
+                lo = s
+                break
+            hi = s
+    if lo is None:
+        rows = [r for r, _ in tried.values()]
+        least = min(rows, key=lambda r: r["saturated_fraction"])
+        raise GainError(
+            f"no gain scale in [1/64, 8] keeps the run within the limits from this start (least saturated: scale "
+            f"{least['scale']:g}, {100 * least['saturated_fraction']:.1f} % of steps); start nearer the reference, "
+            "use a slower reference, or raise the limits (--torque-limit)")
+    if hi is not None:
+        for _ in range(bisections):
+            mid = math.sqrt(lo * hi)
+            if attempt(mid):
+                lo = mid
+            else:
+                hi = mid
+    rows = list(tried.values())
+    fitting = [i for i, (r, _) in enumerate(rows) if r["fits"]]
+
+    def speed(i):
+        r = rows[i][0]
+        settle = r["settling_time_s"]
+        return (math.inf if settle is None else settle, r["final_position_error_m"])
+
+    best = min(fitting, key=speed)
+    return TuneResult(candidates=[r for r, _ in rows], best=best, run=rows[best][1])
