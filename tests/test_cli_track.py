@@ -63,13 +63,14 @@ def test_console_script_behaves_like_python_m(tmp_path):
     "args,message",
     [
         (["--poles", "1.0", "-1.0"], "not Hurwitz"),
-        (["--speed", "0"], "violates Assumption 1 at t = 0 s"),
+        (["--speed", "0"], "circle speed must be a positive number, got 0.0 (u1d = speed / radius must stay away"),
+        (["--reference", "sine", "--speed", "0"], "violates Assumption 1 at t = 0 s"),
         (["--reference", "sine", "--offset", "0,0,1.5"], "singularity"),
         (["--offset", "nan,0,0"], "not finite"),
         (["--dt", "0"], "time step dt must be a positive"),
         (["--duration=-1"], "duration must be a positive"),
     ],
-    ids=["non-hurwitz", "assumption-1", "x-aligned-singularity", "nan-state", "dt", "duration"],
+    ids=["non-hurwitz", "circle-speed", "assumption-1", "x-aligned-singularity", "nan-state", "dt", "duration"],
 )
 def test_bad_input_exits_nonzero_with_message_and_no_files(tmp_path, args, message):
     out = tmp_path / "out"

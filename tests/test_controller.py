@@ -152,7 +152,7 @@ def test_nu_is_the_weighted_projection_onto_the_admissible_velocities():
 
 
 def test_a_singular_constraint_system_names_the_step_and_time():
-    robot = nh.load_robot("diffdrive")
+    robot = nh.load_robot("diffdrive", root="xyyaw")  # J depends on q: the plant asks the robot every time
     ref = nh.Circle()
     controller = nh.MotionForceController(robot, ref)
     plant = nh.ConstrainedPlant(robot, controller.B)

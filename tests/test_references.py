@@ -32,12 +32,17 @@ def test_reference_is_consistent_with_the_chained_ode(ref):
         assert np.allclose(xa[:, 0], x) and np.allclose(ua[:, 0], u) and np.allclose(uda[:, 0], ud)
 
 
-def test_circle_is_a_circle():
-    ref = Circle(radius=1.5, speed=0.6, center=(1.0, 2.0))
+@pytest.mark.parametrize("origin", [(0.0, 0.0, 0.0), (3.0, -4.0, 0.7)])
+def test_circle_is_a_circle(origin):
+    """World poses (reference.pose) lie on the circle of radius 1.5 about the centre, which is given in the
+    frame at ``origin``; the heading grows at V / R from heading0 (measured in that frame)."""
+    ref = Circle(radius=1.5, speed=0.6, center=(1.0, 2.0), origin=origin)
+    c, s_ = np.cos(origin[2]), np.sin(origin[2])
+    centre = (origin[0] + c * 1.0 - s_ * 2.0, origin[1] + s_ * 1.0 + c * 2.0)
     for t in np.linspace(0, 20, 21):
-        s = ref.transform.state_from_x(ref.evaluate(t)[0])
-        assert np.hypot(s[0] - 1.0, s[1] - 2.0) == pytest.approx(1.5, abs=1e-12)
-        assert s[2] == pytest.approx(0.6 / 1.5 * t, abs=1e-12)
+        s = ref.pose(ref.evaluate(t)[0])
+        assert np.hypot(s[0] - centre[0], s[1] - centre[1]) == pytest.approx(1.5, abs=1e-12)
+        assert s[2] == pytest.approx(origin[2] + 0.6 / 1.5 * t, abs=1e-12)
 
 
 def test_sine_path_lies_on_y_equals_A_sin_kx():
@@ -68,8 +73,8 @@ def _user(u1):
 def test_assumption_1_violation_names_first_failing_time():
     with pytest.raises(nh.TrajectoryError, match=r"Assumption 1 at t = 4\.99\d* s: u1d = 0\.001"):
         check_reference(_user("ramp"), 10.0, 1e-3)
-    with pytest.raises(nh.TrajectoryError, match=r"Assumption 1 at t = 0 s"):
-        check_reference(Circle(speed=0.0), 10.0, 1e-3)
+    with pytest.raises(nh.TrajectoryError, match=r"circle speed must be a positive number, got 0"):
+        Circle(speed=0.0)  # refused when built: u1d = V / R = 0 breaks Assumption 1 everywhere
 
 
 def test_user_reference_inconsistent_with_the_chained_form_is_refused():

@@ -59,9 +59,10 @@ def test_known_robot_names():
 def test_shipped_urdf_dir_holds_the_shipped_robots():
     d = shipped_urdf_dir()
     assert d.is_dir()
-    assert d.resolve() == REPO_URDF.resolve()  # editable install: the repository's urdf/
+    # an editable install reads the repository's urdf/, a wheel its packaged copy: the same files either way
     for name in ("diffdrive", "carlike"):
         assert (d / f"{name}.urdf").is_file()
+        assert (d / f"{name}.urdf").read_bytes() == (REPO_URDF / f"{name}.urdf").read_bytes()
         src = read_urdf(name)
         assert src.path == d / f"{name}.urdf"
         assert f'<robot name="{name}">' in src.xml

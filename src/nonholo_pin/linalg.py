@@ -35,18 +35,24 @@ def solve_spd(A: np.ndarray, B: np.ndarray, what: str, t: float | None = None) -
     c, x, info = _dposv(A, B)
     if info != 0:
         _fail(what, info, t, "singular or not positive definite" if info > 0 else "malformed")
-    d = np.abs(np.diag(c))
-    if d.min() < PIVOT_RATIO * d.max():
-        _fail(what, -1, t, f"singular to round-off (Cholesky pivot ratio {d.min() / d.max():.2g})")
+    d = c.diagonal().tolist()  # positive after a successful Cholesky; plain floats: this is a hot path
+    lo, hi = min(d), max(d)
+    if lo < PIVOT_RATIO * hi:
+        _fail(what, -1, t, f"singular to round-off (Cholesky pivot ratio {lo / hi:.2g})")
     return x
 
 
-def solve_general(A: np.ndarray, B: np.ndarray, what: str, t: float | None = None) -> np.ndarray:
-    """X with A X = B (LU with partial pivoting, LAPACK dgesv); same checks as :func:`solve_spd`."""
+def solve_general(A: np.ndarray, B: np.ndarray, what: str, t: float | None = None,
+                  check_pivots: bool = True) -> np.ndarray:
+    """X with A X = B (LU with partial pivoting, LAPACK dgesv); same checks as :func:`solve_spd`
+    (``check_pivots=False``: LAPACK's status only, for matrices known to be well conditioned)."""
     lu, _, x, info = _dgesv(A, B)
     if info != 0:
         _fail(what, info, t, "singular" if info > 0 else "malformed")
-    d = np.abs(np.diag(lu))
-    if d.min() < PIVOT_RATIO**2 * d.max():
-        _fail(what, -1, t, f"singular to round-off (LU pivot ratio {d.min() / d.max():.2g})")
+    if not check_pivots:
+        return x
+    d = [abs(p) for p in lu.diagonal().tolist()]
+    lo, hi = min(d), max(d)
+    if lo < PIVOT_RATIO**2 * hi:
+        _fail(what, -1, t, f"singular to round-off (LU pivot ratio {lo / hi:.2g})")
     return x

@@ -22,7 +22,9 @@ def _add_robot_options(p: argparse.ArgumentParser) -> None:
                    help="wheel joint names (default: found from the geometry)")
     p.add_argument("--wheel-radius", type=float, default=None, metavar="M", help="wheel radius in metres")
     p.add_argument("--root", choices=("planar", "xyyaw"), default="planar", help="root joint model")
-    p.add_argument("--vehicle", choices=("diffdrive", "carlike"), default=None,
+    from ..model.vehicles import Vehicle
+
+    p.add_argument("--vehicle", choices=tuple(Vehicle.registry), default=None,
                    help="vehicle class (default: the one the wheels' geometry fits)")
     p.add_argument("--steering", type=_wheel_list, default=None, metavar="JOINT",
                    help="steering joint of a car-like vehicle (default: found from the geometry)")

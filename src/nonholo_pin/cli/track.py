@@ -67,7 +67,7 @@ def build_scenario(args):
     ref_name = args.reference or robot.vehicle.default_reference
     reference = make_reference(ref_name, speed=args.speed, radius=args.radius, amplitude=args.amplitude,
                                wavenumber=args.wavenumber, vehicle=robot.vehicle, origin=args.origin)
-    q_joints, joint_target = (None, None) if args.hold_joints else joint_preset(robot, args.robot)
+    q_joints, joint_target = (None, None) if args.hold_joints else joint_preset(robot)
     poles = [p for group in args.poles for p in group] if args.poles else [-1.5] * (reference.transform.n - 1)
     return robot, reference, q_joints, joint_target, poles
 

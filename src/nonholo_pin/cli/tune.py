@@ -40,10 +40,10 @@ def _command(args, row) -> str:
         parts += ["--root", args.root]
     if args.hold_joints:
         parts.append("--hold-joints")
-    parts += [f"--origin={','.join(f'{o:g}' for o in args.origin)}", f"--offset={','.join(f'{o:g}' for o in args.offset)}",
-              "--duration", f"{args.duration:g}", "--dt", f"{args.dt:g}", "--poles", *[f"{p:.12g}" for p in row["poles"]],
-              "--k1", f"{row['k1']:.12g}", "--kz", f"{row['kz']:.12g}", "--torque-limit", str(args.torque_limit),
-              "--friction", f"{args.friction:g}", "--out", str(Path(args.out) / "track")]
+    parts += [f"--origin={','.join(repr(o) for o in args.origin)}", f"--offset={','.join(repr(o) for o in args.offset)}",
+              "--duration", repr(args.duration), "--dt", repr(args.dt), "--poles", *[repr(p) for p in row["poles"]],
+              "--k1", repr(row["k1"]), "--kz", repr(row["kz"]), "--torque-limit", str(args.torque_limit),
+              "--friction", repr(args.friction), "--out", str(Path(args.out) / "track")]
     return shlex.join(parts)
 
 

@@ -10,8 +10,8 @@ Given w = rnea(q, q', q''_des), the law is one line, B tau = w - J^T lambda_d, m
 
 Cases: wheel torques only (rank R^T B = r = n - m: N empty, lambda follows from the motion); fully
 actuated (r = n: lambda = lambda_d exactly); in between (least squares, residual reported).
-Everything is in body-frame base coordinates, where R and J are constant, so all matrices here are
-computed once.
+Everything is in body-frame base coordinates. Where R and J are constant (wheels on the base)
+:class:`ForceAllocation` computes every matrix once; steered vehicles call :func:`allocate` every step.
 """
 
 from __future__ import annotations

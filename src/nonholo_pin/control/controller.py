@@ -147,8 +147,8 @@ class MotionForceController:
     Parameters
     ----------
     robot : Robot
-    reference : Circle, SinePath or UserReference
-        Chained-form reference (it carries its transform).
+    reference : Reference
+        Chained-form reference (Circle, SinePath, UserReference, ...; it carries its transform and frame).
     gains : CascadeGains, optional
         Virtual-law gains; default poles ``DEFAULT_POLES`` (extended with -1.5 for larger n), k1 = 1.
     Kz : float or sequence of float
@@ -258,6 +258,10 @@ class MotionForceController:
         ------
         StateError
             Non-finite state, or a state near the chained transform's singularity.
+        TrajectoryError
+            u1d breaks Assumption 1 at t (sign change, or |u1d| < U1_MIN); ``.t`` and ``.u1d`` hold the data.
+        SimulationError
+            A solve of the force split fails at this state (steered vehicles).
         """
         if not math.isfinite(q.dot(q) + v.dot(v)):  # one NaN/inf anywhere makes it non-finite
             raise StateError(

@@ -79,7 +79,7 @@ class Circle(Reference):
     speed : float
         Forward speed, m/s (> 0).
     center : tuple of float
-        m, in the frame at ``origin``.
+        m, in the frame at ``origin``; the heading chained form is taken about it.
     ccw : bool
         Counter-clockwise (yaw rate > 0).
     heading0 : float
@@ -91,41 +91,46 @@ class Circle(Reference):
     radius: float = 1.0
     speed: float = 0.5
     center: tuple[float, float] = (0.0, 0.0)
+
     ccw: bool = True
     heading0: float = 0.0
     transform: Heading = field(default_factory=Heading)
     name: str = "circle"
     origin: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
+    def __post_init__(self):
+        for what, value in (("radius", self.radius), ("speed", self.speed)):
+            if not (math.isfinite(value) and value > 0):
+                why = " (u1d = speed / radius must stay away from zero: Assumption 1)" if what == "speed" else ""
+                raise TrajectoryError(f"circle {what} must be a positive number, got {value}{why}", **{what: value})
+
     @property
     def yaw_rate(self) -> float:
         """rad/s."""
         return (1.0 if self.ccw else -1.0) * self.speed / self.radius
 
+    @functools.cached_property
+    def frame(self) -> Frame:
+        """The chained frame: ``origin`` moved to the circle's centre (the heading form is taken about it,
+        so where the circle sits does not change how it is tracked)."""
+        x0, y0, th0 = (float(o) for o in self.origin)
+        cx, cy = (float(c) for c in self.center)
+        c, s = math.cos(th0), math.sin(th0)
+        return Frame((x0 + c * cx - s * cy, y0 + s * cx + c * cy, th0))
+
     def evaluate(self, t):
-        """(x_d, u_d, u_d') at time t (s); shapes (3,), (2,), (2,), or (3, N), (2, N), (2, N) for N times."""
+        """(x_d, u_d, u_d') at time t (s); shapes (3,), (2,), (2,), or (3, N), (2, N), (2, N) for N times.
+
+        About the centre: x = (th, 0, +-radius), u = (omega, 0), u' = 0 (th = heading0 + omega t).
+        """
         w = self.yaw_rate
         kappa = self.radius if self.ccw else -self.radius  # = speed / yaw rate
-        cx, cy = self.center
         if isinstance(t, float | int):  # the control loop's case: scalar math, no array machinery
-            th = self.heading0 + w * t
-            c, s = math.cos(th), math.sin(th)
-            x2 = cx * c + cy * s
-            return (
-                np.array([th, x2, cx * s - cy * c + kappa]),
-                np.array([w, -w * (cx * s - cy * c)]),
-                np.array([0.0, -w * w * x2]),
-            )
+            return np.array([self.heading0 + w * t, 0.0, kappa]), np.array([w, 0.0]), np.zeros(2)
         th = self.heading0 + w * np.asarray(t, dtype=float)
-        c, s = np.cos(th), np.sin(th)
         one = np.ones_like(th)
-        x2 = cx * c + cy * s
-        x3 = cx * s - cy * c + kappa
-        return (
-            np.stack([th, x2, x3]),
-            np.stack([w * one, -w * (cx * s - cy * c)]),
-            np.stack([0.0 * one, -w * w * x2]),
-        )
+        zero = 0.0 * one
+        return np.stack([th, zero, kappa * one]), np.stack([w * one, zero]), np.stack([zero, zero])
 
     def evaluate_many(self, times):
         X, U, UD = self.evaluate(np.asarray(times, dtype=float))

@@ -17,6 +17,7 @@ carry no constraint: their joints are made fixed in the model's URDF text (they 
 from __future__ import annotations
 
 import os
+import warnings
 import xml.etree.ElementTree as ET
 from collections.abc import Sequence
 
@@ -30,7 +31,7 @@ from .detection import WheelLayout, detect_wheels
 from .joints import JointLayout
 from .roots import root_coordinates, root_link_name
 from .sources import UrdfSource, read_urdf
-from .urdf_params import parse_urdf, wheel_radius
+from .urdf_params import parse_urdf
 from .vehicles import Vehicle, select_vehicle
 from .wheels import find_steering, find_wheels
 
@@ -92,13 +93,8 @@ class Robot:
         self.root_link = root_link_name(ET.fromstring(source.xml.encode("utf-8")))
         self.root_joint_id = self.model.frames[self.model.getFrameId(self.root_link)].parentJoint
         order = vehicle_class.ordered(layout)
-        radius_of = {w.joint: w.radius for w in layout.rolling}
-
-        def radius_from_urdf(name, axis):
-            return wheel_radius(self.urdf, name, axis)
-
-        self.wheels = find_wheels(self.model, order, [radius_of[n] for n in order], self.root_joint_id,
-                                  radius_from_urdf)
+        radius_of = {w.joint: w.radius for w in layout.rolling}  # load_robot made sure every radius is known
+        self.wheels = find_wheels(self.model, order, [radius_of[n] for n in order], self.root_joint_id)
         steering = find_steering(self.model, [w.mount for w in layout.steered])
         self.steering_joints = [st.name for st in steering]
         self.joints = JointLayout(self.model, [w.idx_v for w in self.wheels], [st.idx_v for st in steering])
@@ -344,6 +340,10 @@ def load_robot(
     (8, 5, 3, 'diffdrive')
     """
     root_coordinates(root)  # an unknown root is refused before any file is read
+    for what, value in (("wheels", wheels), ("steering", steering)):
+        if isinstance(value, str):
+            raise NonholoError(f"{what} must be a list of joint names, got the string {value!r}; "
+                               f"write {what}=[{value!r}]")
     src = read_urdf(source, package_dirs)
     urdf = parse_urdf(src.xml, str(src.path))
     for name in steering or ():
@@ -364,6 +364,14 @@ def load_robot(
                 raise NonholoError(f"{len(per)} wheel radii given for {len(names)} wheels {list(names)}")
             radii = dict(zip(names, map(float, per)))
     layout = detect_wheels(urdf, names=names, radii=radii, steering=steering)
+    if names is not None:
+        found = detect_wheels(urdf, steering=steering)
+        left_out = [w.joint for w in found.rolling if w.joint not in names]
+        if left_out:
+            warnings.warn(
+                f"{src.path}: the geometry shows wheels {left_out} that are not among wheels={list(names)}: they get "
+                "no rolling constraint and move as free joints; name them too if they touch the ground",
+                UserWarning, stacklevel=2)
     for w in layout.rolling + layout.casters:
         if w.radius is None:
             raise WheelError(

@@ -38,6 +38,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import VehicleError
+from ..linalg import solve_spd
 from .chained import CarXAligned, ChainedTransform, Heading, XAligned
 from .constraints import RollingConstraints
 from .detection import GROUND_TOL, WheelLayout
@@ -272,11 +273,7 @@ class Vehicle(ABC):
     def _projection(self, R: np.ndarray) -> np.ndarray:
         """(R^T W R)^-1 R^T W, shape (k, nv)."""
         RtW = R.T * self._weights
-        try:
-            return np.linalg.solve(RtW @ R, RtW)
-        except np.linalg.LinAlgError as exc:
-            raise VehicleError(f"{self.name}: R^T W R is singular ({exc}); the vehicle's inputs are not independent") \
-                from None
+        return solve_spd(RtW @ R, RtW, f"the {self.name}'s R^T W R (its inputs are not independent at this state)")
 
     def _at(self, q: np.ndarray):
         """(R_b, projection) at q, cached per steering configuration."""
@@ -477,6 +474,8 @@ class CarLike(Vehicle):
         return ((self.steering_idx_v, 1, self._sign),)
 
     def transform(self, name=None):
+        """The car's chained form; ``"x-aligned"`` (the kind a shipped x-aligned reference asks for) gives
+        the car's own n = 4 x-aligned form."""
         name = name or self.transforms[0]
         if name in ("car-x-aligned", "x-aligned"):
             return CarXAligned(wheelbase=self.wheelbase, max_steering=self.max_steering)

@@ -136,7 +136,7 @@ def find_wheels(
     names: list[str] | tuple[str, ...],
     radii: list[float | None],
     root_joint_id: int,
-    urdf_radius,
+    urdf_radius=None,
 ) -> list[Wheel]:
     """Describe the wheels named by joint.
 
@@ -146,7 +146,7 @@ def find_wheels(
     names : sequence of str
         Wheel (spin) joint names.
     radii : sequence of float or None
-        Radius per wheel in metres; None reads it with ``urdf_radius(joint_name, axis_local)``.
+        Radius per wheel in metres; None reads it with ``urdf_radius(joint_name, axis_local)`` (required then).
     root_joint_id : int
         Joint carrying the root link (the planar joint, or the yaw joint of the x-y-yaw chain).
     urdf_radius : callable
@@ -180,6 +180,8 @@ def find_wheels(
                 "horizontal axis: check the joint's <axis> and the rpy of its <origin>."
             )
         axis_local = placement.rotation.T @ a
+        if radius is None and urdf_radius is None:
+            raise WheelError(f"wheel joint {name!r}: no radius given; pass wheel_radius=<metres>", joint=name)
         r = urdf_radius(name, axis_local) if radius is None else float(radius)
         if not np.isfinite(r) or r <= 0:
             raise WheelError(f"wheel joint {name!r}: radius must be a positive number of metres, got {r}")

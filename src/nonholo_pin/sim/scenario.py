@@ -97,8 +97,13 @@ JOINT_PRESETS = {"tiago": (TIAGO_HOME, TIAGO_MOTION), "tiago_no_hand": (TIAGO_HO
                  "tiago_dual": ({}, {})}
 
 
-def joint_preset(robot, name: str | None):
-    """(q_joints, JointTarget or None) for a named robot's preset arm motion; (None, None) if it has none."""
+def joint_preset(robot, name: str | None = None):
+    """(q_joints, JointTarget or None) for a robot's preset arm motion; (None, None) if it has none.
+
+    The preset is looked up by ``name``, default the robot's URDF file name (``tiago.urdf`` -> ``"tiago"``),
+    so a robot loaded by its path gets the same preset as by its name.
+    """
+    name = name if name in JOINT_PRESETS else robot.source.path.stem
     from ..control.controller import JointTarget
 
     if name not in JOINT_PRESETS or not robot.free_indices:

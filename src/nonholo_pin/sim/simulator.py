@@ -46,11 +46,22 @@ class ConstrainedPlant:
         # A Lie-group correction is needed only for non-vector-space joints with nv > 1 (the planar
         # root); unbounded revolute joints commute, so their Jr is the identity.
         self._lie = robot.root_coordinates.lie_group
+        rc = robot.root_coordinates
+        self._body = rc.body_frame_velocity
+        self._J_const = robot.constraint_jacobian(robot.neutral()) if robot.constant and self._body else None
+        self._J_body, self._drift_body = robot.constraints.jacobian_body, robot.constraints.drift_body
 
     def acceleration(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(a, lambda) at (q, v) under torque tau (r,)."""
-        J = self.robot.constraint_jacobian(q)
-        gamma = self.robot.constraint_drift(q, v) + self.kb * (J @ v)
+        if self._J_const is not None:  # wheels on the base, body-frame velocity: J constant, drift zero
+            J = self._J_const
+            gamma = self.kb * (J @ v)
+        elif self._body:  # body-frame velocity (planar root): J and its drift are the body-frame ones
+            J = self._J_body(q)
+            gamma = self._drift_body(q, v) + self.kb * (J @ v)
+        else:
+            J = self.robot.constraint_jacobian(q)
+            gamma = self.robot.constraint_drift(q, v) + self.kb * (J @ v)
         return constrained_forward_dynamics(self.model, self.data, q, v, self.B @ tau, J, gamma)
 
     def _tangent_rate(self, q0: np.ndarray, delta: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -58,7 +69,9 @@ class ConstrainedPlant:
             return v
         Jr = pin.dIntegrate(self.model, q0, delta, pin.ArgumentPosition.ARG1)
         out = v.copy()
-        out[:3] = solve_general(Jr[:3, :3], v[:3], "the Lie-group Jacobian of an RK4 stage (reduce dt)")
+        # near the identity for any step the integrator can take: LAPACK's status is the check needed
+        out[:3] = solve_general(Jr[:3, :3], v[:3], "the Lie-group Jacobian of an RK4 stage (reduce dt)",
+                                check_pivots=False)
         return out
 
     def rk4_step(self, q, v, tau, dt, a1=None, torque_at=None, t: float = 0.0):
@@ -181,7 +194,8 @@ def simulate(plant: ConstrainedPlant, controller, q0, v0, duration: float, dt: f
         except SimulationError as exc:
             if getattr(exc, "step", None) is not None:
                 raise
-            raise SimulationError(f"step {k} (t = {t:.6g} s): {exc}", step=k, t=float(t)) from None
+            raise SimulationError(f"step {k} (t = {t:.6g} s): {exc}", step=k, t=float(t),
+                                  info=getattr(exc, "info", None)) from None
         if not np.isfinite(np.sum(q) + np.sum(v)):
             raise SimulationError(
                 f"step {k + 1} (t = {T[k + 1]:.6g} s): the state became NaN/inf; reduce dt or the gains",

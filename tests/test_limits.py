@@ -1,0 +1,194 @@
+"""Real robots have limits: effort limits from the URDF, torque bounds kept in the loop with exact lambda,
+friction use, tip-over and slip reported, gains tuned to fit, bad input refused."""
+
+from __future__ import annotations
+
+import json
+import shlex
+import subprocess
+import sys
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import nonholo_pin as nh
+from nonholo_pin.model.limits import ActuatorLimits, torque_limits
+from nonholo_pin.model.sources import read_urdf
+from nonholo_pin.scenario import joint_preset, make_reference, run_tracking
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def run_cli(*args, timeout=600):
+    return subprocess.run([sys.executable, "-m", "nonholo_pin", *args], capture_output=True, text=True, timeout=timeout)
+
+
+def _urdf_limits(name):
+    """joint -> (type, effort or None), read from the URDF text by hand."""
+    out = {}
+    for j in ET.fromstring(read_urdf(name).xml).findall("joint"):
+        lim = j.find("limit")
+        effort = None if lim is None or lim.get("effort") is None else float(lim.get("effort"))
+        out[j.get("name")] = (j.get("type"), effort)
+    return out
+
+
+@pytest.fixture(scope="module")
+def tiago_sine():
+    """tiago_no_hand on the sine path from 0.5 m / 0.3 rad with the URDF's limits (6 N m wheels)."""
+    robot = nh.load_robot("tiago_no_hand")
+    q_joints, target = joint_preset(robot, "tiago_no_hand")
+    return run_tracking(robot, make_reference("sine"), duration=8.0, q_joints=q_joints, joint_target=target)
+
+
+def test_limits_are_the_urdfs(tiago_sine):
+    s = tiago_sine.summary
+    by_hand = _urdf_limits("tiago_no_hand")
+    assert s["actuators"][:2] == ["wheel_left_joint", "wheel_right_joint"]
+    for name, limit, unit in zip(s["actuators"], s["torque_limits"], s["torque_limit_units"]):
+        kind, effort = by_hand[name]
+        assert limit == effort
+        assert unit == ("N" if kind == "prismatic" else "N m")
+    assert s["torque_limits"][0] == 6.0 and s["torque_limit_units"][s["actuators"].index("torso_lift_joint")] == "N"
+
+
+def test_torques_stay_within_the_limits_and_lambda_stays_exact(tiago_sine):
+    """The ideal law asks 23 N m of 6 N m wheels at t = 0; bounded, every |tau_i| <= limit_i, and on saturated
+    steps too the controller's lambda (the constrained dynamics under the applied tau) equals the plant's."""
+    a, s = tiago_sine.arrays, tiago_sine.summary
+    limits = np.array([np.inf if v is None else v for v in s["torque_limits"]])
+    assert np.all(np.abs(a["tau"]) <= limits * (1 + 1e-12))
+    assert a["saturated"][0] and 0.0 < s["saturated_fraction"] < 0.5
+    assert s["peak_torque_ratio"] == pytest.approx(1.0, abs=1e-12)
+    assert np.abs(a["lam_controller"] - a["lam"]).max() <= 1e-8
+    assert np.abs(a["lam_controller"][a["saturated"]] - a["lam"][a["saturated"]]).max() <= 1e-8
+    # peak_torque_Nm counts revolute joints only (the torso's prismatic force in N is not a torque)
+    kinds = _urdf_limits("tiago_no_hand")
+    revolute = [kinds[n][0] in ("revolute", "continuous") for n in s["actuators"]]
+    assert s["peak_torque_Nm"] == pytest.approx(np.abs(a["tau"][:, revolute]).max(), rel=1e-12)
+
+
+def test_the_ideal_law_asks_more_than_the_motors_give():
+    robot = nh.load_robot("tiago_no_hand")
+    q_joints, target = joint_preset(robot, "tiago_no_hand")
+    run = run_tracking(robot, make_reference("sine"), duration=0.01, q_joints=q_joints, joint_target=target,
+                       torque_limits=None)
+    assert np.abs(run.arrays["tau"][0, :2]).max() > 3 * 6.0  # 23 N m measured, the issue's number
+    assert run.summary["peak_torque_ratio"] > 3 and run.summary["saturated_fraction"] == 0.0
+
+
+def test_friction_use_splits_the_shared_lateral_row_by_normal_force():
+    """Diffdrive on its circle: the left wheel's lateral row carries both wheels' lateral forces; each wheel
+    gets its share in proportion to its normal force, and friction use = |f_t| / (mu N) (written here)."""
+    mu = 0.6
+    run = run_tracking(nh.load_robot("diffdrive"), make_reference("circle"), duration=2.0, friction=mu)
+    a, s = run.arrays, run.summary
+    labels = s["constraint_labels"]
+    lam, N = a["lam"], a["normal_force"]
+    NL, NR = N[:, 0], N[:, 1]
+    lat = lam[:, labels.index("wheel_left_joint:lateral")]
+    fL = np.hypot(lam[:, labels.index("wheel_left_joint:longitudinal")], lat * NL / (NL + NR))
+    fR = np.hypot(lam[:, labels.index("wheel_right_joint:longitudinal")], lat * NR / (NL + NR))
+    expected = np.column_stack((fL / (mu * NL), fR / (mu * NR)))
+    assert np.abs(a["friction_use"] - expected).max() <= 1e-12
+    assert s["peak_friction_use"] == pytest.approx(expected.max(), rel=1e-12)
+    assert s["friction_coefficient"] == mu and s["slip_predicted"] == bool(expected.max() > 1)
+
+
+def test_ice_predicts_slip_and_strong_motors_predict_tip_over(tmp_path):
+    """A run that predicts slip or tip-over still writes its files, exits 0 and says so on the terminal."""
+    res = run_cli("track", "--duration", "2", "--friction", "0.02", "--out", str(tmp_path / "ice"))
+    assert res.returncode == 0, res.stderr
+    assert "slip predicted" in res.stderr
+    assert json.loads((tmp_path / "ice" / "summary.json").read_text())["slip_predicted"] is True
+    res = run_cli("track", "--duration", "2", "--torque-limit", "40", "--out", str(tmp_path / "strong"))
+    assert res.returncode == 0, res.stderr
+    summary = json.loads((tmp_path / "strong" / "summary.json").read_text())
+    assert summary["tip_over_predicted"] is True and summary["min_normal_force_N"] < 0
+    assert "tip-over predicted" in res.stderr and (tmp_path / "strong" / "run.npz").exists()
+
+
+@pytest.mark.parametrize("name,reference", [("diffdrive", "circle"), ("diffdrive", "sine"), ("carlike", "sine")])
+def test_shipped_robots_stand_and_hold_along_their_scenarios(name, reference):
+    """Every support carries load at rest and along the shipped scenario (URDF limits, mu = 0.8)."""
+    run = run_tracking(nh.load_robot(name), make_reference(reference, vehicle=nh.load_robot(name).vehicle),
+                       duration=25.0)
+    s = run.summary
+    assert s["min_normal_force_N"] > 0 and not s["tip_over_predicted"]
+    assert not s["slip_predicted"]
+    assert s["final_position_error_m"] <= 1e-4  # still converges with the bounded law
+
+
+def test_bad_limit_input_is_refused(tmp_path):
+    robot = nh.load_robot("diffdrive")
+    ref = make_reference("circle")
+    for mu in (0.0, -1.0, float("nan"), float("inf")):
+        with pytest.raises(nh.SimulationError, match="friction coefficient"):
+            run_tracking(robot, ref, duration=0.1, friction=mu)
+    with pytest.raises(nh.GainError, match="positive"):
+        nh.MotionForceController(robot, ref, torque_limits=-1.0)
+    with pytest.raises(nh.GainError, match="3 torque limits given for 2 actuators"):
+        nh.MotionForceController(robot, ref, torque_limits=[1.0, 2.0, 3.0])
+    with pytest.raises(nh.GainError, match="'urdf', 'none' or a number"):
+        nh.MotionForceController(robot, ref, torque_limits="max")
+    empty = ActuatorLimits([], np.zeros(0), np.zeros(0), [], np.zeros(0, dtype=bool))
+    with pytest.raises(nh.GainError, match="no actuators"):
+        torque_limits(2.0, empty)
+    res = run_cli("track", "--duration", "1", "--torque-limit=-2", "--out", str(tmp_path / "neg"))
+    assert res.returncode == 2 and "positive" in res.stderr and "Traceback" not in res.stderr
+    assert not (tmp_path / "neg").exists()
+    res = run_cli("track", "--duration", "1", "--friction", "0", "--out", str(tmp_path / "mu"))
+    assert res.returncode == 2 and "friction coefficient" in res.stderr and not (tmp_path / "mu").exists()
+
+
+def test_a_robot_that_cannot_stand_is_refused(tmp_path):
+    """Two wheels and no caster: all supports on one line, no stable stance."""
+    text = (ROOT / "urdf" / "diffdrive.urdf").read_text()
+    tree = ET.fromstring(text)
+    for tag in ("link", "joint"):
+        for el in tree.findall(tag):
+            if el.get("name") in ("caster_link", "caster_joint"):
+                tree.remove(el)
+    path = tmp_path / "segway.urdf"
+    path.write_text(ET.tostring(tree, encoding="unicode"))
+    res = run_cli("track", "--robot", str(path), "--duration", "1", "--out", str(tmp_path / "out"))
+    assert res.returncode == 2 and "no stable stance" in res.stderr and "Traceback" not in res.stderr
+
+
+def test_info_shows_the_limits():
+    res = run_cli("info", "tiago_no_hand")
+    assert res.returncode == 0, res.stderr
+    assert "wheel_left_joint" in res.stdout and "effort 6 N m" in res.stdout and "effort 2000 N" in res.stdout
+
+
+def test_tune_finds_gains_that_fit_and_its_command_reproduces_the_run(tmp_path):
+    out = tmp_path / "tune"
+    res = run_cli("tune", "--robot", "diffdrive", "--duration", "12", "--settle-tol", "0.05", "--quiet",
+                  "--out", str(out))
+    assert res.returncode == 0, res.stderr
+    tuned = json.loads((out / "tuned.json").read_text())
+    rows, chosen = tuned["candidates"], None
+    for r in rows:
+        if r["scale"] == tuned["scale"]:
+            chosen = r
+    assert chosen["fits"] and chosen["saturated_fraction"] == 0.0
+    assert not chosen["slip_predicted"] and not chosen["tip_over_predicted"]
+    assert tuned["poles"] == pytest.approx([-1.5 * tuned["scale"]] * 2, rel=1e-12)
+    assert tuned["k1"] == pytest.approx(tuned["scale"]) and tuned["kz"] == pytest.approx(10 * tuned["scale"])
+    # the default gains saturate the 3 N m motors from this start: the tuner had to come down
+    assert rows[0]["scale"] == 1.0 and not rows[0]["fits"] and tuned["scale"] < 1.0
+    # no fitting candidate settles sooner than the chosen one
+    settle = [r["settling_time_s"] for r in rows if r["fits"] and r["settling_time_s"] is not None]
+    assert settle and tuned["settling_time_s"] == min(settle)
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["saturated_fraction"] == 0.0
+    # the recorded command line reproduces the tuned run bit for bit
+    args = shlex.split(tuned["command"])
+    assert args[:2] == ["nonholo-pin", "track"]
+    rerun = run_cli(*args[1:], "--quiet")
+    assert rerun.returncode == 0, rerun.stderr
+    again = np.load(Path(args[args.index("--out") + 1]) / "run.npz")
+    first = np.load(out / "run.npz")
+    assert np.array_equal(again["tau"], first["tau"]) and np.array_equal(again["q"], first["q"])
