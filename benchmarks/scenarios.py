@@ -23,23 +23,28 @@ SCENARIOS = [
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--duration", type=float, default=25.0)
+    p.add_argument("--torque-limit", default="urdf", help="urdf (default), none, or a value in N m")
     args = p.parse_args()
-    print(f"duration {args.duration:g} s, dt 1 ms, Python {platform.python_version()}")
+    print(f"duration {args.duration:g} s, dt 1 ms, torque limits {args.torque_limit}, mu 0.8, "
+          f"Python {platform.python_version()}")
     print("| robot | reference | n | final position error [m] | final heading error [rad] | "
           "max arm error [rad or m] | max abs(lambda - lambda_d), last quarter [N] | max abs(J v) [m/s] | "
-          "peak torque [N m] | wall time [s] |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
+          "peak torque [N m] | peak torque / limit | saturated steps [%] | peak friction use | "
+          "min normal force [N] | wall time [s] |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for name, ref in SCENARIOS:
         robot = nh.load_robot(name)
-        q_joints, target = joint_preset(robot, name)
+        q_joints, target = joint_preset(robot)
         run = run_tracking(robot, make_reference(ref, vehicle=robot.vehicle), duration=args.duration,
-                           q_joints=q_joints, joint_target=target)
+                           q_joints=q_joints, joint_target=target, torque_limits=args.torque_limit)
         s = run.summary
         arm = f"{s['final_joint_error_max']:.1e}" if robot.free_indices else "-"
+        ratio = "-" if s["peak_torque_ratio"] is None else f"{s['peak_torque_ratio']:.2f}"
         print(f"| {name} | {ref} | {s['chained_dim']} | {s['final_position_error_m']:.1e} | "
               f"{s['final_heading_error_rad']:.1e} | {arm} | {s['max_force_error_N']:.1e} | "
-              f"{s['max_constraint_violation']:.1e} | {s['peak_torque_Nm']:.1f} | {s['wall_time_s']:.1f} |",
-              flush=True)
+              f"{s['max_constraint_violation']:.1e} | {s['peak_torque_Nm']:.1f} | {ratio} | "
+              f"{100 * s['saturated_fraction']:.1f} | {s['peak_friction_use']:.2f} | {s['min_normal_force_N']:.1f} | "
+              f"{s['wall_time_s']:.1f} |", flush=True)
 
 
 if __name__ == "__main__":

@@ -221,35 +221,27 @@ def test_allocate_with_singular_J_JT_raises_with_info_and_time():
     assert exc.value.info != 0 and not str(exc.value).startswith("t =")
 
 
-def test_allocate_refuses_every_random_J_with_two_equal_rows():
+@pytest.mark.parametrize(
+    "solve,error,extra_columns",
+    [
+        (lambda R, J, B, rng: allocate(R, J, B, rng.normal(size=N_DOF), rng.normal(size=3), t=1.5), nh.SimulationError, 1),
+        (lambda R, J, B, rng: ForceAllocation(R, J, B), nh.VehicleError, 0),
+    ],
+    ids=["allocate", "ForceAllocation"],
+)
+def test_every_random_J_with_two_equal_rows_is_refused(solve, error, extra_columns):
+    """J J^T exactly singular: LAPACK often leaves a round-off pivot and reports success; still refused."""
     missed = []
     for seed in range(30):
         rng = np.random.default_rng(seed)
         J = rng.normal(size=(3, N_DOF))
         J[1] = J[0]
         R = sl.null_space(J)
-        B = rng.normal(size=(N_DOF, R.shape[1] + 1))
+        B = rng.normal(size=(N_DOF, R.shape[1] + extra_columns))
         try:
-            allocate(R, J, B, rng.normal(size=N_DOF), rng.normal(size=3), t=1.5)
-        except nh.SimulationError as exc:
-            assert exc.info != 0
+            solve(R, J, B, rng)
+        except error as exc:
+            assert error is nh.VehicleError or exc.info != 0
         else:
             missed.append(seed)
-    assert not missed, f"no SimulationError for seeds {missed}"
-
-
-def test_force_allocation_refuses_every_random_J_with_two_equal_rows():
-    missed = []
-    for seed in range(30):
-        rng = np.random.default_rng(seed)
-        J = rng.normal(size=(3, N_DOF))
-        J[1] = J[0]
-        R = sl.null_space(J)
-        B = rng.normal(size=(N_DOF, R.shape[1]))
-        try:
-            ForceAllocation(R, J, B)
-        except nh.VehicleError:
-            pass
-        else:
-            missed.append(seed)
-    assert not missed, f"no VehicleError for seeds {missed}"
+    assert not missed, f"no {error.__name__} for seeds {missed}"

@@ -165,13 +165,13 @@ def test_info_shows_the_limits():
 
 def test_tune_finds_gains_that_fit_and_its_command_reproduces_the_run(tmp_path):
     out = tmp_path / "tune"
-    res = run_cli("tune", "--robot", "diffdrive", "--duration", "12", "--settle-tol", "0.05", "--quiet",
-                  "--out", str(out))
+    res = run_cli("tune", "--robot", "diffdrive", "--duration", "12", "--settle-tol", "0.05", "--kz-ratios", "1",
+                  "--quiet", "--out", str(out))
     assert res.returncode == 0, res.stderr
     tuned = json.loads((out / "tuned.json").read_text())
     rows, chosen = tuned["candidates"], None
     for r in rows:
-        if r["scale"] == tuned["scale"]:
+        if r["scale"] == tuned["scale"] and r["kz_ratio"] == tuned["kz_ratio"]:
             chosen = r
     assert chosen["fits"] and chosen["saturated_fraction"] == 0.0
     assert not chosen["slip_predicted"] and not chosen["tip_over_predicted"]
@@ -192,3 +192,17 @@ def test_tune_finds_gains_that_fit_and_its_command_reproduces_the_run(tmp_path):
     again = np.load(Path(args[args.index("--out") + 1]) / "run.npz")
     first = np.load(out / "run.npz")
     assert np.array_equal(again["tau"], first["tau"]) and np.array_equal(again["q"], first["q"])
+
+
+@pytest.mark.slow
+def test_tune_meets_the_tiago_no_hand_target():
+    """The issue's target: tiago_no_hand from 0.5 m / 0.3 rad within its 6 N m wheels converges to <= 1 mm
+    in 30 s with gains the tuner finds (measured: 1.26e-4 m, settled at 16.8 s, 16 runs, about 2 minutes)."""
+    from nonholo_pin.sim.tuning import tune_gains
+
+    robot = nh.load_robot("tiago_no_hand")
+    q_joints, target = joint_preset(robot)
+    result = tune_gains(robot, make_reference("circle"), duration=30.0, q_joints=q_joints, joint_target=target)
+    s = result.run.summary
+    assert result.chosen["fits"] and s["saturated_fraction"] == 0.0
+    assert s["final_position_error_m"] <= 1e-3

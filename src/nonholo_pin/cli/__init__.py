@@ -77,6 +77,18 @@ def robot_summary(robot) -> str:
         vunit = "m/s" if unit == "N" else "rad/s"
         lines.append(f"  {name:<32} effort {'none' if e != e else f'{e:g} {unit}':<12} "
                      f"velocity {'none' if vel != vel else f'{vel:g} {vunit}'}")
+    from ..errors import VehicleError as _VehicleError
+    from ..model.loads import GroundLoads
+
+    try:
+        loads = GroundLoads(robot)
+    except _VehicleError as exc:
+        lines.append(f"supports   cannot stand: {exc}")
+    else:
+        margin = loads.stance_margin()
+        lines.append(f"supports   {len(loads.supports)}, mass {loads.mass:.3f} kg; normal forces at rest "
+                     f"(equal-springs distribution){'' if margin > 0 else ': TIPS OVER at rest (a force < 0)'}:")
+        lines.extend("  " + line for line in loads.describe())
     lines.append(f"constraint rank m = {robot.m} ({', '.join(robot.constraint_labels)})")
     if robot.dropped_rows:
         lines.append(f"  dropped as dependent: {', '.join(robot.dropped_rows)}")

@@ -7,7 +7,7 @@ import shlex
 import sys
 from pathlib import Path
 
-from .track import add_scenario_options, build_scenario, format_summary
+from .track import _floats, add_scenario_options, build_scenario, format_summary
 
 __all__ = ["add_tune_parser", "cmd_tune"]
 
@@ -21,6 +21,8 @@ def add_tune_parser(sub, add_robot_options) -> None:
         "Values starting with '-' go after '=' (e.g. --offset=-0.2,0.5,0.3).",
     )
     add_scenario_options(p, add_robot_options)
+    p.add_argument("--kz-ratios", type=_floats(), default=[1.0, 0.5, 0.25], metavar="R,...",
+                   help="ratios of Kz to the scaled base Kz tried (default 1,0.5,0.25)")
     p.add_argument("--settle-tol", type=float, default=1e-3, metavar="M",
                    help="settling tolerance on the position error, m (default 0.001)")
     p.add_argument("--out", default="runs/tune", metavar="DIR", help="output directory (default runs/tune)")
@@ -48,12 +50,13 @@ def _command(args, row) -> str:
 
 
 def format_candidates(candidates: list[dict], best: int) -> str:
-    head = "| scale | k1 [1/s] | Kz [1/s] | saturated [%] | slip | tip-over | fits | settling [s] | final error [m] |"
-    lines = [head, "|" + "---|" * 9]
+    head = ("| scale | Kz ratio | k1 [1/s] | Kz [1/s] | saturated [%] | slip | tip-over | fits | settling [s] | "
+            "final error [m] |")
+    lines = [head, "|" + "---|" * 10]
     for i, r in enumerate(candidates):
         settle = "never" if r["settling_time_s"] is None else f"{r['settling_time_s']:.2f}"
         mark = " <- chosen" if i == best else ""
-        lines.append(f"| {r['scale']:.4g} | {r['k1']:.4g} | {r['kz']:.4g} | {100 * r['saturated_fraction']:.1f} | "
+        lines.append(f"| {r['scale']:.4g} | {r['kz_ratio']:.3g} | {r['k1']:.4g} | {r['kz']:.4g} | {100 * r['saturated_fraction']:.1f} | "
                      f"{'yes' if r['slip_predicted'] else 'no'} | {'yes' if r['tip_over_predicted'] else 'no'} | "
                      f"{'yes' if r['fits'] else 'no'} | {settle} | {r['final_position_error_m']:.2e} |{mark}")
     return "\n".join(lines)
@@ -78,14 +81,15 @@ def cmd_tune(args) -> int:
     try:
         result = tune_gains(robot, reference, offset=tuple(args.offset), duration=args.duration, dt=args.dt,
                             poles=poles, k1=args.k1, kz=args.kz, torque_limits=args.torque_limit,
-                            friction=args.friction, settle_tol_m=args.settle_tol, progress=progress,
+                            friction=args.friction, settle_tol_m=args.settle_tol, kz_ratios=args.kz_ratios,
+                            progress=progress,
                             joint_target=joint_target, q_joints=q_joints)
     finally:
         if bar is not None:
             bar.close()
     out = Path(args.out)
     row = result.chosen
-    tuned = {"poles": row["poles"], "k1": row["k1"], "kz": row["kz"], "scale": row["scale"],
+    tuned = {"poles": row["poles"], "k1": row["k1"], "kz": row["kz"], "scale": row["scale"], "kz_ratio": row["kz_ratio"],
              "settling_time_s": row["settling_time_s"], "settle_tol_m": args.settle_tol,
              "final_position_error_m": row["final_position_error_m"], "command": _command(args, row),
              "candidates": result.candidates}

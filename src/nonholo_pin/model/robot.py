@@ -118,7 +118,7 @@ class Robot:
         self.vehicle_state = self.vehicle.state
         self.vehicle_pose = self.vehicle.pose
         self.body_velocity = self.root_coordinates.body_velocity
-        self.body_force = self.root_coordinates.body_velocity
+        self.body_force = self.root_coordinates.body_velocity  # f_b = T^T f: the same map, T is orthogonal
         self.model_velocity = self.root_coordinates.model_velocity
         self.model_acceleration = self.root_coordinates.model_acceleration
         self.constraint_jacobian_body = self.constraints.jacobian_body

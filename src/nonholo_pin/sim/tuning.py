@@ -3,14 +3,19 @@
 One scale s multiplies every gain of the law: the cascade's poles (s-time), k1 and Kz. Scaling all
 three keeps the shape of the closed-loop response (its designed rates scale with s) and the torque
 the law asks for grows with s, so the runs that fit the limits are (in practice) those below some
-s*. The search, from the user's own start and reference:
+s*. One scale alone is often too blunt: from rest far off the reference, the first torques are
+about M Kz |u_c(0)|, dominated by Kz, while the convergence rate is set by the cascade (k1 and the
+poles times |u1d|). So the search also tries a few ratios r of Kz to the scaled base (Kz = r s Kz0,
+``kz_ratios``, default 1, 1/2, 1/4): lowering Kz buys a faster cascade within the same limits. For
+each ratio, from the user's own start and reference:
 
 1. s = 1 (the given gains); then up by factors of 2 while the run fits, or down by halves until one
    fits (at most ``max_steps`` runs each way; s within [1/64, 8]);
 2. ``bisections`` bisections (geometric) between the largest scale that fits and the smallest that
    does not;
-3. of the runs that fit, the fastest: the smallest settling time (the last time the position error
-   exceeds ``settle_tol_m``), ties broken by the final position error.
+
+and of all the runs that fit, the fastest: the smallest settling time (the last time the position
+error exceeds ``settle_tol_m``), ties broken by the final position error.
 
 "Fits" means: no step saturated (the controller's bounds are the URDF's, so z' = -Kz z holds at every
 step and the exponential guarantee is kept), no predicted slip (friction use <= 1) and no predicted
@@ -30,6 +35,30 @@ from ..errors import GainError
 from .scenario import TrackingRun, run_tracking
 
 __all__ = ["TuneResult", "tune_gains", "settling_time"]
+
+
+def _search(fits, max_steps: int) -> tuple[float | None, float | None]:
+    """(largest scale found to fit, smallest found not to) by doubling up from 1 or halving down from it."""
+    s = 1.0
+    if fits(s):
+        lo = s
+        for _ in range(max_steps):
+            if s * 2 > 8.0:
+                return lo, None
+            if not fits(s * 2):
+                return lo, s * 2
+            s *= 2
+            lo = s
+        return lo, None
+    hi = s
+    for _ in range(max_steps):
+        s /= 2
+        if s < 1 / 64:
+            return None, hi
+        if fits(s):
+            return s, hi
+        hi = s
+    return None, hi
 
 
 def settling_time(t: np.ndarray, position_error: np.ndarray, tol_m: float) -> float | None:
@@ -69,8 +98,8 @@ class TuneResult:
 
 def tune_gains(robot, reference, *, offset=(0.0, 0.5, 0.3), duration: float = 30.0, dt: float = 1e-3,
                poles=None, k1: float = 1.0, kz: float = 10.0, torque_limits="urdf", friction: float = 0.8,
-               settle_tol_m: float = 1e-3, max_steps: int = 6, bisections: int = 3, progress=None,
-               **run_kwargs) -> TuneResult:
+               settle_tol_m: float = 1e-3, max_steps: int = 6, bisections: int = 3, kz_ratios=(1.0, 0.5, 0.25),
+               progress=None, **run_kwargs) -> TuneResult:
     """Search one gain scale for the fastest run that fits the limits (module docstring).
 
     Parameters
@@ -81,6 +110,8 @@ def tune_gains(robot, reference, *, offset=(0.0, 0.5, 0.3), duration: float = 30
         Base poles (s-time); default -1.5 repeated n - 1 times.
     k1, kz : float
         Base Sigma1 and backstepping gains, 1/s.
+    kz_ratios : sequence of float
+        Ratios r tried for Kz = r s kz (module docstring).
     progress : callable, optional
         ``progress(done, expected)`` after each run (expected is an upper bound).
     run_kwargs
@@ -96,60 +127,46 @@ def tune_gains(robot, reference, *, offset=(0.0, 0.5, 0.3), duration: float = 30
     gains_from_poles(base, k1)  # refuse bad base gains before any run
     if not (math.isfinite(kz) and kz > 0):
         raise GainError(f"kz must be positive (1/s), got {kz}")
-    tried: dict[float, tuple[dict, TrackingRun]] = {}
-    expected = 2 * max_steps + bisections + 1
+    ratios = [float(r) for r in kz_ratios]
+    if not ratios or not all(math.isfinite(r) and r > 0 for r in ratios):
+        raise GainError(f"kz_ratios must be positive numbers, got {list(kz_ratios)}")
+    tried: dict[tuple[float, float], tuple[dict, TrackingRun]] = {}
+    expected = len(ratios) * (max_steps + bisections + 1)
 
-    def attempt(s: float) -> bool:
-        if s not in tried:
+    def attempt(s: float, r: float) -> bool:
+        if (s, r) not in tried:
             run = run_tracking(robot, reference, duration=duration, dt=dt, offset=offset,
-                               gains=gains_from_poles(s * base, s * k1), Kz=s * kz, torque_limits=torque_limits,
+                               gains=gains_from_poles(s * base, s * k1), Kz=r * s * kz, torque_limits=torque_limits,
                                friction=friction, **run_kwargs)
             sm = run.summary
             fits = sm["saturated_fraction"] == 0.0 and not sm["slip_predicted"] and not sm["tip_over_predicted"]
-            row = {"scale": s, "poles": (s * base).tolist(), "k1": s * k1, "kz": s * kz,
+            row = {"scale": s, "kz_ratio": r, "poles": (s * base).tolist(), "k1": s * k1, "kz": r * s * kz,
                    "saturated_fraction": sm["saturated_fraction"], "slip_predicted": sm["slip_predicted"],
                    "tip_over_predicted": sm["tip_over_predicted"], "fits": fits,
                    "settling_time_s": settling_time(run.arrays["t"], run.arrays["position_error"], settle_tol_m),
                    "final_position_error_m": sm["final_position_error_m"],
                    "peak_torque_ratio": sm["peak_torque_ratio"]}
-            tried[s] = (row, run)
+            tried[(s, r)] = (row, run)
             if progress is not None:
                 progress(len(tried), expected)
-        return tried[s][0]["fits"]
+        return tried[(s, r)][0]["fits"]
 
-    s = 1.0
-    if attempt(s):
-        lo, hi = s, None
-        for _ in range(max_steps):
-            if s * 2 > 8.0 or not attempt(s * 2):
-                hi = s * 2 if s * 2 <= 8.0 else None
-                break
-            s *= 2
-            lo = s
-    else:
-        hi, lo = s, None
-        for _ in range(max_steps):
-            s /= 2
-            if s < 1 / 64:
-                break
-            if attempt(s):
-                lo = s
-                break
-            hi = s
-    if lo is None:
-        rows = [r for r, _ in tried.values()]
-        least = min(rows, key=lambda r: r["saturated_fraction"])
+    for r in ratios:
+        lo, hi = _search(lambda s: attempt(s, r), max_steps)
+        if lo is not None and hi is not None:
+            for _ in range(bisections):
+                mid = math.sqrt(lo * hi)
+                if attempt(mid, r):
+                    lo = mid
+                else:
+                    hi = mid
+    if not any(row["fits"] for row, _ in tried.values()):
+        rows = [row for row, _ in tried.values()]
+        least = min(rows, key=lambda row: row["saturated_fraction"])
         raise GainError(
             f"no gain scale in [1/64, 8] keeps the run within the limits from this start (least saturated: scale "
-            f"{least['scale']:g}, {100 * least['saturated_fraction']:.1f} % of steps); start nearer the reference, "
-            "use a slower reference, or raise the limits (--torque-limit)")
-    if hi is not None:
-        for _ in range(bisections):
-            mid = math.sqrt(lo * hi)
-            if attempt(mid):
-                lo = mid
-            else:
-                hi = mid
+            f"{least['scale']:g}, Kz {least['kz']:g}, {100 * least['saturated_fraction']:.1f} % of steps); start "
+            "nearer the reference, use a slower reference, or raise the limits (--torque-limit)")
     rows = list(tried.values())
     fitting = [i for i, (r, _) in enumerate(rows) if r["fits"]]
 
