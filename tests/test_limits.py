@@ -206,3 +206,35 @@ def test_tune_meets_the_tiago_no_hand_target():
     s = result.run.summary
     assert result.chosen["fits"] and s["saturated_fraction"] == 0.0
     assert s["final_position_error_m"] <= 1e-3
+
+
+def test_one_value_bounds_the_revolute_actuators_and_leaves_prismatic_ones_their_urdf_limit():
+    robot = nh.load_robot("tiago_no_hand")
+    c = nh.MotionForceController(robot, make_reference("circle"), torque_limits=3.0)
+    kinds = _urdf_limits("tiago_no_hand")
+    for name, bound in zip(c.actuator_names, c.torque_bound):
+        kind, effort = kinds[name]
+        assert bound == (3.0 if kind in ("revolute", "continuous") else effort), name
+
+
+def test_a_tuning_candidate_that_stops_is_a_candidate_that_does_not_fit():
+    """The car's strongest candidates steer past the chained form's limit and stop with a StateError: the
+    search records them (with the error) and goes on, instead of losing every run that fitted."""
+    from nonholo_pin.sim.tuning import tune_gains
+
+    car = nh.load_robot("carlike")
+    result = tune_gains(car, make_reference("sine", vehicle=car.vehicle), duration=6.0, kz_ratios=(0.25,),
+                        settle_tol_m=0.05, bisections=0)
+    stopped = [r for r in result.candidates if r.get("error")]
+    assert stopped and all(not r["fits"] for r in stopped)
+    assert result.chosen["fits"] and result.run.summary["saturated_fraction"] == 0.0
+
+
+def test_a_joint_name_with_a_colon_is_reported(tmp_path):
+    """Row labels are '<joint>:<kind>': a joint name holding ':' still maps to its wheel."""
+    text = (ROOT / "urdf" / "diffdrive.urdf").read_text().replace("wheel_left_joint", "left:wheel")
+    path = tmp_path / "colon.urdf"
+    path.write_text(text)
+    run = run_tracking(nh.load_robot(path), make_reference("circle"), duration=0.5)
+    assert run.summary["constraint_labels"][0] == "left:wheel:longitudinal"
+    assert np.all(np.isfinite(run.arrays["friction_use"]))

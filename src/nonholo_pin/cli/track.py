@@ -6,6 +6,8 @@ import argparse
 import sys
 from pathlib import Path
 
+from ..sim.scenario import DEFAULT_FRICTION
+
 __all__ = ["add_track_parser", "add_scenario_options", "build_scenario", "cmd_track", "format_summary",
            "limit_warnings"]
 
@@ -23,7 +25,7 @@ def _floats(count: int | None = None):
     return parse
 
 
-def add_scenario_options(p: argparse.ArgumentParser, add_robot_options) -> None:
+def add_scenario_options(p: argparse.ArgumentParser, add_robot_options, duration_s: float = 25.0) -> None:
     """Options that define a scenario (robot, reference, start, gains, limits): shared by track and tune."""
     p.add_argument("--robot", default="diffdrive",
                    help="diffdrive, carlike, tiago, tiago_no_hand, or a URDF path whose wheels, steering and vehicle "
@@ -37,7 +39,8 @@ def add_scenario_options(p: argparse.ArgumentParser, add_robot_options) -> None:
     p.add_argument("--wavenumber", type=float, default=None, help="sine wavenumber, rad/m (default 0.5)")
     p.add_argument("--origin", type=_floats(3), default=[0.0, 0.0, 0.0], metavar="X,Y,THETA",
                    help="pose of the reference's frame in the world (m, m, rad; default 0,0,0)")
-    p.add_argument("--duration", type=float, default=25.0, metavar="S", help="simulated time, s (default 25)")
+    p.add_argument("--duration", type=float, default=duration_s, metavar="S",
+                   help=f"simulated time (of each run), s (default {duration_s:g})")
     p.add_argument("--dt", type=float, default=1e-3, metavar="S", help="time step, s (default 0.001)")
     p.add_argument("--offset", type=_floats(3), default=[0.0, 0.5, 0.3], metavar="DX,DY,DTHETA",
                    help="start = reference pose at t=0 plus this (m, m, rad; world frame), at rest (default 0,0.5,0.3)")
@@ -49,9 +52,9 @@ def add_scenario_options(p: argparse.ArgumentParser, add_robot_options) -> None:
                    help="hold every free joint (an arm) still instead of the robot's preset joint motion")
     p.add_argument("--torque-limit", default="urdf", metavar="urdf|none|VALUE",
                    help="actuator bounds kept by the controller: the URDF's effort limits (default), none, "
-                   "or one value in N m for every actuator")
-    p.add_argument("--friction", type=float, default=0.8, metavar="MU",
-                   help="tyre-ground friction coefficient for friction use and slip prediction (default 0.8)")
+                   "or one value in N m for every revolute actuator (prismatic ones keep the URDF's)")
+    p.add_argument("--friction", type=float, default=DEFAULT_FRICTION, metavar="MU",
+                   help=f"tyre-ground friction coefficient for friction use and slip prediction (default {DEFAULT_FRICTION:g})")
     p.add_argument("--quiet", action="store_true", help="no progress bar, no table, no warnings")
     p.add_argument("--progress-delay", type=float, default=2.0, metavar="S",
                    help="show the progress bar (on a terminal) once a run has taken S s of wall time (default 2)")
@@ -196,6 +199,9 @@ def limit_warnings(summary: dict) -> list[str]:
     if summary.get("saturated_fraction", 0.0) > 0:
         out.append(f"actuators saturated on {100 * summary['saturated_fraction']:.1f} % of the steps (torques kept "
                    "within the limits; tracking slower than designed; `nonholo-pin tune` finds gains that fit)")
+    if (summary.get("peak_velocity_ratio") or 0.0) > 1.0:
+        out.append(f"an actuator exceeds its URDF velocity limit ({summary['peak_velocity_ratio']:.2f} times it): "
+                   "a slower reference or a smaller offset")
     if summary.get("slip_predicted"):
         out.append(f"slip predicted: peak friction use {summary['peak_friction_use']:.2f} > 1 at mu = "
                    f"{summary['friction_coefficient']:g} (softer gains, a slower reference or more grip)")

@@ -20,13 +20,13 @@ def add_tune_parser(sub, add_robot_options) -> None:
         "saturates an actuator and predicts neither slip nor tip-over; write DIR/tuned.json and the tuned run. "
         "Values starting with '-' go after '=' (e.g. --offset=-0.2,0.5,0.3).",
     )
-    add_scenario_options(p, add_robot_options)
+    add_scenario_options(p, add_robot_options, duration_s=30.0)
     p.add_argument("--kz-ratios", type=_floats(), default=[1.0, 0.5, 0.25], metavar="R,...",
                    help="ratios of Kz to the scaled base Kz tried (default 1,0.5,0.25)")
     p.add_argument("--settle-tol", type=float, default=1e-3, metavar="M",
                    help="settling tolerance on the position error, m (default 0.001)")
     p.add_argument("--out", default="runs/tune", metavar="DIR", help="output directory (default runs/tune)")
-    p.set_defaults(func=cmd_tune, duration=30.0)
+    p.set_defaults(func=cmd_tune)
 
 
 def _command(args, row) -> str:
@@ -54,8 +54,12 @@ def format_candidates(candidates: list[dict], best: int) -> str:
             "final error [m] |")
     lines = [head, "|" + "---|" * 10]
     for i, r in enumerate(candidates):
-        settle = "never" if r["settling_time_s"] is None else f"{r['settling_time_s']:.2f}"
         mark = " <- chosen" if i == best else ""
+        if r.get("error"):
+            lines.append(f"| {r['scale']:.4g} | {r['kz_ratio']:.3g} | {r['k1']:.4g} | {r['kz']:.4g} | run stopped: "
+                         f"{r['error'][:60]} | | | no | | |")
+            continue
+        settle = "never" if r["settling_time_s"] is None else f"{r['settling_time_s']:.2f}"
         lines.append(f"| {r['scale']:.4g} | {r['kz_ratio']:.3g} | {r['k1']:.4g} | {r['kz']:.4g} | {100 * r['saturated_fraction']:.1f} | "
                      f"{'yes' if r['slip_predicted'] else 'no'} | {'yes' if r['tip_over_predicted'] else 'no'} | "
                      f"{'yes' if r['fits'] else 'no'} | {settle} | {r['final_position_error_m']:.2e} |{mark}")

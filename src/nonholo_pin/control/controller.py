@@ -21,8 +21,11 @@ law was built with, and |u1d| >= U1_MIN).
 Actuator limits (``torque_limits``): tau is clipped to |tau_i| <= bound_i. The law is then no longer
 the one above while it saturates: z' = -Kz z (and so the exponential guarantee) holds only on the
 steps where nothing saturates; the cascade has no integrator, so there is no windup, and tracking
-resumes at Kz once the demand falls back inside the limits (convergence is slower, not lost, as long
-as the limits can hold the robot on the reference). lambda stays exact: on a saturated step it is
+resumes at Kz once the demand falls back inside the limits. Nothing guarantees that it does: limits
+too small for the reference itself keep the law saturated and the robot off the path (the summary's
+``saturated_fraction`` says so; ``nonholo-pin tune`` finds gains that never saturate). Each actuator
+is clipped on its own, which can change the direction of the commanded motion (a turn's two wheel
+torques both clipped to the limit drive straight). lambda stays exact: on a saturated step it is
 recomputed from the constrained dynamics under the applied tau,
     lambda = (J D^-1 J^T)^-1 (J D^-1 (h - B tau) - J' v),
 which is what the plant produces (the same KKT system, without Baumgarte's term, zero on the manifold).

@@ -3,9 +3,9 @@
 lambda's rows are the wheels' contact-velocity directions (unit vectors), so lambda_k is the ground's
 force on the wheel along row k, in newtons (DESIGN.md section 5). Where a dependent row was dropped
 (two coaxial wheels share their lateral row), the kept row's multiplier carries the SUM of both
-wheels' forces along it; it is split in proportion to the two wheels' normal forces, i.e. equal
-friction use across the axle (the split that uses the least friction; the rigid model cannot say
-more). Friction use > 1 predicts slip; a normal force <= 0 (the wheel lifts) makes it infinite.
+wheels' forces along it; it is split in proportion to the two wheels' normal forces (DESIGN.md
+section 10: equal lateral friction use across the axle; the rigid model cannot say how the ground
+shares it). Friction use > 1 predicts slip; a normal force <= 0 (the wheel lifts) makes it infinite.
 """
 
 from __future__ import annotations
@@ -36,9 +36,9 @@ def wheel_forces(constraints, lam: np.ndarray, normal: np.ndarray) -> np.ndarray
     slot = {(name, kind): (i, c) for i, name in enumerate(wheels) for c, kind in enumerate(("longitudinal", "lateral"))}
     shared = {}  # kept row -> (its wheel, dropped wheel, sign)
     for label, (k, sign) in constraints.duplicates.items():
-        shared[k] = (slot[tuple(constraints.labels[k].split(":"))], slot[tuple(label.split(":"))], sign)
+        shared[k] = (slot[tuple(constraints.labels[k].rsplit(":", 1))], slot[tuple(label.rsplit(":", 1))], sign)
     for k, label in enumerate(constraints.labels):
-        i, c = slot[tuple(label.split(":"))]
+        i, c = slot[tuple(label.rsplit(":", 1))]
         if k not in shared:
             out[:, i, c] = lam[:, k]
             continue

@@ -84,7 +84,8 @@ def torque_limits(spec, limits: ActuatorLimits) -> np.ndarray | None:
     ----------
     spec : "urdf", "none", None, float or sequence of float
         ``"urdf"``: the URDF's effort limits (unlimited where it gives none); ``"none"`` / None: no
-        limit; a number: the same bound for every actuator (N m or N); a sequence: one per actuator.
+        limit; a number: the same bound, in N m, for every revolute (or continuous) actuator, the others
+        (a prismatic torso in N, base coordinates) keeping the URDF's; a sequence: one per actuator.
     limits : ActuatorLimits
 
     Raises
@@ -109,7 +110,11 @@ def torque_limits(spec, limits: ActuatorLimits) -> np.ndarray | None:
     if r == 0:
         raise GainError("a torque limit was given, but the robot has no actuators")
     if values.size == 1:
-        values = np.full(r, values[0])
+        one = float(values[0])
+        if not (math.isfinite(one) and one > 0):
+            raise GainError(f"torque limits must be positive numbers (N m), got {one}; use 'none' for no limit")
+        urdf = np.where(np.isnan(limits.effort), np.inf, limits.effort)
+        return np.where(limits.revolute, one, urdf)
     if values.shape != (r,):
         raise GainError(f"{values.size} torque limits given for {r} actuators ({', '.join(limits.names)})")
     if not np.all(np.isfinite(values)) or np.any(values <= 0):

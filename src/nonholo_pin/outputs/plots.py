@@ -84,19 +84,23 @@ def write_plots(run, out_dir: str | os.PathLike) -> list[Path]:
     ax.grid(True, which="both", alpha=0.3)
     paths.append(_save(fig, out / PLOT_FILES[2]))
 
-    fig, ax = plt.subplots(figsize=(7.2, 4.4))
     names = s["actuators"]
-    limits = s.get("torque_limits") or [None] * len(names)
-    for i in range(a["tau"].shape[1]):
-        (line,) = ax.plot(t, a["tau"][:, i], lw=1.0, label=names[i] if i < 10 else None)
-        if limits[i] is not None and i < 10:
-            for sign in (1, -1):
-                ax.axhline(sign * limits[i], color=line.get_color(), ls=":", lw=1.0)
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel("torque / force [N m or N]")
-    ax.set_title("actuator commands tau (dotted: URDF effort limits)")
-    ax.legend(fontsize="small", ncol=2)
-    ax.grid(True, alpha=0.3)
+    limits = s.get("torque_limits_applied") or s.get("torque_limits") or [None] * len(names)
+    units = s.get("torque_limit_units") or ["N m"] * len(names)
+    groups = [(u, [i for i, ui in enumerate(units) if ui == u]) for u in ("N m", "N", "")]
+    groups = [(u, idx) for u, idx in groups if idx]  # torques and forces on their own axes
+    fig, axes = plt.subplots(len(groups), 1, figsize=(7.2, 3.0 * len(groups) + 1.4), sharex=True, squeeze=False)
+    for ax, (unit, idx) in zip(axes[:, 0], groups):
+        for k, i in enumerate(idx):
+            (line,) = ax.plot(t, a["tau"][:, i], lw=1.0, label=names[i] if k < 10 else None)
+            if limits[i] is not None and k < 10:
+                for sign in (1, -1):
+                    ax.axhline(sign * limits[i], color=line.get_color(), ls=":", lw=1.0)
+        ax.set_ylabel({"N m": "torque [N m]", "N": "force [N]"}.get(unit, "base force [N or N m]"))
+        ax.legend(fontsize="small", ncol=2)
+        ax.grid(True, alpha=0.3)
+    axes[0, 0].set_title("actuator commands tau (dotted: the limits kept in the loop)")
+    axes[-1, 0].set_xlabel("t [s]")
     paths.append(_save(fig, out / PLOT_FILES[3]))
 
     m = a["lam"].shape[1]

@@ -281,6 +281,9 @@ def _limits_summary(controller, loads, a, friction) -> dict:
     bound = controller.torque_bound
     finite = ~np.isnan(lim.effort)
     ratio = float(np.max(np.abs(tau[:, finite]) / lim.effort[finite])) if finite.any() and tau.size else None
+    speed = np.abs(a["v"] @ controller.B)  # each actuated coordinate's rate (B has unit columns)
+    vfinite = ~np.isnan(lim.velocity)
+    vratio = float(np.max(speed[:, vfinite] / lim.velocity[vfinite])) if vfinite.any() and speed.size else None
     use = a["friction_use"]
     held = np.isfinite(use)
     tip = bool((a["normal_force"] < 0).any())
@@ -293,6 +296,8 @@ def _limits_summary(controller, loads, a, friction) -> dict:
         "peak_torque_Nm": float(np.abs(tau[:, lim.revolute]).max()) if lim.revolute.any() else 0.0,
         "peak_torque_ratio": ratio,
         "saturated_fraction": float(np.mean(a["saturated"])),
+        "velocity_limits": [None if np.isnan(x) else float(x) for x in lim.velocity],
+        "peak_velocity_ratio": vratio,
         "min_normal_force_N": float(a["normal_force"].min()),
         "peak_friction_use": float(use[held].max()) if held.any() else None,
         "friction_coefficient": float(friction),

@@ -17,6 +17,9 @@ each ratio, from the user's own start and reference:
 and of all the runs that fit, the fastest: the smallest settling time (the last time the position
 error exceeds ``settle_tol_m``), ties broken by the final position error.
 
+A candidate whose run stops (a state near a singularity of the chained form, a diverging state: too
+strong gains) does not fit; its error is kept in its row. Only the best run so far is kept in memory.
+
 "Fits" means: no step saturated (the controller's bounds are the URDF's, so z' = -Kz z holds at every
 step and the exponential guarantee is kept), no predicted slip (friction use <= 1) and no predicted
 tip-over (every normal force > 0). Every candidate is a whole run of ``duration``: slip and tip-over
@@ -31,8 +34,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..control.cascade import gains_from_poles
-from ..errors import GainError
-from .scenario import TrackingRun, run_tracking
+from ..control.controller import DEFAULT_KZ, DEFAULT_POLES
+from ..errors import GainError, SimulationError, StateError, TrajectoryError
+from .scenario import DEFAULT_FRICTION, TrackingRun, run_tracking
 
 __all__ = ["TuneResult", "tune_gains", "settling_time"]
 
@@ -59,6 +63,12 @@ def _search(fits, max_steps: int) -> tuple[float | None, float | None]:
             return s, hi
         hi = s
     return None, hi
+
+
+def _speed(row: dict) -> tuple[float, float]:
+    """Sort key of a fitting candidate: settling time (never settled last), then final position error."""
+    settle = row["settling_time_s"]
+    return (math.inf if settle is None else settle, row["final_position_error_m"])
 
 
 def settling_time(t: np.ndarray, position_error: np.ndarray, tol_m: float) -> float | None:
@@ -97,7 +107,8 @@ class TuneResult:
 
 
 def tune_gains(robot, reference, *, offset=(0.0, 0.5, 0.3), duration: float = 30.0, dt: float = 1e-3,
-               poles=None, k1: float = 1.0, kz: float = 10.0, torque_limits="urdf", friction: float = 0.8,
+               poles=None, k1: float = 1.0, kz: float = DEFAULT_KZ, torque_limits="urdf",
+               friction: float = DEFAULT_FRICTION,
                settle_tol_m: float = 1e-3, max_steps: int = 6, bisections: int = 3, kz_ratios=(1.0, 0.5, 0.25),
                progress=None, **run_kwargs) -> TuneResult:
     """Search one gain scale for the fastest run that fits the limits (module docstring).
@@ -123,33 +134,47 @@ def tune_gains(robot, reference, *, offset=(0.0, 0.5, 0.3), duration: float = 30
         No scale in [1/64, 8] fits (the message gives the least saturated candidate).
     """
     n = reference.transform.n
-    base = np.asarray([-1.5] * (n - 1) if poles is None else poles, dtype=float)
+    base = np.asarray(list(DEFAULT_POLES) + [-1.5] * (n - 3) if poles is None else poles, dtype=float)
+    if not (math.isfinite(settle_tol_m) and settle_tol_m > 0):
+        raise GainError(f"the settling tolerance must be a positive number of metres, got {settle_tol_m}")
     gains_from_poles(base, k1)  # refuse bad base gains before any run
     if not (math.isfinite(kz) and kz > 0):
         raise GainError(f"kz must be positive (1/s), got {kz}")
     ratios = [float(r) for r in kz_ratios]
     if not ratios or not all(math.isfinite(r) and r > 0 for r in ratios):
         raise GainError(f"kz_ratios must be positive numbers, got {list(kz_ratios)}")
-    tried: dict[tuple[float, float], tuple[dict, TrackingRun]] = {}
+    tried: dict[tuple[float, float], dict] = {}
+    best: dict = {"key": None, "row": None, "run": None}
     expected = len(ratios) * (max_steps + bisections + 1)
 
     def attempt(s: float, r: float) -> bool:
         if (s, r) not in tried:
-            run = run_tracking(robot, reference, duration=duration, dt=dt, offset=offset,
-                               gains=gains_from_poles(s * base, s * k1), Kz=r * s * kz, torque_limits=torque_limits,
-                               friction=friction, **run_kwargs)
-            sm = run.summary
-            fits = sm["saturated_fraction"] == 0.0 and not sm["slip_predicted"] and not sm["tip_over_predicted"]
-            row = {"scale": s, "kz_ratio": r, "poles": (s * base).tolist(), "k1": s * k1, "kz": r * s * kz,
-                   "saturated_fraction": sm["saturated_fraction"], "slip_predicted": sm["slip_predicted"],
-                   "tip_over_predicted": sm["tip_over_predicted"], "fits": fits,
-                   "settling_time_s": settling_time(run.arrays["t"], run.arrays["position_error"], settle_tol_m),
-                   "final_position_error_m": sm["final_position_error_m"],
-                   "peak_torque_ratio": sm["peak_torque_ratio"]}
-            tried[(s, r)] = (row, run)
+            row = {"scale": s, "kz_ratio": r, "poles": (s * base).tolist(), "k1": s * k1, "kz": r * s * kz}
+            try:
+                run = run_tracking(robot, reference, duration=duration, dt=dt, offset=offset,
+                                   gains=gains_from_poles(s * base, s * k1), Kz=r * s * kz,
+                                   torque_limits=torque_limits, friction=friction, **run_kwargs)
+            except (StateError, TrajectoryError, SimulationError) as exc:
+                row.update(saturated_fraction=None, slip_predicted=None, tip_over_predicted=None, fits=False,
+                           settling_time_s=None, final_position_error_m=None, peak_torque_ratio=None,
+                           error=str(exc))
+                run = None
+            else:
+                sm = run.summary
+                fits = sm["saturated_fraction"] == 0.0 and not sm["slip_predicted"] and not sm["tip_over_predicted"]
+                row.update(saturated_fraction=sm["saturated_fraction"], slip_predicted=sm["slip_predicted"],
+                           tip_over_predicted=sm["tip_over_predicted"], fits=fits,
+                           settling_time_s=settling_time(run.arrays["t"], run.arrays["position_error"], settle_tol_m),
+                           final_position_error_m=sm["final_position_error_m"],
+                           peak_torque_ratio=sm["peak_torque_ratio"], error=None)
+                if fits:
+                    key = _speed(row)
+                    if best["key"] is None or key < best["key"]:
+                        best.update(key=key, row=row, run=run)
+            tried[(s, r)] = row
             if progress is not None:
                 progress(len(tried), expected)
-        return tried[(s, r)][0]["fits"]
+        return tried[(s, r)]["fits"]
 
     for r in ratios:
         lo, hi = _search(lambda s: attempt(s, r), max_steps)
@@ -160,20 +185,14 @@ def tune_gains(robot, reference, *, offset=(0.0, 0.5, 0.3), duration: float = 30
                     lo = mid
                 else:
                     hi = mid
-    if not any(row["fits"] for row, _ in tried.values()):
-        rows = [row for row, _ in tried.values()]
-        least = min(rows, key=lambda row: row["saturated_fraction"])
-        raise GainError(
-            f"no gain scale in [1/64, 8] keeps the run within the limits from this start (least saturated: scale "
-            f"{least['scale']:g}, Kz {least['kz']:g}, {100 * least['saturated_fraction']:.1f} % of steps); start "
-            "nearer the reference, use a slower reference, or raise the limits (--torque-limit)")
     rows = list(tried.values())
-    fitting = [i for i, (r, _) in enumerate(rows) if r["fits"]]
-
-    def speed(i):
-        r = rows[i][0]
-        settle = r["settling_time_s"]
-        return (math.inf if settle is None else settle, r["final_position_error_m"])
-
-    best = min(fitting, key=speed)
-    return TuneResult(candidates=[r for r, _ in rows], best=best, run=rows[best][1])
+    if best["run"] is None:
+        ran = [row for row in rows if row["saturated_fraction"] is not None]
+        least = min(ran, key=lambda row: row["saturated_fraction"]) if ran else rows[0]
+        what = (f"{100 * least['saturated_fraction']:.1f} % of steps saturated" if least["saturated_fraction"] is not None
+                else least["error"])
+        raise GainError(
+            f"no gain scale in [1/64, 8] keeps the run within the limits from this start (closest: scale "
+            f"{least['scale']:g}, Kz {least['kz']:g}: {what}); start nearer the reference, use a slower reference, "
+            "or raise the limits (--torque-limit)")
+    return TuneResult(candidates=rows, best=rows.index(best["row"]), run=best["run"])
