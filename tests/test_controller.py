@@ -155,7 +155,7 @@ def test_a_singular_constraint_system_names_the_step_and_time():
     robot = nh.load_robot("diffdrive", root="xyyaw")  # J depends on q: the plant asks the robot every time
     ref = nh.Circle()
     controller = nh.MotionForceController(robot, ref)
-    plant = nh.ConstrainedPlant(robot, controller.B)
+    plant = nh.ConstrainedPlant(robot, controller.B, kkt="python")  # the checked solve (C++ reports no status)
     q0, v0 = initial_state(robot, ref)
     good = robot.constraint_jacobian
 

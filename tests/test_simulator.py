@@ -85,3 +85,21 @@ def test_non_finite_state_is_named_with_its_step():
     q0, v0 = robot.neutral(), np.zeros(robot.nv)
     with pytest.raises(nh.SimulationError, match=r"step 3 \(t = 0\.003 s\).*controller returned"):
         simulate(plant, lambda t, q, v: np.full(2, np.nan) if t > 0.0025 else np.zeros(2), q0, v0, 1.0, 1e-3)
+
+
+@pytest.mark.parametrize("name,root,expected", [("diffdrive", "planar", "cpp"), ("diffdrive", "xyyaw", "cpp"),
+                                                 ("tiago_no_hand", "planar", "cpp"), ("carlike", "planar", "python")])
+def test_the_cpp_and_python_kkt_plants_give_the_same_closed_loop(name, root, expected):
+    """The C++ KKT (forwardDynamics' J/gamma overload) where J has a constant rank, our checked solve
+    elsewhere; forced either way, the two plants give the same run (2 s, default controller)."""
+    from nonholo_pin.scenario import initial_state, make_reference
+
+    robot = nh.load_robot(name, root=root)
+    ref = make_reference(robot.vehicle.default_reference, vehicle=robot.vehicle)
+    controller = nh.MotionForceController(robot, ref)
+    assert ConstrainedPlant(robot, controller.B).kkt == expected
+    q0, v0 = initial_state(robot, ref)
+    logs = [simulate(ConstrainedPlant(robot, controller.B, kkt=k), nh.MotionForceController(robot, ref), q0, v0, 2.0,
+                     1e-3) for k in ("cpp", "python")]
+    assert np.abs(logs[0].q - logs[1].q).max() <= 1e-10
+    assert np.abs(logs[0].lam - logs[1].lam).max() <= 1e-8 * max(1.0, np.abs(logs[1].lam).max())

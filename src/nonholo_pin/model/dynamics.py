@@ -20,6 +20,8 @@ __all__ = [
     "gravity",
     "inverse_dynamics",
     "constrained_forward_dynamics",
+    "constrained_forward_dynamics_cpp",
+    "HAS_CPP_KKT",
 ]
 
 
@@ -90,3 +92,35 @@ def constrained_forward_dynamics(
     DinvJt = pin.computeMinverse(model, data, q) @ J.T
     lam = solve_spd(J @ DinvJt, -gamma - J @ a_free, "the constraint matrix J D^-1 J^T (dependent constraint rows)")
     return a_free + DinvJt @ lam, lam
+
+
+#: Pinocchio still ships the J/gamma overload of forwardDynamics (labelled unsupported since 4.0).
+HAS_CPP_KKT = True
+try:  # probe once: a release that drops the overload makes the plant fall back to the Python solve
+    _m = pin.Model()
+    _m.addJoint(0, pin.JointModelPX(), pin.SE3.Identity(), "probe")
+    _m.appendBodyToJoint(1, pin.Inertia.FromSphere(1.0, 0.1), pin.SE3.Identity())
+    pin.forwardDynamics(_m, _m.createData(), np.zeros(1), np.zeros(1), np.zeros(1), np.ones((1, 1)), np.zeros(1), 0.0)
+except Exception:  # pragma: no cover - depends on the installed Pinocchio
+    HAS_CPP_KKT = False
+
+
+def constrained_forward_dynamics_cpp(
+    model: pin.Model,
+    data: pin.Data,
+    q: np.ndarray,
+    v: np.ndarray,
+    f: np.ndarray,
+    J: np.ndarray,
+    gamma: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """The same KKT solve as :func:`constrained_forward_dynamics`, in Pinocchio's C++.
+
+    ``pin.forwardDynamics(model, data, q, v, f, J, gamma, 0.0)`` solves J a + gamma = 0,
+    D a + h = f + J^T lambda (DESIGN.md section 6; multipliers in ``data.lambda_c``, same sign). It
+    reports no failure: with dependent rows it returns one of the many multipliers silently, so use
+    it only where J's full row rank is known (a constant J checked once: :class:`ConstrainedPlant`);
+    the Python solve, which checks its Cholesky factor, is the reference the tests compare it with.
+    """
+    a = pin.forwardDynamics(model, data, q, v, f, J, gamma, 0.0)
+    return a.copy(), data.lambda_c.copy()
