@@ -238,3 +238,24 @@ def test_a_joint_name_with_a_colon_is_reported(tmp_path):
     run = run_tracking(nh.load_robot(path), make_reference("circle"), duration=0.5)
     assert run.summary["constraint_labels"][0] == "left:wheel:longitudinal"
     assert np.all(np.isfinite(run.arrays["friction_use"]))
+
+
+def test_a_base_actuator_pushing_above_the_ground_shifts_load_forward():
+    """At rest, an actuator on the base coordinate pushes forward with F at the base origin, h = 0.1 m above
+    the ground; the ground's friction holds it. Moments about the ground point below the base origin:
+    sum x_i N_i = m g x_com + h F (the push pitches the robot nose down); sum N = m g."""
+    from nonholo_pin.model.loads import GroundLoads
+    import pinocchio as pin
+
+    robot = nh.load_robot("diffdrive")
+    loads = GroundLoads(robot)
+    q = robot.neutral()
+    zero = np.zeros((1, robot.nv))
+    F, h = 20.0, 0.1
+    N = loads.normal_forces_many(q[None], zero, zero, base_force=np.array([[F, 0.0, 0.0]]))[0]
+    x = np.array([s.position[0] for s in loads.supports])
+    data = robot.model.createData()
+    x_com = pin.centerOfMass(robot.model, data, q)[0]
+    m, g = loads.mass, loads.gravity
+    assert N.sum() == pytest.approx(m * g, rel=1e-12)
+    assert x @ N == pytest.approx(m * g * x_com + h * F, rel=1e-9)

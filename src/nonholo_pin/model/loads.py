@@ -180,13 +180,15 @@ class GroundLoads:
         af[self._vd] = a[self._vs]
         return pin.rnea(self.model, self.data, qf, vf, af)[:6]
 
-    def _ground_wrench(self, q, v, a) -> np.ndarray:
-        """(F_z, M_Gx, M_Gy) into the work array."""
+    def _ground_wrench(self, q, v, a, base=None) -> np.ndarray:
+        """(F_z, M_Gx, M_Gy) into the work array; ``base`` (3,): (fx, fy, mz) that actuators apply at the
+        base origin (body axes), which the ground then does not supply."""
         t = self._rnea(q, v, a)
         h, w = self.ground_height, self._w
+        fx, fy = (t[0], t[1]) if base is None else (t[0] - base[0], t[1] - base[1])
         w[0] = t[2]
-        w[1] = t[3] + h * t[1]
-        w[2] = t[4] - h * t[0]
+        w[1] = t[3] + h * fy
+        w[2] = t[4] - h * fx
         return w
 
     # ------------------------------------------------------------------ public
@@ -219,13 +221,17 @@ class GroundLoads:
         """
         return self._K @ self._ground_wrench(q, v, a)
 
-    def normal_forces_many(self, Q: np.ndarray, V: np.ndarray, A: np.ndarray) -> np.ndarray:
+    def normal_forces_many(self, Q: np.ndarray, V: np.ndarray, A: np.ndarray, base_force=None) -> np.ndarray:
         """Normal forces along a logged motion.
 
         Parameters
         ----------
         Q : ndarray, shape (N, nq)
         V, A : ndarray, shape (N, nv)
+        base_force : ndarray, shape (N, 3), optional
+            (fx N, fy N, mz N m) applied by actuators on the base coordinates (``actuated="all"``) at
+            the base origin, body axes: the ground supplies the rest of the wrench, and a horizontal
+            force applied above the ground shifts load between the supports.
 
         Returns
         -------
@@ -237,7 +243,7 @@ class GroundLoads:
             raise ValueError(f"Q, V, A must have the same number of rows, got {len(Q)}, {len(V)}, {len(A)}")
         W = np.empty((len(Q), 3))
         for k in range(len(Q)):
-            W[k] = self._ground_wrench(Q[k], V[k], A[k])
+            W[k] = self._ground_wrench(Q[k], V[k], A[k], None if base_force is None else base_force[k])
         return W @ self._K.T
 
     def at_rest(self, q: np.ndarray | None = None) -> np.ndarray:

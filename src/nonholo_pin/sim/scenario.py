@@ -224,7 +224,7 @@ def run_tracking(
     log = simulate(plant, control, q0, v0, duration, dt, progress=progress, sampling=sampling,
                    stage_controller=controller)
     arrays = _arrays(robot, reference, controller, log, outputs, lam_d_of_t)
-    arrays.update(_contact_arrays(robot, loads, log, friction))
+    arrays.update(_contact_arrays(robot, loads, log, friction, controller.B))
     arrays["saturated"] = np.array([o.saturated for o in outputs], dtype=bool)
     wall = time.perf_counter() - start
     summary = _summary(robot, reference, controller, arrays, ref_check, duration, dt, offset, wall, sampling)
@@ -267,9 +267,13 @@ def _arrays(robot, reference, controller, log, outputs, lam_d_of_t) -> dict[str,
     }
 
 
-def _contact_arrays(robot, loads, log, friction) -> dict[str, np.ndarray]:
+def _contact_arrays(robot, loads, log, friction, B) -> dict[str, np.ndarray]:
     """Normal forces at every support (spatial balance) and each wheel's friction use."""
-    normal = loads.normal_forces_many(log.q, log.v, log.a)
+    base = None
+    if np.any(B[:3]):  # actuators on the base coordinates push at the base origin, not the ground
+        F = log.tau @ B.T
+        base = np.array([robot.body_force(q, f)[:3] for q, f in zip(log.q, F)])
+    normal = loads.normal_forces_many(log.q, log.v, log.a, base)
     k = len(robot.wheels)  # the wheels come first among the supports
     forces = wheel_forces(robot.constraints, log.lam, normal[:, :k])
     return {"normal_force": normal, "friction_use": friction_use(forces, normal[:, :k], friction)}
