@@ -89,6 +89,17 @@ def test_example_script_runs():
     assert err < 0.02  # from 0.58 m at t = 0 (about 5e-3 m at 10 s)
 
 
+@pytest.mark.parametrize("script,duration,expect", [
+    ("car_from_geometry.py", "5", "vehicle: carlike"),
+    ("limits_and_tuning.py", "8", "tuned    scale"),
+])
+def test_the_other_examples_run(script, duration, expect):
+    res = subprocess.run([sys.executable, str(ROOT / "examples" / script), duration], capture_output=True, text=True,
+                         timeout=600)
+    assert res.returncode == 0, res.stderr
+    assert expect in res.stdout and "Traceback" not in res.stderr
+
+
 def test_info_shows_vehicle_class_and_chained_dimension():
     out = run_cli("info", "carlike")
     assert out.returncode == 0, out.stderr
