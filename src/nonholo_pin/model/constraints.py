@@ -39,6 +39,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import VehicleError
+from .detection import CENTRE_TOL
 from .wheels import SteeringJoint, Wheel
 
 __all__ = ["RollingConstraints", "rolling_jacobian", "rolling_drift", "independent_rows", "row_labels", "ROW_TOL"]
@@ -214,7 +215,7 @@ class RollingConstraints:
                 raise VehicleError(
                     f"wheel {w.joint_name!r} hangs on joint {parent!r}, which is not a steering joint; name it "
                     "with steering=[...] (--steering) or mount the wheel on the base", joint=w.joint_name)
-            if np.linalg.norm(st.centre[:2] - w.centre_base[:2]) > 1e-6:
+            if np.linalg.norm(st.centre[:2] - w.centre_base[:2]) > CENTRE_TOL:
                 raise VehicleError(
                     f"wheel {w.joint_name!r}: its steering joint {parent!r} must have a vertical axis through the "
                     "wheel's centre (then steering moves no contact point)", joint=w.joint_name)

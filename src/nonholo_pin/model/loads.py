@@ -184,12 +184,16 @@ class GroundLoads:
         """(F_z, M_Gx, M_Gy) into the work array; ``base`` (3,): (fx, fy, mz) that actuators apply at the
         base origin (body axes), which the ground then does not supply."""
         t = self._rnea(q, v, a)
-        h, w = self.ground_height, self._w
+        w = self._w
         fx, fy = (t[0], t[1]) if base is None else (t[0] - base[0], t[1] - base[1])
         w[0] = t[2]
-        w[1] = t[3] + h * fy
-        w[2] = t[4] - h * fx
+        w[1], w[2] = self._moment_about_ground(t, fx, fy)
         return w
+
+    def _moment_about_ground(self, t, fx: float, fy: float) -> tuple[float, float]:
+        """(M_Gx, M_Gy): m_O + (O - G) x f with O - G = (0, 0, -ground_height), for the horizontal force (fx, fy)."""
+        h = self.ground_height
+        return t[3] + h * fy, t[4] - h * fx
 
     # ------------------------------------------------------------------ public
     def wrench(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
@@ -207,8 +211,7 @@ class GroundLoads:
             (F N, M_G N m): force first, then moment about G.
         """
         t = self._rnea(q, v, a)
-        h = self.ground_height
-        return np.array([t[0], t[1], t[2], t[3] + h * t[1], t[4] - h * t[0], t[5]])
+        return np.array([t[0], t[1], t[2], *self._moment_about_ground(t, t[0], t[1]), t[5]])
 
     def normal_forces(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
         """Normal forces N (ns,) in N, in :attr:`names` order (negative: that support lifts).

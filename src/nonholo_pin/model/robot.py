@@ -80,7 +80,7 @@ class Robot:
         J and R are constant in body-frame base coordinates (every wheel on the base).
     """
 
-    def __init__(self, source: UrdfSource, root: str, layout: WheelLayout, vehicle_class: type[Vehicle]):
+    def __init__(self, source: UrdfSource, root: str, layout: WheelLayout, vehicle_class: type[Vehicle], urdf=None):
         self.source = source
         self.root_coordinates = root_coordinates(root)
         self.layout = layout
@@ -89,7 +89,7 @@ class Robot:
         self.locked_xml = _lock_joints(source.xml, locked)
         self.model, self.xml = self.root_coordinates.build_model(self.locked_xml)
         self.data = self.model.createData()
-        self.urdf = parse_urdf(source.xml, str(source.path))
+        self.urdf = parse_urdf(source.xml, str(source.path)) if urdf is None else urdf
         self.root_link = root_link_name(ET.fromstring(source.xml.encode("utf-8")))
         self.root_joint_id = self.model.frames[self.model.getFrameId(self.root_link)].parentJoint
         order = vehicle_class.ordered(layout)
@@ -384,4 +384,4 @@ def load_robot(
             raise VehicleError(f"steering joints {missing} carry none of the wheels found ({layout.found()}); "
                                "name the joint each steered wheel hangs on", found=layout.found())
     cls = select_vehicle(layout, vehicle)
-    return Robot(src, root, layout, cls)
+    return Robot(src, root, layout, cls, urdf)

@@ -13,11 +13,12 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import WheelError
+from .detection import AXIS_TOL
 
 __all__ = ["Wheel", "SteeringJoint", "find_wheels", "find_steering", "joint_frames_at_neutral", "HORIZONTAL_TOL"]
 
-#: Largest |z component| of a unit spin axis still called horizontal.
-HORIZONTAL_TOL = 1e-6
+#: Largest |z component| of a unit spin axis still called horizontal (the detection's tolerance).
+HORIZONTAL_TOL = AXIS_TOL
 
 
 @dataclass(frozen=True)
@@ -103,7 +104,7 @@ def find_steering(model: pin.Model, names) -> list[SteeringJoint]:
                                joint=name)
         col, placement = frame_of(jid)
         axis = col[3:]
-        if abs(abs(axis[2]) - 1.0) > 1e-6:
+        if abs(abs(axis[2]) - 1.0) > AXIS_TOL:
             raise VehicleError(f"steering joint {name!r}: axis {np.round(axis, 4).tolist()} is not vertical",
                                joint=name)
         out.append(SteeringJoint(name, jm.idx_q, jm.idx_v, axis.copy(), placement.translation.copy(),
