@@ -8,7 +8,7 @@ from pathlib import Path
 
 from ..sim.scenario import DEFAULT_FRICTION
 
-__all__ = ["add_track_parser", "add_scenario_options", "build_scenario", "cmd_track", "format_summary",
+__all__ = ["add_track_parser", "add_scenario_options", "build_scenario", "cmd_track", "run_from_args", "format_summary",
            "limit_warnings"]
 
 
@@ -144,9 +144,13 @@ def _progress_bar(enabled: bool, delay_s: float = 2.0):
     return progress, close
 
 
-def cmd_track(args) -> int:
+def run_from_args(args, progress=None):
+    """The :class:`~nonholo_pin.sim.scenario.TrackingRun` that ``nonholo-pin track`` with ``args`` runs.
+
+    ``args``: the namespace of the track options (:func:`add_scenario_options` and track's own); a
+    sweep runs its cases through this same function, so a case equals its serial ``track`` run.
+    """
     from ..control.cascade import gains_from_poles
-    from ..outputs.results import save_run
     from ..sim.scenario import run_tracking
 
     robot, reference, q_joints, joint_target, poles = build_scenario(args)
@@ -166,12 +170,18 @@ def cmd_track(args) -> int:
             )
         lam_d = np.array(args.lambda_d)
         force_reference = lambda t: lam_d  # noqa: E731
+    return run_tracking(robot, reference, duration=args.duration, dt=args.dt, offset=tuple(args.offset),
+                        gains=gains, Kz=args.kz, actuated=actuated, force_reference=force_reference,
+                        joint_target=joint_target, q_joints=q_joints, progress=progress,
+                        sampling=args.sampling, torque_limits=args.torque_limit, friction=args.friction)
+
+
+def cmd_track(args) -> int:
+    from ..outputs.results import save_run
+
     progress, close = _progress_bar(not args.quiet and sys.stdout.isatty(), args.progress_delay)
     try:
-        run = run_tracking(robot, reference, duration=args.duration, dt=args.dt, offset=tuple(args.offset),
-                           gains=gains, Kz=args.kz, actuated=actuated, force_reference=force_reference,
-                           joint_target=joint_target, q_joints=q_joints, progress=progress,
-                           sampling=args.sampling, torque_limits=args.torque_limit, friction=args.friction)
+        run = run_from_args(args, progress)
     finally:
         if close:
             close()

@@ -202,6 +202,8 @@ class MotionForceController:
         self.transform = reference.transform
         self.frame = reference.frame
         self._to_local = None if self.frame.identity else self.frame.to_local
+        # a re-anchoring reference: the chained coordinates are taken in the frame in effect at t
+        self._anchored = bool(reference.anchor_times)
         # constant structure (wheels on the base): nu = P v_b and v_b' = R nu' with constant P, R
         self._P, self._R = robot.vehicle.constant_projection, robot.vehicle.constant_null_space
         n = self.transform.n
@@ -280,7 +282,9 @@ class MotionForceController:
                 f"{self.sigma:+.0f} and needs |u1d| >= {U1_MIN:g}); {tr.u1_hint}, or split the reference where it "
                 "reverses", t=float(t), u1d=float(u_d[0]))
         s = robot.vehicle_state(q)
-        if self._to_local is not None:
+        if self._anchored:
+            s = self.reference.frame_at(t).to_local(s)
+        elif self._to_local is not None:
             s = self._to_local(s)
         why = tr.singularity(s)
         if why is not None:
@@ -354,7 +358,7 @@ class MotionForceController:
         robot, tr = self.robot, self.transform
         x_d, u_d, u_d_dot = self.reference.evaluate(t)
         s = tr.state_from_x(x_d)
-        q_d = robot.configuration_from_state(self.frame.to_world(s), q_joints=q_template)
+        q_d = robot.configuration_from_state(self.reference.frame_at(t).to_world(s), q_joints=q_template)
         nu = np.zeros(2 + self.nf)
         nu_dot = np.zeros(2 + self.nf)
         nu[:2] = tr.nu_from_u(s, u_d)

@@ -41,11 +41,22 @@ class Reference(ABC):
     origin: tuple[float, float, float]
     #: The values are not consistent with (8) by construction: check them by finite differences.
     needs_consistency_check: ClassVar[bool] = False
+    #: Times (s, increasing) at which the reference re-anchors on a new frame (a path with turns beyond
+    #: the x-aligned form's cone); empty: one frame for the whole run.
+    anchor_times: tuple[float, ...] = ()
 
     @functools.cached_property
     def frame(self) -> Frame:
-        """The frame the reference (and the chained coordinates) are defined in."""
+        """The frame the reference (and the chained coordinates) are defined in (at t = 0)."""
         return Frame(self.origin)
+
+    def frame_at(self, t: float) -> Frame:
+        """The frame the chained values of ``evaluate(t)`` are taken in (re-anchoring references vary it)."""
+        return self.frame
+
+    def poses_at(self, times: np.ndarray, x_d: np.ndarray) -> np.ndarray:
+        """World vehicle states (N, k) of the chained values x_d (N, n) at the given times (N,)."""
+        return self.pose(np.asarray(x_d, dtype=float).T)
 
     @abstractmethod
     def evaluate(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

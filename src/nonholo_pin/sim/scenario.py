@@ -236,7 +236,7 @@ def _arrays(robot, reference, controller, log, outputs, lam_d_of_t) -> dict[str,
     stack = lambda name: np.array([getattr(o, name) for o in outputs])  # noqa: E731
     x_d = stack("x_d")
     pose = np.array([robot.vehicle_pose(q) for q in log.q])
-    pose_d = reference.pose(x_d.T)[:, :3]
+    pose_d = reference.poses_at(log.t, x_d)[:, :3]
     lam_d = np.array([lam_d_of_t(t) for t in log.t])
     joint_error = np.zeros((len(log.t), 0))
     if controller.nf:

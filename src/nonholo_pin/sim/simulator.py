@@ -1,5 +1,9 @@
 """Constrained simulation of (1)-(2): KKT forward dynamics, Baumgarte, RK4 on the Lie group.
 
+:func:`simulate` drives any :class:`Plant` (reset to a state, step under a torque, read the state in
+the robot model's (q, v), the contact forces of the step): :class:`ConstrainedPlant` is the ideal
+KKT plant below, ``nonholo_pin.sim.mujoco_plant.MujocoPlant`` a friction-contact one.
+
     D a + h = B tau + J^T lambda,    J a + gamma = 0,    gamma = J' v + k_b J v   (DESIGN.md section 6)
 
 The controller is a plain callable tau = f(t, q, v), sampled once per step and held over the RK4
@@ -11,7 +15,8 @@ q_i = q_0 (+) delta_i moves delta at delta' = Jr(delta)^-1 v_i with Jr = d integ
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from abc import ABC, abstractmethod
+from dataclasses import dataclass, field
 
 import numpy as np
 import pinocchio as pin
@@ -20,10 +25,54 @@ from ..errors import SimulationError
 from ..linalg import solve_general
 from ..model.dynamics import HAS_CPP_KKT, constrained_forward_dynamics, constrained_forward_dynamics_cpp
 
-__all__ = ["constrained_forward_dynamics", "ConstrainedPlant", "SimulationLog", "simulate", "check_timing"]
+__all__ = ["constrained_forward_dynamics", "Plant", "ConstrainedPlant", "SimulationLog", "simulate", "check_timing"]
 
 
-class ConstrainedPlant:
+class Plant(ABC):
+    """What :func:`simulate` drives: a robot whose state is read in the robot model's (q, v).
+
+    Attributes
+    ----------
+    robot : Robot
+        The model whose coordinates the state is read in (and the controller's robot).
+    B : ndarray, shape (nv, r)
+        Actuation matrix: tau (r,) acts as the generalized force B tau.
+    name : str
+        ``"kkt"`` or ``"mujoco"`` (recorded in the summary as ``plant``).
+    extra_fields : tuple of str
+        Names of the per-step arrays :meth:`extra` returns (logged in ``SimulationLog.extra``).
+    """
+
+    name: str = "plant"
+    extra_fields: tuple[str, ...] = ()
+
+    @abstractmethod
+    def reset(self, q: np.ndarray, v: np.ndarray) -> None:
+        """Put the plant at the configuration q (nq,) and velocity v (nv,), model coordinates."""
+
+    @abstractmethod
+    def state(self) -> tuple[np.ndarray, np.ndarray]:
+        """The current (q (nq,), v (nv,)) in the robot model's coordinates."""
+
+    @abstractmethod
+    def step(self, tau: np.ndarray, dt: float, torque_at=None, t: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+        """Advance by dt (s) under tau (r,) held over the step; return (a (nv,), lambda (m,)).
+
+        a is the acceleration and lambda the contact force on the constraint rows (N, same order and
+        signs as the controller's lambda), both at the state the step started from. ``torque_at(t, q, v)``,
+        where a plant supports it, samples the torque at intermediate stages.
+        """
+
+    def extra(self) -> tuple[np.ndarray, ...]:
+        """Per-step arrays named by ``extra_fields``, for the step just taken (default: none)."""
+        return ()
+
+    def constraint_velocity(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """J(q) v (m,), m/s: the contact points' velocity along the rolling rows (slip on a friction plant)."""
+        return self.robot.constraint_jacobian(q) @ v
+
+
+class ConstrainedPlant(Plant):
     """The robot as the simulator sees it: (q, v, tau) -> (a, lambda).
 
     Parameters
@@ -71,6 +120,20 @@ class ConstrainedPlant:
                                       "solve cannot be used")
         self.kkt = kkt
         self._solve = constrained_forward_dynamics_cpp if kkt == "cpp" else constrained_forward_dynamics
+        self._q, self._v = robot.neutral(), np.zeros(robot.nv)
+
+    name = "kkt"
+
+    def reset(self, q: np.ndarray, v: np.ndarray) -> None:
+        self._q, self._v = np.array(q, dtype=float), np.array(v, dtype=float)
+
+    def state(self) -> tuple[np.ndarray, np.ndarray]:
+        return self._q, self._v
+
+    def step(self, tau, dt, torque_at=None, t: float = 0.0):
+        a, lam = self.acceleration(self._q, self._v, tau)
+        self._q, self._v = self.rk4_step(self._q, self._v, tau, dt, a1=a, torque_at=torque_at, t=t)
+        return a, lam
 
     def acceleration(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(a, lambda) at (q, v) under torque tau (r,)."""
@@ -132,9 +195,11 @@ class SimulationLog:
     """Arrays at the instants t_k = k dt, k = 0..N (SI units).
 
     t (N+1,) s; q (N+1, nq); v (N+1, nv); tau (N+1, r) N m (held over [t_k, t_k+1));
-    lam (N+1, m) N, the constrained dynamics' multipliers at (q_k, v_k, tau_k); jv (N+1, m) m/s,
-    the constraint violation J(q_k) v_k; wall_time_s; a (N+1, nv), the acceleration at
-    (q_k, v_k, tau_k) (model coordinates).
+    lam (N+1, m) N, the constrained dynamics' multipliers at (q_k, v_k, tau_k) (a friction plant:
+    its contact forces projected on the rows); jv (N+1, m) m/s, the constraint violation J(q_k) v_k;
+    wall_time_s; a (N+1, nv), the acceleration at (q_k, v_k, tau_k) (model coordinates);
+    extra: the plant's own per-step arrays by name (``Plant.extra_fields``), shape (N+1, ...);
+    plant: the plant's name.
     """
 
     t: np.ndarray
@@ -145,6 +210,8 @@ class SimulationLog:
     jv: np.ndarray
     wall_time_s: float
     a: np.ndarray | None = None
+    extra: dict = field(default_factory=dict)
+    plant: str = "kkt"
 
 
 def check_timing(duration: float, dt: float) -> int:
@@ -161,21 +228,22 @@ def check_timing(duration: float, dt: float) -> int:
 SAMPLINGS = ("zoh", "stage")
 
 
-def simulate(plant: ConstrainedPlant, controller, q0, v0, duration: float, dt: float, progress=None,
+def simulate(plant: Plant, controller, q0, v0, duration: float, dt: float, progress=None,
              sampling: str = "zoh", stage_controller=None) -> SimulationLog:
     """Simulate the closed loop from (q0, v0) for ``duration`` seconds at fixed step ``dt``.
 
     Parameters
     ----------
-    plant : ConstrainedPlant
+    plant : Plant
+        :class:`ConstrainedPlant` (ideal rolling) or a friction-contact plant such as ``MujocoPlant``.
     controller : callable
         ``tau = controller(t, q, v)``, called at every step start t_k.
     progress : callable, optional
         ``progress(k, N)`` called after every step.
     sampling : {"zoh", "stage"}
         ``"zoh"``: tau held over each step (a digital controller at 1/dt). ``"stage"``: the
-        controller is also evaluated at the RK4 stages (a continuous-time controller); the logged
-        tau and lambda stay those of the step starts.
+        controller is also evaluated at the RK4 stages (a continuous-time controller; plants that
+        have stages); the logged tau and lambda stay those of the step starts.
     stage_controller : callable, optional
         What the stages call with ``sampling="stage"`` (default ``controller``), e.g. one that does
         not record.
@@ -190,7 +258,7 @@ def simulate(plant: ConstrainedPlant, controller, q0, v0, duration: float, dt: f
         raise SimulationError(f"sampling must be one of {SAMPLINGS}, got {sampling!r}")
     torque_at = None if sampling == "zoh" else (stage_controller or controller)
     q, v = np.array(q0, dtype=float), np.array(v0, dtype=float)
-    nq, nv, m = plant.model.nq, plant.model.nv, plant.robot.m
+    nq, nv, m = plant.robot.model.nq, plant.robot.model.nv, plant.robot.m
     if q.shape != (nq,) or v.shape != (nv,):
         raise SimulationError(f"initial state has shapes {q.shape}, {v.shape}; the model needs ({nq},), ({nv},)")
     r = plant.B.shape[1]
@@ -198,29 +266,32 @@ def simulate(plant: ConstrainedPlant, controller, q0, v0, duration: float, dt: f
     Q, V = np.empty((N + 1, nq)), np.empty((N + 1, nv))
     TAU, LAM, JV = np.empty((N + 1, r)), np.empty((N + 1, m)), np.empty((N + 1, m))
     ACC = np.empty((N + 1, nv))
+    extra = {name: [] for name in plant.extra_fields}
     start = time.perf_counter()
+    plant.reset(q, v)
     for k in range(N + 1):
         t = T[k]
+        q, v = plant.state()
+        if k and not np.isfinite(np.sum(q) + np.sum(v)):  # (the controller names a bad initial state)
+            raise SimulationError(
+                f"step {k} (t = {t:.6g} s): the state became NaN/inf; reduce dt or the gains", step=k, t=float(t))
         tau = np.asarray(controller(t, q, v), dtype=float)
         if tau.shape != (r,) or not np.isfinite(np.sum(tau)):
             raise SimulationError(f"step {k} (t = {t:.6g} s): controller returned tau = {tau} (need {r} finite values)",
                                   step=k, t=float(t))
+        Q[k], V[k], TAU[k] = q, v, tau
+        JV[k] = plant.constraint_velocity(q, v)
         try:
-            a, lam = plant.acceleration(q, v, tau)
-            Q[k], V[k], TAU[k], LAM[k], ACC[k] = q, v, tau, lam, a
-            JV[k] = plant.robot.constraint_jacobian(q) @ v
-            if k == N:
-                break
-            q, v = plant.rk4_step(q, v, tau, dt, a1=a, torque_at=torque_at, t=t)
+            # the last step is taken too: it gives (a, lambda) at the final state
+            ACC[k], LAM[k] = plant.step(tau, dt, torque_at=torque_at, t=t)
         except SimulationError as exc:
             if getattr(exc, "step", None) is not None:
                 raise
             raise SimulationError(f"step {k} (t = {t:.6g} s): {exc}", step=k, t=float(t),
                                   info=getattr(exc, "info", None)) from None
-        if not np.isfinite(np.sum(q) + np.sum(v)):
-            raise SimulationError(
-                f"step {k + 1} (t = {T[k + 1]:.6g} s): the state became NaN/inf; reduce dt or the gains",
-                step=k + 1, t=float(T[k + 1]))
-        if progress is not None:
+        for name, value in zip(plant.extra_fields, plant.extra()):
+            extra[name].append(value)
+        if progress is not None and k < N:
             progress(k + 1, N)
-    return SimulationLog(T, Q, V, TAU, LAM, JV, time.perf_counter() - start, ACC)
+    extra = {name: np.array(values) for name, values in extra.items()}
+    return SimulationLog(T, Q, V, TAU, LAM, JV, time.perf_counter() - start, ACC, extra, plant.name)
