@@ -8,7 +8,7 @@ from pathlib import Path
 
 from ..sim.scenario import DEFAULT_FRICTION
 
-__all__ = ["add_track_parser", "add_scenario_options", "build_scenario", "cmd_track", "run_from_args", "format_summary",
+__all__ = ["add_track_parser", "add_scenario_options", "add_plant_options", "plant_kwargs", "build_scenario", "cmd_track", "run_from_args", "format_summary",
            "limit_warnings"]
 
 
@@ -31,8 +31,11 @@ def add_scenario_options(p: argparse.ArgumentParser, add_robot_options, duration
                    help="diffdrive, carlike, tiago, tiago_no_hand, or a URDF path whose wheels, steering and vehicle "
                    "class are found from its geometry (default: diffdrive)")
     add_robot_options(p)
-    p.add_argument("--reference", choices=("circle", "sine"), default=None,
-                   help="reference (default: the vehicle's: circle for a differential drive, sine for a car)")
+    p.add_argument("--reference", choices=("circle", "sine", "path"), default=None,
+                   help="reference (default: the vehicle's: circle for a differential drive, sine for a car); "
+                   "path: the waypoints or timed poses of --path")
+    p.add_argument("--path", default=None, metavar="FILE",
+                   help="CSV of waypoints (x, y in m) or timed poses (t, x, y[, theta]) for --reference path")
     p.add_argument("--speed", type=float, default=None, help="reference speed, m/s (circle: along the path; sine: along x)")
     p.add_argument("--radius", type=float, default=None, help="circle radius, m (default 1)")
     p.add_argument("--amplitude", type=float, default=None, help="sine amplitude, m (default 0.5)")
@@ -60,6 +63,26 @@ def add_scenario_options(p: argparse.ArgumentParser, add_robot_options, duration
                    help="show the progress bar (on a terminal) once a run has taken S s of wall time (default 2)")
 
 
+def add_plant_options(p: argparse.ArgumentParser) -> None:
+    """The simulated plant and the faults between it and the controller (track and compare)."""
+    from ..sim.scenario import PLANTS
+
+    p.add_argument("--plant", choices=PLANTS, default="kkt",
+                   help="kkt: ideal rolling constraints (default); mujoco: MuJoCo's friction contacts (extra 'mujoco'), "
+                   "with --friction as the contacts' friction")
+    p.add_argument("--contact-timeconst", type=float, default=None, metavar="S",
+                   help="MuJoCo's contact time constant, s (default 0.005; smaller: stiffer contact, less creep)")
+    p.add_argument("--plant-mass-scale", type=float, default=1.0, metavar="S",
+                   help="model mismatch: the plant's masses and inertias times S (the controller keeps the URDF's)")
+    p.add_argument("--plant-com-shift", type=_floats(2), default=[0.0, 0.0], metavar="DX,DY",
+                   help="model mismatch: the plant's chassis centre of mass moved by DX,DY m")
+    p.add_argument("--control-rate", type=float, default=None, metavar="HZ",
+                   help="controller sampled at HZ with zero-order hold, the plant stepping at 1/dt (default 1/dt)")
+    p.add_argument("--sensor-noise", type=_floats(3), default=[0.0, 0.0, 0.0], metavar="SP,SH,SV",
+                   help="Gaussian noise on the measured position (m), heading (rad), velocities (default 0,0,0)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the sensor noise (default 0)")
+
+
 def build_scenario(args):
     """(robot, reference, q_joints, joint_target, poles) from the scenario options."""
     from ..model.robot import load_robot
@@ -69,7 +92,8 @@ def build_scenario(args):
                        vehicle=args.vehicle, steering=args.steering)
     ref_name = args.reference or robot.vehicle.default_reference
     reference = make_reference(ref_name, speed=args.speed, radius=args.radius, amplitude=args.amplitude,
-                               wavenumber=args.wavenumber, vehicle=robot.vehicle, origin=args.origin)
+                               wavenumber=args.wavenumber, vehicle=robot.vehicle, origin=args.origin,
+                               path=getattr(args, "path", None))
     q_joints, joint_target = (None, None) if args.hold_joints else joint_preset(robot)
     poles = [p for group in args.poles for p in group] if args.poles else [-1.5] * (reference.transform.n - 1)
     return robot, reference, q_joints, joint_target, poles
@@ -83,6 +107,9 @@ def add_track_parser(sub, add_robot_options) -> None:
         "Values starting with '-' go after '=' (e.g. --offset=-0.2,0.5,0.3).",
     )
     add_scenario_options(p, add_robot_options)
+    add_plant_options(p)
+    p.add_argument("--controller", default="paper", metavar="NAME",
+                   help="paper (default), fierro-lewis or kinematic-pid (baselines of the literature)")
     p.add_argument("--actuated", default=None, metavar="all|J1,J2,...",
                    help="actuated joints; 'all' = B = I (fully actuated, lambda assignable); default: wheels + free joints")
     p.add_argument("--lambda-d", type=_floats(), default=None, metavar="N,...",
@@ -100,6 +127,7 @@ def format_summary(summary: dict) -> str:
     """Summary table (quantity, value, unit)."""
     rows = [
         ("robot", summary["robot"], ""),
+        ("plant / controller", f"{summary.get('plant', 'kkt')} / {summary.get('controller', 'paper')}", ""),
         ("reference / transform", f"{summary['reference']} / {summary['transform']} (n = {summary['chained_dim']})", ""),
         ("duration / dt", f"{summary['duration_s']:g} / {summary['dt_s']:g}", "s"),
         ("final position error", f"{summary['final_position_error_m']:.3e}", "m"),
@@ -116,11 +144,22 @@ def format_summary(summary: dict) -> str:
         ("peak friction use (mu = {:g})".format(summary["friction_coefficient"]),
          "-" if summary.get("peak_friction_use") is None else f"{summary['peak_friction_use']:.3f}", ""),
         ("force case", summary["force_case"], ""),
+        *_contact_rows(summary),
         ("wall time", f"{summary['wall_time_s']:.2f}", "s"),
         ("realtime factor", f"{summary['realtime_factor']:.2f}", "x"),
     ]
     w = max(len(r[0]) for r in rows)
     return "\n".join(f"{name:<{w}}  {value} {unit}".rstrip() for name, value, unit in rows)
+
+
+def _contact_rows(summary: dict) -> list[tuple[str, str, str]]:
+    """A friction plant's slip and contact-force agreement rows (none for the ideal plant)."""
+    if "max_slip_m_per_s" not in summary:
+        return []
+    rows = [("max slip speed (contact points)", f"{summary['max_slip_m_per_s']:.3e}", "m/s")]
+    if summary.get("contact_force_rms_error_N") is not None:
+        rows.append(("rms |lambda predicted - measured| (2nd half)", f"{summary['contact_force_rms_error_N']:.3e}", "N"))
+    return rows
 
 
 def _progress_bar(enabled: bool, delay_s: float = 2.0):
@@ -173,7 +212,16 @@ def run_from_args(args, progress=None):
     return run_tracking(robot, reference, duration=args.duration, dt=args.dt, offset=tuple(args.offset),
                         gains=gains, Kz=args.kz, actuated=actuated, force_reference=force_reference,
                         joint_target=joint_target, q_joints=q_joints, progress=progress,
-                        sampling=args.sampling, torque_limits=args.torque_limit, friction=args.friction)
+                        sampling=args.sampling, torque_limits=args.torque_limit, friction=args.friction,
+                        **plant_kwargs(args))
+
+
+def plant_kwargs(args) -> dict:
+    """run_tracking's plant and fault arguments from the options of :func:`add_plant_options`."""
+    return {"plant": args.plant, "contact_timeconst": args.contact_timeconst,
+            "controller": getattr(args, "controller", "paper"), "plant_mass_scale": args.plant_mass_scale,
+            "plant_com_shift": tuple(args.plant_com_shift), "control_rate_hz": args.control_rate,
+            "sensor_noise": tuple(args.sensor_noise), "seed": args.seed}
 
 
 def cmd_track(args) -> int:
@@ -215,6 +263,10 @@ def limit_warnings(summary: dict) -> list[str]:
     if summary.get("slip_predicted"):
         out.append(f"slip predicted: peak friction use {summary['peak_friction_use']:.2f} > 1 at mu = "
                    f"{summary['friction_coefficient']:g} (softer gains, a slower reference or more grip)")
+    if summary.get("slip_detected"):
+        out.append(f"the wheels slipped on the {summary.get('plant')} plant: contact points up to "
+                   f"{summary['max_slip_m_per_s']:.3g} m/s (threshold {summary.get('slip_threshold_m_per_s', 0):.3g} m/s) "
+                   f"at mu = {summary['friction_coefficient']:g}: the rolling the controller assumes did not hold")
     if summary.get("tip_over_predicted"):
         out.append(f"tip-over predicted: a support's normal force reaches {summary['min_normal_force_N']:.2f} N < 0 "
                    f"(supports: {', '.join(summary['supports'])})")

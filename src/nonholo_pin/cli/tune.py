@@ -34,7 +34,7 @@ def _command(args, row) -> str:
     if args.reference:
         parts += ["--reference", args.reference]
     for flag, value in (("--speed", args.speed), ("--radius", args.radius), ("--amplitude", args.amplitude),
-                        ("--wavenumber", args.wavenumber), ("--wheels", args.wheels), ("--steering", args.steering),
+                        ("--wavenumber", args.wavenumber), ("--path", args.path), ("--wheels", args.wheels), ("--steering", args.steering),
                         ("--vehicle", args.vehicle), ("--wheel-radius", args.wheel_radius)):
         if value is not None:
             parts += [flag, ",".join(value) if isinstance(value, list) else str(value)]

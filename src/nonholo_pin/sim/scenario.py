@@ -20,14 +20,15 @@ from ..model.friction import friction_use, wheel_forces
 from ..model.loads import GroundLoads
 from .simulator import ConstrainedPlant, check_timing, simulate
 
-__all__ = ["TrackingRun", "make_reference", "references_for", "initial_state", "run_tracking", "REFERENCES"]
+__all__ = ["TrackingRun", "make_reference", "references_for", "initial_state", "run_tracking", "make_plant",
+           "REFERENCES", "PLANTS"]
 
 #: Shipped references: name -> (chained form kind the vehicle is asked for, class, its CLI parameters).
 _SHIPPED = {
     "circle": ("heading", Circle, ("speed", "radius")),
     "sine": ("x-aligned", SinePath, ("speed", "amplitude", "wavenumber")),
 }
-REFERENCES = tuple(_SHIPPED)
+REFERENCES = tuple(_SHIPPED) + ("path",)
 #: Tyre-ground friction coefficient assumed when none is given (rubber on dry concrete is about 0.8).
 DEFAULT_FRICTION = 0.8
 
@@ -46,7 +47,7 @@ def references_for(vehicle) -> list[str]:
 
 def make_reference(name: str, *, speed: float | None = None, radius: float | None = None,
                    amplitude: float | None = None, wavenumber: float | None = None, vehicle=None,
-                   origin=(0.0, 0.0, 0.0)):
+                   origin=(0.0, 0.0, 0.0), path=None):
     """A shipped reference by name, in the chained form the vehicle gives for it.
 
     ``"circle"`` needs a heading form (differential drive), ``"sine"`` an x-aligned one (the
@@ -60,6 +61,8 @@ def make_reference(name: str, *, speed: float | None = None, radius: float | Non
     VehicleError
         The vehicle has no chained form for this reference (the message lists those that fit).
     """
+    if name == "path":
+        return _path_reference(path, speed, vehicle)
     if name not in _SHIPPED:
         raise NonholoError(f"unknown reference {name!r}; choose one of {', '.join(REFERENCES)}")
     kind, cls, params = _SHIPPED[name]
@@ -74,6 +77,15 @@ def make_reference(name: str, *, speed: float | None = None, radius: float | Non
             raise VehicleError(f"{exc}. References that fit a {vehicle.name}: {', '.join(references_for(vehicle))} "
                                "(--reference)", reference=name) from None
     return cls(origin=tuple(float(o) for o in origin), **kw)
+
+
+def _path_reference(path, speed, vehicle):
+    """A :class:`~nonholo_pin.control.path.PathReference` from a CSV file (or an array) for the vehicle."""
+    if path is None:
+        raise NonholoError("--reference path needs --path FILE (a CSV of x, y waypoints or t, x, y[, theta] poses)")
+    from ..control.path import PathReference
+
+    return PathReference.from_csv(path, vehicle=vehicle, speed=speed)
 
 
 def initial_state(robot, reference, offset=(0.0, 0.5, 0.3), q_joints=None) -> tuple[np.ndarray, np.ndarray]:
@@ -145,8 +157,16 @@ def run_tracking(
     sampling: str = "zoh",
     torque_limits="urdf",
     friction: float = DEFAULT_FRICTION,
+    plant: str = "kkt",
+    contact_timeconst: float | None = None,
+    controller: str = "paper",
+    plant_mass_scale: float = 1.0,
+    plant_com_shift=(0.0, 0.0),
+    control_rate_hz: float | None = None,
+    sensor_noise=(0.0, 0.0, 0.0),
+    seed: int = 0,
 ) -> TrackingRun:
-    """Run the paper's controller on the constrained simulation.
+    """Run a tracking controller (the paper's by default) on a simulated plant.
 
     Parameters
     ----------
@@ -176,7 +196,23 @@ def run_tracking(
         :class:`nonholo_pin.controller.MotionForceController`.
     friction : float
         Tyre-ground friction coefficient mu used to report friction use and predict slip (the ideal
-        plant itself never slips).
+        plant itself never slips); on the MuJoCo plant, also the contacts' friction.
+    plant : {"kkt", "mujoco"}
+        The ideal constrained plant (:class:`ConstrainedPlant`) or MuJoCo's friction contacts
+        (``MujocoPlant``; the ``mujoco`` extra); the controller and the outputs are the same.
+    contact_timeconst : float, optional
+        MuJoCo's contact time constant, s (default: the plant's; it sets the steady creep on a turn).
+    controller : str
+        ``"paper"`` (:class:`MotionForceController`) or a baseline of
+        :data:`nonholo_pin.control.baselines.CONTROLLERS` (``"fierro-lewis"``, ``"kinematic-pid"``).
+    plant_mass_scale, plant_com_shift : float, (float, float)
+        Model mismatch: the plant's URDF with masses and inertias scaled and the chassis centre of
+        mass moved by (dx, dy) m; the controller keeps the nominal model.
+    control_rate_hz : float, optional
+        The controller sampled at this rate (zero-order hold) while the plant steps at 1/dt; default 1/dt.
+    sensor_noise : (float, float, float)
+        Standard deviations of Gaussian noise on the measured position (m), heading (rad) and
+        velocities (m/s, rad/s), drawn from ``seed``.
 
     Returns
     -------
@@ -207,29 +243,109 @@ def run_tracking(
         q0, v0 = initial_state(robot, reference, offset, q_joints)
     else:
         v0 = np.zeros(robot.nv)
-    controller = MotionForceController(
+    paper = MotionForceController(
         robot, reference, gains=gains, Kz=Kz, actuated=actuated, force_reference=force_reference,
         joint_target=joint_target, q_hold=q0, torque_limits=torque_limits,
     )
-    lam_d_of_t = force_reference or ConstraintForceAlongReference(controller, q0)
-    plant = ConstrainedPlant(robot, controller.B, baumgarte)
+    lam_d_of_t = force_reference or ConstraintForceAlongReference(paper, q0)
+    faults = _Faults(robot, paper, controller, plant_mass_scale, plant_com_shift, control_rate_hz, sensor_noise,
+                     seed, dt)
+    sim_plant = make_plant(plant, faults.plant_robot, paper.B, baumgarte=baumgarte, friction=friction,
+                           contact_timeconst=contact_timeconst)
     outputs = []
+    step, measure = faults.step, faults.measure
 
     def control(t, q, v):
-        out = controller.step(t, q, v)
+        out = step(t, *measure(q, v)) if measure is not None else step(t, q, v)
         outputs.append(out)
         return out.tau
 
     start = time.perf_counter()
-    log = simulate(plant, control, q0, v0, duration, dt, progress=progress, sampling=sampling,
-                   stage_controller=controller)
+    log = simulate(sim_plant, control, q0, v0, duration, dt, progress=progress, sampling=sampling,
+                   stage_controller=faults.law)
+    controller = paper
     arrays = _arrays(robot, reference, controller, log, outputs, lam_d_of_t)
     arrays.update(_contact_arrays(robot, loads, log, friction, controller.B))
     arrays["saturated"] = np.array([o.saturated for o in outputs], dtype=bool)
+    arrays.update(log.extra)
     wall = time.perf_counter() - start
     summary = _summary(robot, reference, controller, arrays, ref_check, duration, dt, offset, wall, sampling)
     summary.update(_limits_summary(controller, loads, arrays, friction))
-    return TrackingRun(arrays=arrays, summary=summary, robot=robot, controller=controller)
+    summary.update(faults.summary())
+    summary["plant"] = log.plant
+    if log.plant != "kkt":
+        summary.update(_contact_summary(arrays, sim_plant))
+    if hasattr(reference, "summary"):  # a path's length, curvature, re-anchorings
+        summary.update(reference.summary())
+    return TrackingRun(arrays=arrays, summary=summary, robot=robot, controller=faults.law)
+
+
+PLANTS = ("kkt", "mujoco")
+
+
+def make_plant(name: str, robot, B: np.ndarray, *, baumgarte: float = 10.0, friction: float = DEFAULT_FRICTION,
+               contact_timeconst: float | None = None):
+    """The simulated plant by name: ``"kkt"`` (ideal rolling constraints) or ``"mujoco"`` (friction contacts).
+
+    Raises
+    ------
+    NonholoError
+        An unknown name, or ``"mujoco"`` without the ``mujoco`` extra installed (the message names the
+        ``pip install`` that fixes it).
+    """
+    if name == "kkt":
+        return ConstrainedPlant(robot, B, baumgarte)
+    if name == "mujoco":
+        from .mujoco_plant import MujocoPlant, require_mujoco
+
+        require_mujoco()
+        kw = {} if contact_timeconst is None else {"contact_timeconst": contact_timeconst}
+        return MujocoPlant(robot, B, friction=friction, **kw)
+    raise NonholoError(f"unknown plant {name!r}; choose one of {', '.join(PLANTS)}")
+
+
+def _contact_summary(arrays, plant) -> dict:
+    """A friction plant's slip and the predicted vs measured contact forces."""
+    from .mujoco_plant import contact_report
+
+    return contact_report(arrays["t"], arrays["lam_controller"], arrays["lam"], arrays["constraint_velocity_rows"],
+                          normal_predicted=arrays.get("normal_force"),
+                          normal_measured=arrays.get("measured_normal_force"))
+
+
+class _Faults:
+    """What stands between the plant and the law: model mismatch, sampling, sensor noise; and the law."""
+
+    def __init__(self, robot, paper, controller, mass_scale, com_shift, rate_hz, noise, seed, dt):
+        com_shift = tuple(float(c) for c in com_shift)
+        noise = tuple(float(x) for x in noise)
+        self.record = {"controller": controller, "plant_mass_scale": float(mass_scale),
+                       "plant_com_shift_m": list(com_shift), "control_rate_hz": rate_hz,
+                       "sensor_noise": list(noise), "seed": int(seed)}
+        if controller == "paper":
+            self.law = paper
+        else:
+            from ..control.baselines import make_controller
+
+            self.law = make_controller(controller, paper)
+        self.plant_robot = robot
+        if mass_scale != 1.0 or any(com_shift):
+            from ..model.perturb import perturbed_robot
+
+            self.plant_robot = perturbed_robot(robot, mass_scale, com_shift)
+        self.step = self.law.step
+        if rate_hz is not None:
+            from .faults import SampledController
+
+            self.step = SampledController(self.law.step, rate_hz, dt)
+        self.measure = None
+        if any(noise):
+            from .faults import SensorNoise
+
+            self.measure = SensorNoise(robot, noise, seed).measure
+
+    def summary(self) -> dict:
+        return dict(self.record)
 
 
 def _arrays(robot, reference, controller, log, outputs, lam_d_of_t) -> dict[str, np.ndarray]:
@@ -263,6 +379,7 @@ def _arrays(robot, reference, controller, log, outputs, lam_d_of_t) -> dict[str,
         "position_error": np.hypot(pose[:, 0] - pose_d[:, 0], pose[:, 1] - pose_d[:, 1]),
         "heading_error": wrap_angle(pose[:, 2] - pose_d[:, 2]),
         "constraint_violation": np.linalg.norm(log.jv, axis=1),
+        "constraint_velocity_rows": log.jv,
         "joint_error": joint_error,
     }
 
