@@ -14,7 +14,7 @@ import numpy as np
 
 from .results import atomic_write
 
-__all__ = ["write_plots", "PLOT_FILES"]
+__all__ = ["write_plots", "PLOT_FILES", "CONTACT_PLOT"]
 
 PLOT_FILES = (
     "path_xy.png",
@@ -26,6 +26,9 @@ PLOT_FILES = (
     "normal_forces.png",
     "friction_use.png",
 )
+
+#: Written too when the plant measured its contact forces (MuJoCo): predicted vs measured.
+CONTACT_PLOT = "contact_forces.png"
 
 _FLOOR = 1e-18  # log axes: exact zeros drawn at the floor
 
@@ -39,7 +42,11 @@ def _save(fig, path: Path) -> Path:
 
 
 def write_plots(run, out_dir: str | os.PathLike) -> list[Path]:
-    """Write the run's figures as PNG files into ``out_dir``; returns their paths (``PLOT_FILES`` order)."""
+    """Write the run's figures as PNG files into ``out_dir``; returns their paths (``PLOT_FILES`` order,
+    then ``CONTACT_PLOT`` for a plant that measures its contact forces).
+
+    A path reference's waypoints are drawn on the x-y path, its re-anchoring instants on the error plots.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
@@ -55,6 +62,8 @@ def write_plots(run, out_dir: str | os.PathLike) -> list[Path]:
     ax.plot(a["pose_d"][:, 0], a["pose_d"][:, 1], "--", color="tab:green", label="desired")
     ax.plot(a["pose"][:, 0], a["pose"][:, 1], color="tab:red", label="actual")
     ax.plot(*a["pose"][0, :2], "o", color="tab:red", label="start")
+    if "waypoints" in a and len(a["waypoints"]):
+        ax.plot(a["waypoints"][:, 0], a["waypoints"][:, 1], "s", ms=4, color="tab:blue", label="waypoints")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.set_aspect("equal", adjustable="datalim")
@@ -70,6 +79,7 @@ def write_plots(run, out_dir: str | os.PathLike) -> list[Path]:
     ax.set_xlabel("t [s]")
     ax.set_ylabel("chained error |y_i| [units of x_i]")
     ax.set_title("chained-form tracking errors y = x - x_d")
+    _mark_anchors(ax, a)
     ax.legend()
     ax.grid(True, which="both", alpha=0.3)
     paths.append(_save(fig, out / PLOT_FILES[1]))
@@ -80,6 +90,7 @@ def write_plots(run, out_dir: str | os.PathLike) -> list[Path]:
     ax.set_xlabel("t [s]")
     ax.set_ylabel("backstepping error |z_i| = |u_i - u_c,i| [units of u_i]")
     ax.set_title("backstepping error z = u - u_c")
+    _mark_anchors(ax, a)
     ax.legend(ncol=2)
     ax.grid(True, which="both", alpha=0.3)
     paths.append(_save(fig, out / PLOT_FILES[2]))
@@ -145,4 +156,39 @@ def write_plots(run, out_dir: str | os.PathLike) -> list[Path]:
     ax.legend(fontsize="small")
     ax.grid(True, alpha=0.3)
     paths.append(_save(fig, out / PLOT_FILES[7]))
+    if "contact_force" in a:
+        paths.append(_contact_plot(plt, a, s, out / CONTACT_PLOT))
     return paths
+
+
+def _mark_anchors(ax, a) -> None:
+    """Dotted vertical lines where a path reference re-anchors its chained frame."""
+    for i, ta in enumerate(np.asarray(a.get("anchor_times", ()), dtype=float)):
+        ax.axvline(ta, color="0.4", ls=":", lw=1.0, label="re-anchoring" if i == 0 else None)
+
+
+def _contact_plot(plt, a, s, path: Path) -> Path:
+    """Predicted (controller's lambda, spatial balance) vs measured (plant's contacts) forces."""
+    t = a["t"]
+    m = a["contact_force"].shape[1]
+    has_normal = "measured_normal_force" in a
+    rows = m + (1 if has_normal else 0)
+    fig, axes = plt.subplots(rows, 1, figsize=(7.2, 2.1 * rows + 0.8), sharex=True, squeeze=False)
+    for i in range(m):
+        ax = axes[i, 0]
+        ax.plot(t, a["lam_controller"][:, i], "--", color="tab:green", label="predicted (controller)")
+        ax.plot(t, a["contact_force"][:, i], color="tab:blue", lw=1.0, label=f"measured ({s.get('plant')})")
+        ax.set_ylabel(f"{s['constraint_labels'][i].replace(':', chr(10))} [N]", fontsize="small")
+        ax.grid(True, alpha=0.3)
+    if has_normal:
+        ax = axes[m, 0]
+        for i, name in enumerate(s["supports"]):
+            (line,) = ax.plot(t, a["normal_force"][:, i], "--", lw=1.0)
+            ax.plot(t, a["measured_normal_force"][:, i], color=line.get_color(), lw=1.0, label=name)
+        ax.set_ylabel("normal force [N]\n(dashed: predicted)", fontsize="small")
+        ax.legend(fontsize="small", ncol=2)
+        ax.grid(True, alpha=0.3)
+    axes[0, 0].legend(fontsize="small")
+    axes[0, 0].set_title("contact forces: predicted vs measured on the plant's contacts")
+    axes[-1, 0].set_xlabel("t [s]")
+    return _save(fig, path)

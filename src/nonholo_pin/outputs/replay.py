@@ -136,6 +136,12 @@ def write_replay_html(run, path: str | os.PathLike, *, fps: int = REPLAY_FPS) ->
     return atomic_write(Path(path), lambda fh: fh.write(html))
 
 
+def _translation(x: float, y: float, z: float) -> np.ndarray:
+    T = np.eye(4)
+    T[:3, 3] = x, y, z
+    return T
+
+
 def build_replay(run, *, fps: int = REPLAY_FPS) -> RecordingWindow:
     """The replay's meshcat scene, recorded (robot, paths, camera, animation); see write_replay_html."""
     import meshcat
@@ -156,6 +162,11 @@ def build_replay(run, *, fps: int = REPLAY_FPS) -> RecordingWindow:
     for name, xy, color in (("reference", a["pose_d"][:, :2], 0x2EA043), ("actual", a["pose"][:, :2], 0xD62728)):
         pts = np.vstack((xy.T, np.full(len(xy), z))).astype(np.float32)
         vis["paths"][name].set_object(mg.Line(mg.PointsGeometry(pts), mg.LineBasicMaterial(color=color, linewidth=2)))
+    if "waypoints" in a and len(a["waypoints"]):  # a user's path: its waypoints as small blue spheres
+        for i, (wx, wy) in enumerate(np.asarray(a["waypoints"])[:, :2]):
+            node = vis["paths"]["waypoints"][f"w{i}"]
+            node.set_object(mg.Sphere(0.03), mg.MeshLambertMaterial(color=0x1F77B4))
+            node.set_transform(_translation(wx, wy, z))
     # Ground at the wheels' contact height (meshcat's own grid sits at z = 0): 1 m grid lines.
     vis["/Grid"].set_property("visible", False)
     xy_all = np.vstack((a["pose"][:, :2], a["pose_d"][:, :2]))

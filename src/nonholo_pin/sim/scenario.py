@@ -277,6 +277,10 @@ def run_tracking(
         summary.update(_contact_summary(arrays, sim_plant))
     if hasattr(reference, "summary"):  # a path's length, curvature, re-anchorings
         summary.update(reference.summary())
+    if hasattr(reference, "waypoints"):
+        arrays["waypoints"] = np.asarray(reference.waypoints, dtype=float)
+    if reference.anchor_times:
+        arrays["anchor_times"] = np.asarray(reference.anchor_times, dtype=float)
     return TrackingRun(arrays=arrays, summary=summary, robot=robot, controller=faults.law)
 
 
