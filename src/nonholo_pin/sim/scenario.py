@@ -312,7 +312,7 @@ def _contact_summary(arrays, plant) -> dict:
     """A friction plant's slip and the predicted vs measured contact forces."""
     from .mujoco_plant import contact_report
 
-    return contact_report(arrays["t"], arrays["lam_controller"], arrays["lam"], arrays["constraint_velocity_rows"],
+    return contact_report(arrays["t"], arrays["lam_controller"], arrays["contact_force"], arrays["wheel_slip"],
                           normal_predicted=arrays.get("normal_force"),
                           normal_measured=arrays.get("measured_normal_force"))
 

@@ -1,0 +1,85 @@
+"""``nonholo-pin track --plant``: the same controller and outputs on the ideal and on the MuJoCo plant.
+
+What is checked here is the glue (options, summary fields, files, terminal); the MuJoCo plant's own
+physics is checked in test_mujoco_plant.py.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from nonholo_pin.cli import main
+from nonholo_pin.errors import NonholoError
+from nonholo_pin.sim.scenario import make_plant
+
+mujoco = pytest.importorskip("mujoco")
+
+
+def _track(tmp_path, *extra, plots=False):
+    out = tmp_path / "run"
+    argv = ["track", "--duration", "3", "--quiet", "--out", str(out), *extra]
+    if plots:
+        argv += ["--plots", str(tmp_path / "plots")]
+    return main(argv), out
+
+
+def test_mujoco_run_writes_the_same_files_and_its_contact_fields(tmp_path):
+    rc, out = _track(tmp_path, "--plant", "mujoco", "--friction", "1.0", plots=True)
+    assert rc == 0
+    s = json.loads((out / "summary.json").read_text())
+    a = np.load(out / "run.npz")
+    assert s["plant"] == "mujoco" and s["controller"] == "paper"
+    # the summary's contact fields recomputed from the saved arrays (second half, rms over rows and time)
+    half = a["t"] >= 0.5 * a["t"][-1]
+    err = a["lam_controller"][half] - a["contact_force"][half]
+    assert s["contact_force_rms_error_N"] == pytest.approx(np.sqrt(np.mean(err**2)), rel=1e-9)
+    slip = np.linalg.norm(a["wheel_slip"], axis=-1).max()
+    assert s["max_slip_m_per_s"] == pytest.approx(slip, rel=1e-9)
+    assert s["slip_detected"] is False and s["max_slip_m_per_s"] < 1e-3
+    assert a["measured_normal_force"].shape == a["normal_force"].shape
+    assert (tmp_path / "plots" / "contact_forces.png").stat().st_size > 10_000
+    # mid-transient, the friction plant follows the ideal one (the soft contact's creep is sub-millimetre)
+    rc, out_kkt = _track(tmp_path / "kkt")
+    pose_kkt = np.load(out_kkt / "run.npz")["pose"]
+    assert np.abs(a["pose"][:, :2] - pose_kkt[:, :2]).max() < 5e-3
+
+
+def test_kkt_run_says_kkt_and_has_no_contact_fields(tmp_path):
+    rc, out = _track(tmp_path, "--duration", "0.5")
+    s = json.loads((out / "summary.json").read_text())
+    assert rc == 0 and s["plant"] == "kkt" and "max_slip_m_per_s" not in s
+
+
+def test_ice_completes_writes_and_says_it_slipped(tmp_path, capsys):
+    out = tmp_path / "run"
+    rc = main(["track", "--plant", "mujoco", "--friction", "0.02", "--duration", "2", "--out", str(out)])
+    err = capsys.readouterr().err
+    s = json.loads((out / "summary.json").read_text())
+    assert rc == 0 and s["slip_detected"] is True and s["max_slip_m_per_s"] > 0.1
+    assert "wheels slipped on the mujoco plant" in err
+
+
+def test_missing_extra_names_the_pip_install_and_writes_nothing(tmp_path, monkeypatch, capsys):
+    import nonholo_pin.sim.mujoco_plant as mp
+
+    monkeypatch.setattr(mp, "HAS_MUJOCO", False)
+    rc, out = _track(tmp_path, "--plant", "mujoco")
+    assert rc == 2
+    assert 'pip install "nonholo_pin[mujoco]"' in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_bad_contact_time_constant_is_refused_with_what_to_do(tmp_path, capsys):
+    rc, out = _track(tmp_path, "--plant", "mujoco", "--dt", "0.01")  # tc 5 ms < 2 steps of 10 ms
+    assert rc == 2 and "contact_timeconst" in capsys.readouterr().err and not out.exists()
+
+
+def test_unknown_plant_is_refused():
+    import nonholo_pin as nh
+
+    robot = nh.load_robot("diffdrive")
+    with pytest.raises(NonholoError, match="unknown plant 'bullet'; choose one of kkt, mujoco"):
+        make_plant("bullet", robot, np.zeros((robot.nv, 2)))
