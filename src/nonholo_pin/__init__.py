@@ -12,6 +12,7 @@ from .control import (
     ConstraintForceAlongReference,
     JointTarget,
     MotionForceController,
+    PathReference,
     Reference,
     SinePath,
     UserReference,
@@ -33,7 +34,16 @@ from .model import CarLike, CarXAligned, ChainedTransform, DifferentialDrive, Fr
 from .model import load_robot
 from .model.robot import DEFAULT_WHEELS
 from .model.sources import known_robot_names
-from .sim import ConstrainedPlant, TrackingRun, initial_state, make_reference, run_tracking, simulate
+from .sim import (
+    ConstrainedPlant,
+    MujocoPlant,
+    Plant,
+    TrackingRun,
+    initial_state,
+    make_reference,
+    run_tracking,
+    simulate,
+)
 
 __version__ = "0.1.0"
 
@@ -55,11 +65,14 @@ __all__ = [
     "Circle",
     "SinePath",
     "UserReference",
+    "PathReference",
     "check_reference",
     "CascadeGains",
     "gains_from_poles",
     "gains_from_bandwidth",
+    "Plant",
     "ConstrainedPlant",
+    "MujocoPlant",
     "simulate",
     "TrackingRun",
     "run_tracking",

@@ -42,8 +42,9 @@ def add_scenario_options(p: argparse.ArgumentParser, add_robot_options, duration
     p.add_argument("--wavenumber", type=float, default=None, help="sine wavenumber, rad/m (default 0.5)")
     p.add_argument("--origin", type=_floats(3), default=[0.0, 0.0, 0.0], metavar="X,Y,THETA",
                    help="pose of the reference's frame in the world (m, m, rad; default 0,0,0)")
-    p.add_argument("--duration", type=float, default=duration_s, metavar="S",
-                   help=f"simulated time (of each run), s (default {duration_s:g})")
+    p.add_argument("--duration", type=float, default=None, metavar="S",
+                   help=f"simulated time (of each run), s (default {duration_s:g}, or a shorter path's own duration)")
+    p.set_defaults(default_duration_s=duration_s)
     p.add_argument("--dt", type=float, default=1e-3, metavar="S", help="time step, s (default 0.001)")
     p.add_argument("--offset", type=_floats(3), default=[0.0, 0.5, 0.3], metavar="DX,DY,DTHETA",
                    help="start = reference pose at t=0 plus this (m, m, rad; world frame), at rest (default 0,0.5,0.3)")
@@ -96,6 +97,8 @@ def build_scenario(args):
                                path=getattr(args, "path", None))
     q_joints, joint_target = (None, None) if args.hold_joints else joint_preset(robot)
     poles = [p for group in args.poles for p in group] if args.poles else [-1.5] * (reference.transform.n - 1)
+    if args.duration is None:  # a path (not a loop) ends: run to its end unless told otherwise
+        args.duration = min(args.default_duration_s, getattr(reference, "duration", None) or args.default_duration_s)
     return robot, reference, q_joints, joint_target, poles
 
 

@@ -62,7 +62,7 @@ def make_reference(name: str, *, speed: float | None = None, radius: float | Non
         The vehicle has no chained form for this reference (the message lists those that fit).
     """
     if name == "path":
-        return _path_reference(path, speed, vehicle)
+        return _path_reference(path, speed, vehicle, origin)
     if name not in _SHIPPED:
         raise NonholoError(f"unknown reference {name!r}; choose one of {', '.join(REFERENCES)}")
     kind, cls, params = _SHIPPED[name]
@@ -79,13 +79,14 @@ def make_reference(name: str, *, speed: float | None = None, radius: float | Non
     return cls(origin=tuple(float(o) for o in origin), **kw)
 
 
-def _path_reference(path, speed, vehicle):
-    """A :class:`~nonholo_pin.control.path.PathReference` from a CSV file (or an array) for the vehicle."""
+def _path_reference(path, speed, vehicle, origin):
+    """A :class:`~nonholo_pin.control.path.PathReference` from a CSV file for the vehicle; ``origin`` is the
+    pose of the frame the file's coordinates are given in."""
     if path is None:
         raise NonholoError("--reference path needs --path FILE (a CSV of x, y waypoints or t, x, y[, theta] poses)")
     from ..control.path import PathReference
 
-    return PathReference.from_csv(path, vehicle=vehicle, speed=speed)
+    return PathReference.from_csv(path, vehicle=vehicle, speed=speed, placement=tuple(float(o) for o in origin))
 
 
 def initial_state(robot, reference, offset=(0.0, 0.5, 0.3), q_joints=None) -> tuple[np.ndarray, np.ndarray]:
