@@ -545,3 +545,18 @@ def test_cli_tracks_a_path_file_and_reports_bad_lines(tmp_path):
     res = cli("--reference", "path", "--path", str(bad), "--duration", "1", "--out", str(tmp_path / "none"))
     assert res.returncode == 2 and f"{bad}:3: y = 'zz' is not a number" in res.stderr
     assert "Traceback" not in res.stderr and not (tmp_path / "none").exists()
+
+
+def test_cli_path_needs_a_file_and_runs_to_the_path_end(tmp_path, capsys):
+    """Without --path the CLI says what to add; without --duration a path shorter than 25 s runs to its end."""
+    from nonholo_pin.cli import build_parser, main
+    from nonholo_pin.cli.track import build_scenario
+
+    assert main(["track", "--reference", "path", "--out", str(tmp_path / "x")]) == 2
+    assert "--reference path needs --path FILE" in capsys.readouterr().err and not (tmp_path / "x").exists()
+    args = build_parser().parse_args(["track", "--reference", "path", "--path", str(EXAMPLES / "waypoints.csv")])
+    reference = build_scenario(args)[1]
+    assert args.duration == pytest.approx(reference.duration, rel=1e-15) and reference.duration < 25.0
+    args = build_parser().parse_args(["track"])
+    build_scenario(args)
+    assert args.duration == 25.0  # a circle keeps the default
