@@ -1,4 +1,4 @@
-"""Command-line tool ``nonholo-pin``: ``info ROBOT`` and ``track``."""
+"""Command-line tool ``nonholo-pin``: ``info ROBOT``, ``track``, ``tune``, ``compare``, ``sweep``."""
 
 from __future__ import annotations
 
@@ -109,9 +109,11 @@ def build_parser() -> argparse.ArgumentParser:
         add_track_parser = None
     if add_track_parser is not None:
         add_track_parser(sub, _add_robot_options)
+    from .compare import add_compare_parser
     from .tune import add_tune_parser
 
     add_tune_parser(sub, _add_robot_options)
+    add_compare_parser(sub, _add_robot_options)
     return parser
 
 

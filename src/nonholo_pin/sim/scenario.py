@@ -250,7 +250,7 @@ def run_tracking(
     )
     lam_d_of_t = force_reference or ConstraintForceAlongReference(paper, q0)
     faults = _Faults(robot, paper, controller, plant_mass_scale, plant_com_shift, control_rate_hz, sensor_noise,
-                     seed, dt)
+                     seed, dt, sampling)
     sim_plant = make_plant(plant, faults.plant_robot, paper.B, baumgarte=baumgarte, friction=friction,
                            contact_timeconst=contact_timeconst)
     outputs = []
@@ -321,18 +321,23 @@ def _contact_summary(arrays, plant) -> dict:
 class _Faults:
     """What stands between the plant and the law: model mismatch, sampling, sensor noise; and the law."""
 
-    def __init__(self, robot, paper, controller, mass_scale, com_shift, rate_hz, noise, seed, dt):
-        com_shift = tuple(float(c) for c in com_shift)
-        noise = tuple(float(x) for x in noise)
-        self.record = {"controller": controller, "plant_mass_scale": float(mass_scale),
-                       "plant_com_shift_m": list(com_shift), "control_rate_hz": rate_hz,
-                       "sensor_noise": list(noise), "seed": int(seed)}
+    def __init__(self, robot, paper, controller, mass_scale, com_shift, rate_hz, noise, seed, dt, sampling):
+        from .faults import check_faults
+
+        # every value checked before anything is built (a bad one names its option)
+        self.record = {"controller": controller, **check_faults(mass_scale, com_shift, rate_hz, noise, dt, sampling,
+                                                                 seed)}
+        self.record.pop("control_period_steps", None)
+        com_shift, noise = tuple(self.record["plant_com_shift_m"]), tuple(self.record["sensor_noise"])
         if controller == "paper":
             self.law = paper
         else:
             from ..control.baselines import make_controller
 
             self.law = make_controller(controller, paper)
+            g = self.law.gains
+            self.record["baseline_gains"] = {"bandwidth_per_s": g.bandwidth, "kx_per_s": g.kx, "ky_per_m2": g.ky,
+                                             "kth_per_m": g.kth, "K4_per_s": [float(k) for k in np.atleast_1d(g.K4)]}
         self.plant_robot = robot
         if mass_scale != 1.0 or any(com_shift):
             from ..model.perturb import perturbed_robot
@@ -357,7 +362,8 @@ def _arrays(robot, reference, controller, log, outputs, lam_d_of_t) -> dict[str,
     stack = lambda name: np.array([getattr(o, name) for o in outputs])  # noqa: E731
     x_d = stack("x_d")
     pose = np.array([robot.vehicle_pose(q) for q in log.q])
-    pose_d = reference.poses_at(log.t, x_d)[:, :3]
+    # the reference at the plant's instants (a law sampled below 1/dt holds its own x_d between samples)
+    pose_d = reference.poses_at(log.t, reference.evaluate_many(log.t)[0])[:, :3]
     lam_d = np.array([lam_d_of_t(t) for t in log.t])
     joint_error = np.zeros((len(log.t), 0))
     if controller.nf:

@@ -1,0 +1,67 @@
+"""``nonholo-pin compare``: the paper's law and the baselines on the same plant and start, one table."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from .track import add_plant_options, add_scenario_options, plant_kwargs
+
+__all__ = ["add_compare_parser", "cmd_compare"]
+
+
+def _names(text: str) -> list[str]:
+    names = [t.strip() for t in text.split(",") if t.strip()]
+    if not names:
+        raise argparse.ArgumentTypeError("give controller names separated by commas, e.g. paper,fierro-lewis")
+    return names
+
+
+def add_compare_parser(sub, add_robot_options) -> None:
+    """Register ``compare`` on the CLI's subparsers (``add_robot_options`` adds --wheels, --root, ...)."""
+    from ..control.baselines import CONTROLLERS
+
+    p = sub.add_parser(
+        "compare",
+        help="run the paper's law and the baselines on the same plant and start; write a comparison table",
+        description="Run several tracking laws (paper, fierro-lewis, kinematic-pid) on the same robot, reference, "
+        "start, limits and faults; write DIR/comparison.csv, comparison.md and comparison.png. Values starting with "
+        "'-' go after '=' (e.g. --offset=-0.2,0.5,0.3).",
+    )
+    add_scenario_options(p, add_robot_options)
+    add_plant_options(p)  # the plant and the faults, as for track
+    p.add_argument("--controllers", type=_names, default=list(CONTROLLERS), metavar="A,B,...",
+                   help=f"laws to compare (default: {','.join(CONTROLLERS)})")
+    p.add_argument("--equal", choices=("bandwidth", "peak-torque"), default="bandwidth",
+                   help="bandwidth: every law at the paper's linearised bandwidth (default); peak-torque: each law's "
+                   "velocity-level gain scaled to the same peak torque")
+    p.add_argument("--peak-torque", type=float, default=None, metavar="NM",
+                   help="target peak torque for --equal peak-torque, N m (default: the smallest among the laws at "
+                   "equal bandwidth)")
+    p.add_argument("--sampling", choices=("zoh", "stage"), default="zoh",
+                   help="zoh: torque held over each step (default); stage: laws evaluated at every RK4 stage")
+    p.add_argument("--out", default="runs/compare", metavar="DIR", help="output directory (default runs/compare)")
+    p.set_defaults(func=cmd_compare)
+
+
+def cmd_compare(args) -> int:
+    from ..control.cascade import gains_from_poles
+    from ..sim.compare import markdown_table, run_comparison, write_comparison
+    from .track import build_scenario
+
+    robot, reference, q_joints, joint_target, poles = build_scenario(args)
+    plant = plant_kwargs(args)
+    plant.pop("controller")  # track's single law; compare runs --controllers
+    say = None if args.quiet else (lambda message: print(f"nonholo-pin compare: {message}", file=sys.stderr))
+    comparison = run_comparison(
+        robot, reference, args.controllers, duration=args.duration, dt=args.dt, offset=tuple(args.offset),
+        equal=args.equal, peak_torque=args.peak_torque, Kz=args.kz, gains=gains_from_poles(poles, args.k1),
+        q_joints=q_joints, joint_target=joint_target, torque_limits=args.torque_limit, friction=args.friction,
+        sampling=args.sampling, progress=say, **plant)
+    title = f"{Path(str(robot.source.path)).stem}, {reference.name}, {args.duration:g} s"
+    written = write_comparison(comparison, args.out, title)
+    if not args.quiet:
+        print(markdown_table(comparison.rows))
+        print("wrote " + ", ".join(str(p) for p in written))
+    return 0

@@ -1,0 +1,371 @@
+"""Several tracking laws on the same plant from the same start: one row of measured numbers each.
+
+Each controller (:data:`nonholo_pin.control.baselines.CONTROLLERS`) runs through
+:func:`~nonholo_pin.sim.scenario.run_tracking` with the same robot, reference, start, plant, limits and
+faults. Two ways to make the comparison fair (``equal``):
+
+``"bandwidth"``  every law at the paper's linearised closed-loop bandwidth (the rule of
+                 :func:`nonholo_pin.control.baselines.matched_gains`): the paper's gains as given, the
+                 baselines' derived from them.
+``"peak-torque"`` every law's velocity-level gain (the paper's Kz, Fierro-Lewis's K4, the PI loops'
+                 pole; the kinematic gains stay at equal bandwidth) scaled by the factor that makes its
+                 peak |tau| over the run, unclipped, equal a common target: ``peak_torque`` (N m), by
+                 default the smallest unclipped peak among the laws at equal bandwidth (the others are
+                 slowed to it, so none saturates below the limits). The factor is found by a secant
+                 search on log(peak) vs log(scale) on runs without torque limits (at most
+                 ``PEAK_SEARCH_RUNS`` runs, to 1 %); the reported run then keeps the user's limits.
+
+Row columns (:data:`COLUMNS`): final position and heading errors (against the reference evaluated at
+each instant: :func:`tracking_errors`); settling time, the last time the
+position error exceeds 1 cm (None: it ends above); rms position error; peak torque (revolute
+actuators); control effort, the integral of |tau|^2 over the run (tau is held over each step, so the
+sum of |tau_k|^2 dt is exact); the largest |lambda - lambda_d| over the last quarter (lambda_d the
+force reference, or the constraint force along the reference when none is given); and the step
+cost, the median wall time of one call of the law's ``step`` on 200 states recorded in the run (a
+measurement reported, never asserted). Extra columns: the gain scale, the saturated fraction and
+the status (``ok``, or why the run stopped: a diverging law is reported, not raised).
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..control.baselines import CONTROLLERS
+from ..errors import NonholoError, SimulationError, StateError, TrajectoryError
+from ..model.chained import wrap_angle
+from ..control.references import check_reference
+from .faults import check_faults
+from .scenario import run_tracking
+from .simulator import check_timing
+from .tuning import settling_time
+
+__all__ = ["COLUMNS", "EXTRA_COLUMNS", "SETTLE_TOL_M", "EQUALS", "Comparison", "compare", "run_comparison",
+           "check_controllers", "tracking_errors", "control_effort", "markdown_table", "write_comparison", "write_csv",
+           "write_markdown", "write_plot"]
+
+COLUMNS = ("controller", "final_position_error_m", "final_heading_error_rad", "settling_time_s",
+           "rms_position_error_m", "peak_torque_Nm", "control_effort_N2m2s", "max_force_error_N", "step_cost_us")
+EXTRA_COLUMNS = ("equal", "velocity_gain_scale", "saturated_fraction", "status")
+#: Settling threshold of ``settling_time_s``, m.
+SETTLE_TOL_M = 0.01
+EQUALS = ("bandwidth", "peak-torque")
+#: Most runs the peak-torque search spends on one controller.
+PEAK_SEARCH_RUNS = 8
+#: States the step cost is timed on.
+TIMING_SAMPLES = 200
+#: Errors that stop a run of a law that does not cope (reported in the row's status).
+_RUN_FAILURES = (SimulationError, StateError, TrajectoryError)
+
+
+@dataclass
+class Comparison:
+    """What :func:`run_comparison` measured.
+
+    Attributes
+    ----------
+    rows : list of dict
+        One per controller, keys :data:`COLUMNS` + :data:`EXTRA_COLUMNS`.
+    series : dict
+        controller -> {"t" (N+1,) s, "position_error" (N+1,) m, "heading_error" (N+1,) rad,
+        "wheel_torque" (N+1, 2) N m} for the plot (absent for a run that stopped).
+    equal : str
+    target_peak_torque_Nm : float or None
+        The peak-torque target (``equal="peak-torque"``).
+    wheel_names : list of str
+        The driven wheels whose torques ``series`` holds.
+    """
+
+    rows: list[dict]
+    series: dict = field(default_factory=dict)
+    equal: str = "bandwidth"
+    target_peak_torque_Nm: float | None = None
+    wheel_names: list = field(default_factory=list)
+
+
+def check_controllers(controllers) -> list[str]:
+    """The names in order without repeats; refuses an empty list or an unknown name (listing the known)."""
+    names = [controllers] if isinstance(controllers, str) else list(controllers)
+    unknown = [n for n in names if n not in CONTROLLERS]
+    if unknown:
+        raise NonholoError(f"unknown controller{'s' if len(unknown) > 1 else ''} {', '.join(map(repr, unknown))}; "
+                           f"known controllers: {', '.join(CONTROLLERS)}", controller=unknown[0], known=CONTROLLERS)
+    if not names:
+        raise NonholoError(f"no controller to compare; known controllers: {', '.join(CONTROLLERS)}")
+    return list(dict.fromkeys(names))
+
+
+def tracking_errors(reference, t: np.ndarray, pose: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(position error (N,) m, heading error (N,) rad wrapped) of vehicle poses (N, 3) against the reference
+    evaluated at the times t (N,) s.
+
+    The reference is evaluated here at every t rather than read from the law's logged x_d, which a law
+    sampled at a lower rate holds between its samples (the error would then include the hold's lag).
+    """
+    X_d = reference.evaluate_many(np.asarray(t, dtype=float))[0]
+    pose_d = reference.poses_at(t, X_d)[:, :3]
+    return np.hypot(pose[:, 0] - pose_d[:, 0], pose[:, 1] - pose_d[:, 1]), wrap_angle(pose[:, 2] - pose_d[:, 2])
+
+
+def control_effort(t: np.ndarray, tau: np.ndarray) -> float:
+    """Integral of |tau|^2 dt (N^2 m^2 s) of a torque held over each step [t_k, t_k+1)."""
+    return float(np.sum(np.sum(tau[:-1] ** 2, axis=1) * np.diff(t)))
+
+
+def _step_cost_us(run, samples: int = TIMING_SAMPLES, repeat: int = 3) -> float:
+    """Median wall time (us) of one ``step`` of the run's law on states recorded in the run."""
+    law, a = run.controller, run.arrays
+    idx = np.linspace(0, len(a["t"]) - 1, min(samples, len(a["t"]))).astype(int)
+    states = [(float(a["t"][k]), a["q"][k], a["v"][k]) for k in idx]
+    law.step(*states[0])  # warm up
+    per = []
+    for _ in range(repeat):
+        for t, q, v in states:
+            t0 = time.perf_counter()
+            law.step(t, q, v)
+            per.append(time.perf_counter() - t0)
+    return float(np.median(per) * 1e6)
+
+
+def _row(name: str, run, errors, equal: str, scale: float, timing_samples: int) -> dict:
+    s, a = run.summary, run.arrays
+    position, heading = errors
+    return {
+        "controller": name,
+        "final_position_error_m": float(position[-1]),
+        "final_heading_error_rad": float(abs(heading[-1])),
+        "settling_time_s": settling_time(a["t"], position, SETTLE_TOL_M),
+        "rms_position_error_m": float(np.sqrt(np.mean(position**2))),
+        "peak_torque_Nm": s["peak_torque_Nm"],
+        "control_effort_N2m2s": control_effort(a["t"], a["tau"]),
+        "max_force_error_N": s["max_force_error_N"],
+        "step_cost_us": _step_cost_us(run, timing_samples),
+        "equal": equal,
+        "velocity_gain_scale": scale,
+        "saturated_fraction": s["saturated_fraction"],
+        "status": "ok",
+    }
+
+
+def _failed_row(name: str, equal: str, scale: float, exc: Exception) -> dict:
+    row = {c: None for c in COLUMNS + EXTRA_COLUMNS}
+    row.update(controller=name, equal=equal, velocity_gain_scale=scale, status=f"stopped: {exc}")
+    return row
+
+
+def _series(run, errors, wheel_cols) -> dict:
+    a = run.arrays
+    return {"t": a["t"], "position_error": errors[0], "heading_error": errors[1],
+            "wheel_torque": a["tau"][:, wheel_cols]}
+
+
+def _scale_for_peak(run_at, target: float, first: tuple[float, float] | None = None) -> tuple[float, float]:
+    """(scale, peak) with peak(scale) within 1 % of target: secant on log peak vs log scale.
+
+    ``run_at(scale) -> peak`` runs the law unclipped; ``first`` = (1, peak at 1) if already known.
+    """
+    s0, p0 = first if first is not None else (1.0, run_at(1.0))
+    if abs(p0 / target - 1.0) <= 0.01:
+        return s0, p0
+    s1 = s0 * target / p0  # the first torques are about M Kz |u_c(0)|: linear in the velocity gain
+    p1 = run_at(s1)
+    for _ in range(PEAK_SEARCH_RUNS - 2):
+        if abs(p1 / target - 1.0) <= 0.01:
+            break
+        slope = math.log(p1 / p0) / math.log(s1 / s0) if s1 != s0 and p1 != p0 else 1.0
+        slope = min(max(slope, 0.2), 3.0)  # keep the step sane where the peak moves to another instant
+        s0, p0, s1 = s1, p1, s1 * (target / p1) ** (1.0 / slope)
+        p1 = run_at(s1)
+    return s1, p1
+
+
+def run_comparison(robot, reference, controllers=CONTROLLERS, *, duration: float = 25.0, dt: float = 1e-3,
+                   offset=(0.0, 0.5, 0.3), equal: str = "bandwidth", peak_torque: float | None = None,
+                   Kz=10.0, timing_samples: int = TIMING_SAMPLES, progress=None, **run_kwargs) -> Comparison:
+    """Run each controller on the same scenario and measure it (module docstring).
+
+    Parameters
+    ----------
+    robot, reference
+        As for :func:`~nonholo_pin.sim.scenario.run_tracking`.
+    controllers : sequence of str
+        Names from :data:`~nonholo_pin.control.baselines.CONTROLLERS`.
+    duration, dt : float
+        s.
+    offset : (float, float, float)
+        Start = reference pose at t = 0 plus (dx m, dy m, dth rad), at rest.
+    equal : {"bandwidth", "peak-torque"}
+    peak_torque : float, optional
+        Target peak |tau|, N m, for ``equal="peak-torque"``.
+    Kz : float or sequence of float
+        The paper's backstepping gain (the baselines' velocity gains follow it).
+    timing_samples : int
+        Recorded states the step cost is timed on.
+    progress : callable, optional
+        ``progress(message)`` before each run.
+    **run_kwargs
+        Everything else :func:`run_tracking` takes (gains, torque_limits, plant_mass_scale,
+        control_rate_hz, sensor_noise, seed, q_joints, joint_target, ...), the same for every law.
+
+    Raises
+    ------
+    NonholoError
+        An unknown controller name (listing the known ones), an unknown ``equal``, a bad target.
+    VehicleError
+        A baseline asked for on a vehicle it does not exist for (car-like).
+    """
+    names = check_controllers(controllers)
+    if equal not in EQUALS:
+        raise NonholoError(f"equal must be one of {', '.join(EQUALS)}, got {equal!r}")
+    if peak_torque is not None and not (math.isfinite(peak_torque) and peak_torque > 0):
+        raise NonholoError(f"the peak-torque target must be a positive number of N m, got {peak_torque}")
+    if "controller" in run_kwargs:
+        raise NonholoError("give the laws as controllers=[...], not controller=")
+    # bad input is refused here, once: what fails inside a run is then the law's doing (reported in its row)
+    check_timing(duration, dt)
+    check_reference(reference, duration, dt)
+    check_faults(run_kwargs.get("plant_mass_scale", 1.0), run_kwargs.get("plant_com_shift", (0.0, 0.0)),
+                 run_kwargs.get("control_rate_hz"), run_kwargs.get("sensor_noise", (0.0, 0.0, 0.0)), dt,
+                 run_kwargs.get("sampling", "zoh"), run_kwargs.get("seed", 0))
+    base = dict(run_kwargs, duration=duration, dt=dt, offset=offset)
+    Kz0 = np.asarray(Kz, dtype=float)
+    say = progress or (lambda message: None)
+
+    def run(name, scale, **over):
+        say(name if equal == "bandwidth" else f"{name}: velocity gain x {scale:.4g}" + (" (unclipped)" if over else ""))
+        return run_tracking(robot, reference, controller=name, Kz=Kz0 * scale, **dict(base, **over))
+
+    scales = {n: 1.0 for n in names}
+    target = None
+    if equal == "peak-torque":
+        peaks = {}
+        for n in names:  # every law at equal bandwidth, unclipped, first: the default target is their smallest
+            try:
+                peaks[n] = run(n, 1.0, torque_limits=None).summary["peak_torque_Nm"]
+            except _RUN_FAILURES:
+                peaks[n] = None
+        known = [p for p in peaks.values() if p is not None]
+        if not known and peak_torque is None:
+            raise SimulationError("no law completed its run at equal bandwidth: there is no peak torque to match; "
+                                  "give peak_torque=")
+        target = float(peak_torque if peak_torque is not None else min(known))
+        for n in names:
+            if peaks[n] is None:
+                continue
+            try:
+                scales[n] = _scale_for_peak(lambda s, n=n: run(n, s, torque_limits=None).summary["peak_torque_Nm"],
+                                            target, (1.0, peaks[n]))[0]
+            except _RUN_FAILURES:
+                pass  # reported by the final run below
+    rows, series = [], {}
+    wheel_names = list(robot.vehicle.driven)
+    for n in names:
+        try:
+            r = run(n, scales[n])
+        except _RUN_FAILURES as exc:
+            rows.append(_failed_row(n, equal, scales[n], exc))
+            continue
+        cols = [r.controller.actuator_names.index(w) for w in wheel_names]
+        errors = tracking_errors(reference, r.arrays["t"], r.arrays["pose"])
+        rows.append(_row(n, r, errors, equal, scales[n], timing_samples))
+        series[n] = _series(r, errors, cols)
+    return Comparison(rows=rows, series=series, equal=equal, target_peak_torque_Nm=target, wheel_names=wheel_names)
+
+
+def compare(robot, reference, controllers=CONTROLLERS, *, duration: float = 25.0, dt: float = 1e-3,
+            offset=(0.0, 0.5, 0.3), equal: str = "bandwidth", **kwargs) -> list[dict]:
+    """The rows of :func:`run_comparison` (same arguments): one dict per controller."""
+    return run_comparison(robot, reference, controllers, duration=duration, dt=dt, offset=offset, equal=equal,
+                          **kwargs).rows
+
+
+# ---------------------------------------------------------------------------------- writers
+def _fmt(value, key: str) -> str:
+    if value is None:
+        return "not settled" if key == "settling_time_s" else "-"
+    if isinstance(value, str):
+        return value
+    if key in ("settling_time_s", "velocity_gain_scale"):
+        return f"{value:.3f}"
+    if key in ("step_cost_us", "peak_torque_Nm", "saturated_fraction"):
+        return f"{value:.3g}"
+    return f"{value:.2e}"
+
+
+def write_csv(rows: list[dict], path) -> Path:
+    """``comparison.csv``: :data:`COLUMNS` then :data:`EXTRA_COLUMNS`; empty cells for None."""
+    path = Path(path)
+    with path.open("w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(COLUMNS + EXTRA_COLUMNS))
+        w.writeheader()
+        for row in rows:
+            w.writerow({k: ("" if row.get(k) is None else row[k]) for k in COLUMNS + EXTRA_COLUMNS})
+    return path
+
+
+def markdown_table(rows: list[dict]) -> str:
+    """The rows as a Markdown table (the CSV's columns, numbers rounded)."""
+    keys = COLUMNS + EXTRA_COLUMNS
+    lines = ["| " + " | ".join(keys) + " |", "|" + "---|" * len(keys)]
+    lines += ["| " + " | ".join(_fmt(row.get(k), k) for k in keys) + " |" for row in rows]
+    return "\n".join(lines)
+
+
+def write_markdown(comparison: Comparison, path, title: str = "") -> Path:
+    """``comparison.md``: a title line, how the gains were made equal, the table."""
+    path = Path(path)
+    how = ("equal linearised bandwidth (the paper's gains; the baselines' from matched_gains)"
+           if comparison.equal == "bandwidth" else
+           f"equal peak torque {comparison.target_peak_torque_Nm:.4g} N m (velocity-level gains scaled)")
+    text = (f"# {title}\n\n" if title else "") + f"Gains: {how}.\n\n" + markdown_table(comparison.rows) + "\n"
+    path.write_text(text)
+    return path
+
+
+def write_plot(comparison: Comparison, path, title: str = "") -> Path:
+    """``comparison.png``: position and heading errors (log scale) and the driven wheels' torques over time."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    path = Path(path)
+    fig, axes = plt.subplots(3, 1, figsize=(9, 9), sharex=True)
+    floor = 1e-12  # log axes: exact zeros drawn at the floor
+    for i, (name, s) in enumerate(comparison.series.items()):
+        colour = f"C{i}"
+        axes[0].semilogy(s["t"], np.maximum(s["position_error"], floor), color=colour, label=name)
+        axes[1].semilogy(s["t"], np.maximum(np.abs(s["heading_error"]), floor), color=colour, label=name)
+        for j, wheel in enumerate(comparison.wheel_names):
+            axes[2].plot(s["t"], s["wheel_torque"][:, j], color=colour, ls=("-", "--", ":")[j % 3],
+                         label=f"{name}: {wheel}")
+    axes[0].axhline(SETTLE_TOL_M, color="grey", lw=0.8, ls=":")
+    axes[0].set_ylabel("position error [m]")
+    axes[1].set_ylabel("|heading error| [rad]")
+    axes[2].set_ylabel("wheel torque [N m]")
+    axes[2].set_xlabel("t [s]")
+    for ax in axes:
+        ax.grid(True, which="both", alpha=0.3)
+    if comparison.series:
+        axes[0].legend(loc="upper right")
+        axes[2].legend(loc="upper right", fontsize="small", ncol=2)
+    if title:
+        axes[0].set_title(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def write_comparison(comparison: Comparison, out_dir, title: str = "") -> list[Path]:
+    """Write ``comparison.csv``, ``comparison.md`` and ``comparison.png`` into ``out_dir`` (created)."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    return [write_csv(comparison.rows, out / "comparison.csv"),
+            write_markdown(comparison, out / "comparison.md", title),
+            write_plot(comparison, out / "comparison.png", title)]

@@ -1,0 +1,197 @@
+"""Faults between the plant and the law: a slower digital controller, and noisy sensors (DESIGN.md section 13).
+
+Model mismatch (the plant's URDF perturbed) lives in :mod:`nonholo_pin.model.perturb`; this module
+holds what acts on the loop's signals, and the one check of every fault option.
+
+``SampledController`` — the law sampled at ``rate_hz`` while the plant steps at 1/dt: at the step
+instants t_k = k dt with k a multiple of N = 1 / (rate_hz dt) the law runs on the state it is given;
+in between its last output is held (zero-order hold: the torque, and the logged quantities with it).
+N must be a whole number >= 1: a rate above 1/dt, or one that does not divide it, is refused (a
+hold that drifts against the plant's grid would be a different fault). Which steps sample is read
+from t (k = round(t / dt)), not from a call count, so a held output is the same whatever else calls.
+
+``SensorNoise`` — what the controller measures: the state plus independent Gaussian noise, drawn
+from ``numpy.random.default_rng(seed)`` in a fixed order (one draw of 3 + nv standard normals per
+call), so a seed reproduces a run bit for bit. Position noise (std sp, m) on the root link's x and
+y in the world, heading noise (sh, rad) on its heading, velocity noise (sv) on every velocity
+coordinate (the model's own: body-frame base velocity m/s and yaw rate rad/s for a planar root,
+joint rates rad/s or m/s). The noisy pose is written back through the root's own coordinates, so q
+stays on the Lie group (cos^2 + sin^2 = 1 for a planar root). All levels zero: ``measure`` returns
+its arguments unchanged and draws nothing.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..errors import SimulationError
+from ..model.perturb import check_com_shift, check_mass_scale
+
+__all__ = ["SampledController", "SensorNoise", "check_control_rate", "check_sensor_noise", "check_faults"]
+
+#: Relative tolerance of "rate_hz divides 1/dt" (a whole number of plant steps per sample).
+_DIVIDES_TOL = 1e-9
+
+
+def check_control_rate(rate_hz: float | None, dt: float) -> int:
+    """Plant steps per control sample, N = 1 / (rate_hz dt) (1 for None).
+
+    Raises
+    ------
+    SimulationError
+        A rate that is not a positive number, above the plant's 1/dt, or that does not divide 1/dt
+        (the message names the nearest rates that do).
+    """
+    if rate_hz is None:
+        return 1
+    try:
+        rate = float(rate_hz)
+    except (TypeError, ValueError):
+        raise SimulationError(f"control rate must be a number of Hz, got {rate_hz!r}", option="control_rate_hz",
+                              value=rate_hz) from None
+    if not (math.isfinite(rate) and rate > 0):
+        raise SimulationError(f"control rate must be a positive number of Hz, got {rate}", option="control_rate_hz",
+                              value=rate)
+    plant_hz = 1.0 / dt
+    ratio = plant_hz / rate
+    if ratio < 1.0 - _DIVIDES_TOL:
+        raise SimulationError(f"control rate {rate:g} Hz is above the plant's step rate 1/dt = {plant_hz:g} Hz; give "
+                              f"at most {plant_hz:g} Hz or a smaller dt", option="control_rate_hz", value=rate)
+    n = round(ratio)
+    if abs(ratio - n) > _DIVIDES_TOL * ratio:
+        near = sorted({plant_hz / max(1, math.floor(ratio)), plant_hz / math.ceil(ratio)}, reverse=True)
+        raise SimulationError(
+            f"control rate {rate:g} Hz does not divide the plant's step rate 1/dt = {plant_hz:g} Hz ({ratio:.6g} steps "
+            f"per sample); the nearest rates that do: {', '.join(f'{r:g}' for r in near)} Hz",
+            option="control_rate_hz", value=rate)
+    return int(n)
+
+
+def check_sensor_noise(levels) -> tuple[float, float, float]:
+    """(sp m, sh rad, sv) as floats; refuses anything but three finite numbers >= 0 (SimulationError)."""
+    try:
+        lv = tuple(float(x) for x in levels)
+    except (TypeError, ValueError):
+        raise SimulationError(f"sensor noise must be three numbers SP,SH,SV, got {levels!r}", option="sensor_noise",
+                              value=levels) from None
+    if len(lv) != 3 or not all(math.isfinite(x) for x in lv):
+        raise SimulationError(f"sensor noise must be three finite numbers SP,SH,SV (m, rad, velocity units), got "
+                              f"{levels!r}", option="sensor_noise", value=levels)
+    if any(x < 0 for x in lv):
+        raise SimulationError(f"sensor noise levels are standard deviations and cannot be negative, got {list(lv)}",
+                              option="sensor_noise", value=list(lv))
+    return lv
+
+
+def check_faults(mass_scale: float = 1.0, com_shift=(0.0, 0.0), control_rate_hz: float | None = None,
+                 sensor_noise=(0.0, 0.0, 0.0), dt: float = 1e-3, sampling: str = "zoh", seed: int = 0) -> dict:
+    """Every fault option checked and normalised, before anything is built.
+
+    Returns
+    -------
+    dict
+        ``plant_mass_scale``, ``plant_com_shift_m`` (list), ``control_rate_hz`` (float or None),
+        ``control_period_steps``, ``sensor_noise`` (list), ``seed``: the summary's record.
+
+    Raises
+    ------
+    SimulationError
+        A bad value (see the ``check_*`` functions), a control rate with ``sampling="stage"`` (a
+        sampled law cannot also be evaluated at every RK4 stage), or a seed that is not a whole
+        number >= 0.
+    """
+    s = check_mass_scale(mass_scale)
+    d = check_com_shift(com_shift)
+    n = check_control_rate(control_rate_hz, dt)
+    if control_rate_hz is not None and sampling != "zoh":
+        raise SimulationError(f"a control rate samples the law with a zero-order hold; it cannot be combined with "
+                              f"sampling={sampling!r}", option="control_rate_hz", value=control_rate_hz)
+    lv = check_sensor_noise(sensor_noise)
+    if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
+        raise SimulationError(f"seed must be a whole number >= 0, got {seed!r}", option="seed", value=seed)
+    return {"plant_mass_scale": s, "plant_com_shift_m": list(d),
+            "control_rate_hz": None if control_rate_hz is None else float(control_rate_hz),
+            "control_period_steps": n, "sensor_noise": list(lv), "seed": int(seed)}
+
+
+class SampledController:
+    """The law ``step_fn(t, q, v) -> ControlOutput`` sampled at ``rate_hz`` with a zero-order hold.
+
+    Parameters
+    ----------
+    step_fn : callable
+        ``(t, q, v) -> ControlOutput`` (a controller's ``step``).
+    rate_hz : float or None
+        Control rate, Hz; None: every plant step (the law at 1/dt).
+    dt : float
+        The plant's step, s.
+
+    Attributes
+    ----------
+    period_steps : int
+        N: plant steps per sample.
+    samples : int
+        How many times the law has run.
+
+    Raises
+    ------
+    SimulationError
+        As :func:`check_control_rate`.
+    """
+
+    def __init__(self, step_fn, rate_hz: float | None, dt: float):
+        self.step_fn = step_fn
+        self.dt = float(dt)
+        self.period_steps = check_control_rate(rate_hz, dt)
+        self.rate_hz = None if rate_hz is None else float(rate_hz)
+        self.samples = 0
+        self._held = None
+        self._next_k = 0
+
+    def __call__(self, t: float, q: np.ndarray, v: np.ndarray):
+        """The law's output at the last sample instant <= t (it runs when t is one)."""
+        k = int(round(t / self.dt))
+        if self._held is None or k >= self._next_k:
+            self._held = self.step_fn(t, q, v)
+            self._next_k = k + self.period_steps
+            self.samples += 1
+        return self._held
+
+
+class SensorNoise:
+    """Seeded Gaussian noise on the measured state (module docstring).
+
+    Parameters
+    ----------
+    robot : Robot
+        Gives the root coordinates and nv.
+    levels : (float, float, float)
+        Standard deviations (sp m, sh rad, sv m/s or rad/s).
+    seed : int
+
+    Raises
+    ------
+    SimulationError
+        As :func:`check_sensor_noise`.
+    """
+
+    def __init__(self, robot, levels=(0.0, 0.0, 0.0), seed: int = 0):
+        self.levels = check_sensor_noise(levels)
+        self.seed = int(seed)
+        self.active = any(self.levels)
+        self._root = robot.root_coordinates
+        self._nv = robot.nv
+        self._rng = np.random.default_rng(self.seed)
+
+    def measure(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(q, v) as the controller measures them: the noisy copies (or the arguments when noiseless)."""
+        if not self.active:
+            return q, v
+        sp, sh, sv = self.levels
+        d = self._rng.standard_normal(3 + self._nv)
+        x, y, th, _, _ = self._root.pose(q)
+        qn = np.array(q, dtype=float)
+        self._root.set_pose(qn, x + sp * d[0], y + sp * d[1], th + sh * d[2])
+        return qn, v + sv * d[3:]
