@@ -114,6 +114,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     add_tune_parser(sub, _add_robot_options)
     add_compare_parser(sub, _add_robot_options)
+    from .sweep import add_sweep_parser
+
+    add_sweep_parser(sub, _add_robot_options)
     return parser
 
 

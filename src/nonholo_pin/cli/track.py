@@ -8,7 +8,7 @@ from pathlib import Path
 
 from ..sim.scenario import DEFAULT_FRICTION
 
-__all__ = ["add_track_parser", "add_scenario_options", "add_plant_options", "plant_kwargs", "build_scenario", "cmd_track", "run_from_args", "format_summary",
+__all__ = ["add_track_parser", "add_scenario_options", "add_plant_options", "add_run_options", "plant_kwargs", "build_scenario", "cmd_track", "run_from_args", "format_summary",
            "limit_warnings"]
 
 
@@ -84,6 +84,18 @@ def add_plant_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", type=int, default=0, help="seed of the sensor noise (default 0)")
 
 
+def add_run_options(p: argparse.ArgumentParser) -> None:
+    """The law and its actuation for one run (track, and every case of a sweep)."""
+    p.add_argument("--controller", default="paper", metavar="NAME",
+                   help="paper (default), fierro-lewis or kinematic-pid (baselines of the literature)")
+    p.add_argument("--actuated", default=None, metavar="all|J1,J2,...",
+                   help="actuated joints; 'all' = B = I (fully actuated, lambda assignable); default: wheels + free joints")
+    p.add_argument("--lambda-d", type=_floats(), default=None, metavar="N,...",
+                   help="constant desired constraint force per constraint row, N (with --actuated all)")
+    p.add_argument("--sampling", choices=("zoh", "stage"), default="zoh",
+                   help="zoh: torque held over each step (default); stage: controller evaluated at every RK4 stage")
+
+
 def build_scenario(args):
     """(robot, reference, q_joints, joint_target, poles) from the scenario options."""
     from ..model.robot import load_robot
@@ -111,14 +123,7 @@ def add_track_parser(sub, add_robot_options) -> None:
     )
     add_scenario_options(p, add_robot_options)
     add_plant_options(p)
-    p.add_argument("--controller", default="paper", metavar="NAME",
-                   help="paper (default), fierro-lewis or kinematic-pid (baselines of the literature)")
-    p.add_argument("--actuated", default=None, metavar="all|J1,J2,...",
-                   help="actuated joints; 'all' = B = I (fully actuated, lambda assignable); default: wheels + free joints")
-    p.add_argument("--lambda-d", type=_floats(), default=None, metavar="N,...",
-                   help="constant desired constraint force per constraint row, N (with --actuated all)")
-    p.add_argument("--sampling", choices=("zoh", "stage"), default="zoh",
-                   help="zoh: torque held over each step (default); stage: controller evaluated at every RK4 stage")
+    add_run_options(p)
     p.add_argument("--out", default="runs/track", metavar="DIR", help="output directory (default runs/track)")
     p.add_argument("--html", default=None, metavar="FILE",
                    help="also write a standalone HTML replay (meshcat, opens offline in a browser)")
