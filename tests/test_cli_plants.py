@@ -47,6 +47,15 @@ def test_mujoco_run_writes_the_same_files_and_its_contact_fields(tmp_path):
     assert np.abs(a["pose"][:, :2] - pose_kkt[:, :2]).max() < 5e-3
 
 
+def test_mujoco_run_replays_like_any_run(tmp_path):
+    """--html on a MuJoCo run: the same standalone replay (the robot's state is in the model's q)."""
+    html = tmp_path / "replay.html"
+    rc, out = _track(tmp_path, "--plant", "mujoco", "--duration", "0.5", "--html", str(html))
+    text = html.read_text()
+    assert rc == 0 and html.stat().st_size > 100_000
+    assert "<html" in text.lower() and "meshcat" in text.lower()
+
+
 def test_kkt_run_says_kkt_and_has_no_contact_fields(tmp_path):
     rc, out = _track(tmp_path, "--duration", "0.5")
     s = json.loads((out / "summary.json").read_text())
