@@ -1,12 +1,19 @@
 """Median cost of one controller step, one simulation step and one pin.rnea call, from one process.
 
-    python benchmarks/step_cost.py [--robot diffdrive carlike tiago] [--repeat 300]
+    python benchmarks/step_cost.py [--robot diffdrive carlike tiago] [--repeat 100] [--run]
 
 The controller step is MotionForceController.step (chained transform, virtual law, one RNEA, force
-split); the simulation step is one RK4 step of the constrained plant (four KKT solves), with the
-plant's own KKT solver (``kkt="auto"``) and, side by side, with the Python Schur-complement solve it
-replaced where J is constant (``kkt="python"``, kept as the tests' oracle). The rnea call on the same
-model is the baseline the ratios are taken against.
+split); the simulation step is one RK4 step of the constrained plant (four KKT solves) with the
+plant's own KKT solver (``kkt="auto"``) and, side by side, with the checked Python Schur-complement
+solve (``kkt="python"``, the tests' oracle where the C++ one is used; for a steered robot, whose default is
+the Python solve, the C++ one its rank certificate allows, ``kkt="cpp"``). Each fast path is timed against
+the implementation it replaced, kept in the library as the tests' oracle
+(``MotionForceController._step_reference``, ``ConstrainedPlant.rk4_step_reference`` and
+``ConstrainedPlant.acceleration``): "previous" columns. The rnea call on the same model is the
+baseline every ratio is taken against. The operations are interleaved batch by batch (the machine
+may be shared) and each figure is the median over the batches. ``--run`` adds the whole diffdrive circle
+(25 s, ``run_tracking`` as ``nonholo-pin track`` runs it): its real-time factor by wall clock and by the
+process's CPU time (the latter does not count the time other jobs hold the cores).
 """
 
 from __future__ import annotations
@@ -20,30 +27,49 @@ import pinocchio as pin
 
 import nonholo_pin as nh
 from nonholo_pin.controller import MotionForceController
-from nonholo_pin.scenario import initial_state, make_reference
+from nonholo_pin.scenario import initial_state, make_reference, run_tracking
 from nonholo_pin.simulator import ConstrainedPlant
 
 
-def median_us(fn, repeat: int, inner: int = 20) -> float:
-    """Median over ``repeat`` batches of the per-call time of ``inner`` calls, in microseconds."""
-    fn()  # warm up
-    samples = np.empty(repeat)
+def interleaved_median_us(fns: dict, repeat: int, inner: int = 100) -> dict[str, float]:
+    """Median over ``repeat`` rounds of the per-call time of ``inner`` calls of each function, in
+    microseconds; every round times each function once, in turn."""
+    for fn in fns.values():
+        fn()  # warm up
+    samples = {name: np.empty(repeat) for name in fns}
     for i in range(repeat):
-        t0 = time.perf_counter()
-        for _ in range(inner):
-            fn()
-        samples[i] = (time.perf_counter() - t0) / inner
-    return float(np.median(samples) * 1e6)
+        for name, fn in fns.items():
+            t0 = time.perf_counter()
+            for _ in range(inner):
+                fn()
+            samples[name][i] = (time.perf_counter() - t0) / inner
+    return {name: float(np.median(s) * 1e6) for name, s in samples.items()}
 
 
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--robot", nargs="+", default=["diffdrive", "carlike", "tiago"])
-    p.add_argument("--repeat", type=int, default=300)
+    p.add_argument("--repeat", type=int, default=100)
+    p.add_argument("--run", action="store_true", help="also time the whole 25 s diffdrive circle run")
     args = p.parse_args()
+    print(f"numpy {np.__version__}, pinocchio {pin.__version__}, Python {platform.python_version()}, "
+          f"{args.repeat} interleaved rounds of 100 calls, median\n")
     for name in args.robot:
         table(name, args.repeat)
         print()
+    if args.run:
+        whole_run()
+
+
+def whole_run(duration: float = 25.0) -> None:
+    """Real-time factor of the diffdrive circle run, by wall clock and by CPU time."""
+    robot = nh.load_robot("diffdrive")
+    reference = make_reference("circle", vehicle=robot.vehicle)
+    wall, cpu = time.perf_counter(), time.process_time()
+    run_tracking(robot, reference, duration=duration)
+    wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
+    print(f"whole run (diffdrive circle, {duration:g} s, run_tracking): {wall:.2f} s wall = {duration / wall:.1f}x "
+          f"real time; {cpu:.2f} s CPU = {duration / cpu:.1f}x")
 
 
 def table(name: str, repeat: int) -> None:
@@ -61,24 +87,50 @@ def table(name: str, repeat: int) -> None:
     data = robot.model.createData()
     model = robot.model
 
-    rows = [
-        ("pin.rnea (baseline)", median_us(lambda: pin.rnea(model, data, q, v, a), repeat)),
-        ("controller step", median_us(lambda: ctrl.step(1.0, q, v), repeat)),
-        (f"simulation step (RK4, {plant.kkt} KKT)", median_us(lambda: plant.rk4_step(q, v, tau, 1e-3), repeat)),
-        (f"  one KKT solve ({plant.kkt})", median_us(lambda: plant.acceleration(q, v, tau), repeat)),
+    # (label, new, previous or None)
+    ops = [
+        ("pin.rnea (baseline)", lambda: pin.rnea(model, data, q, v, a), None),
+        ("controller step", lambda: ctrl.step(1.0, q, v), lambda: ctrl._step_reference(1.0, q, v)),
+        (f"simulation step (RK4, {plant.kkt} KKT)", lambda: plant.rk4_step(q, v, tau, 1e-3),
+         lambda: plant.rk4_step_reference(q, v, tau, 1e-3)),
+        (f"  one KKT solve ({plant.kkt})", lambda: plant._kkt(q, v, plant.B.dot(tau)),
+         lambda: plant.acceleration(q, v, tau)),
     ]
-    if plant.kkt != "python":  # the replaced solve, side by side
-        rows += [
-            ("simulation step (RK4, python KKT)", median_us(lambda: python_plant.rk4_step(q, v, tau, 1e-3), repeat)),
-            ("  one KKT solve (python)", median_us(lambda: python_plant.acceleration(q, v, tau), repeat)),
+    if plant.kkt == "python" and robot.vehicle.steering_expansion is not None:  # steered: the certified C++ KKT
+        cpp_plant = ConstrainedPlant(robot, ctrl.B, kkt="cpp")
+        ops += [
+            ("simulation step (RK4, cpp KKT)", lambda: cpp_plant.rk4_step(q, v, tau, 1e-3),
+             lambda: cpp_plant.rk4_step_reference(q, v, tau, 1e-3)),
+            ("  one KKT solve (cpp)", lambda: cpp_plant._kkt(q, v, cpp_plant.B.dot(tau)),
+             lambda: cpp_plant.acceleration(q, v, tau)),
         ]
-    base = rows[0][1]
-    print(f"robot {name} (nv = {robot.nv}), numpy {np.__version__}, pinocchio {pin.__version__}, "
-          f"Python {platform.python_version()}, {repeat} batches of 20 calls, median\n")
-    print(f"| {'operation':<34} | {'median [us]':>11} | {'x rnea':>7} |")
-    print(f"|{'-' * 36}|{'-' * 12}:|{'-' * 8}:|")
-    for label, us in rows:
-        print(f"| {label:<34} | {us:>11.1f} | {us / base:>7.1f} |")
+    if plant.kkt != "python":
+        ops += [
+            ("simulation step (RK4, python KKT)", lambda: python_plant.rk4_step(q, v, tau, 1e-3),
+             lambda: python_plant.rk4_step_reference(q, v, tau, 1e-3)),
+            ("  one KKT solve (python)", lambda: python_plant._kkt(q, v, python_plant.B.dot(tau)),
+             lambda: python_plant.acceleration(q, v, tau)),
+        ]
+    fns = {}
+    for i, (_, new, old) in enumerate(ops):
+        fns[(i, "new")] = new
+        if old is not None:
+            fns[(i, "old")] = old
+    us = interleaved_median_us(fns, repeat)
+    base = us[(0, "new")]
+    print(f"robot {name} (nv = {robot.nv})\n")
+    print(f"| {'operation':<34} | {'median [us]':>11} | {'x rnea':>7} | {'previous [us]':>13} | {'x rnea':>7} "
+          f"| {'speed-up':>8} |")
+    print(f"|{'-' * 36}|{'-' * 12}:|{'-' * 8}:|{'-' * 14}:|{'-' * 8}:|{'-' * 9}:|")
+    for i, (label, _, old) in enumerate(ops):
+        new_us = us[(i, "new")]
+        row = f"| {label:<34} | {new_us:>11.1f} | {new_us / base:>7.1f} |"
+        if old is None:
+            row += f" {'':>13} | {'':>7} | {'':>8} |"
+        else:
+            old_us = us[(i, "old")]
+            row += f" {old_us:>13.1f} | {old_us / base:>7.1f} | {old_us / new_us:>7.2f}x |"
+        print(row)
 
 
 if __name__ == "__main__":

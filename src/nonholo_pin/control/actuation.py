@@ -11,7 +11,16 @@ Given w = rnea(q, q', q''_des), the law is one line, B tau = w - J^T lambda_d, m
 Cases: wheel torques only (rank R^T B = r = n - m: N empty, lambda follows from the motion); fully
 actuated (r = n: lambda = lambda_d exactly); in between (least squares, residual reported).
 Everything is in body-frame base coordinates. Where R and J are constant (wheels on the base)
-:class:`ForceAllocation` computes every matrix once; steered vehicles call :func:`allocate` every step.
+:class:`ForceAllocation` computes every matrix once; steered vehicles call :func:`allocate` every step,
+or, without lambda_d, :class:`SteeredAllocation`: with k + m = nv the columns of R and J^T together span
+R^nv, so for unit actuator columns (B^T B = I) the split is the one square system
+
+    [B B^T R, J^T] [mu; lambda] = w,    tau = B^T R mu,
+
+(its first block row, projected on R^T, is the motion rows M tau = R^T w with tau = M^T mu in the range
+of M^T, i.e. the minimum-norm tau :func:`allocate` returns; the rest is J^T lambda = w - B tau, whose
+solution is (J J^T)^-1 J (w - B tau)). Its matrix is a sum over the steering basis
+(:class:`nonholo_pin.model.vehicles.SteeringExpansion`): one product and one LU per step.
 """
 
 from __future__ import annotations
@@ -22,7 +31,7 @@ import numpy as np
 from ..errors import VehicleError
 from ..linalg import solve_general, solve_spd
 
-__all__ = ["actuation_matrix", "ForceAllocation", "allocate"]
+__all__ = ["actuation_matrix", "ForceAllocation", "SteeredAllocation", "allocate"]
 
 
 def actuation_matrix(robot, joints: Sequence[str] | str | None = None) -> tuple[np.ndarray, list[str]]:
@@ -118,13 +127,63 @@ class ForceAllocation:
 
         lambda is what the constrained dynamics make of tau (exact once the motion rows hold).
         """
-        tl = self._K @ w
+        tl = self._K.dot(w)
         tau, lam = tl[: self._r], tl[self._r :]
         if self.G is not None and lam_d is not None:
             xi = self.G_pinv @ (lam - lam_d)
             tau = tau + self.N @ xi
             lam = lam - self.G @ xi
         return tau, lam
+
+
+class SteeredAllocation:
+    """The split of :func:`allocate` without lambda_d for a steered vehicle: one square solve (module doc).
+
+    Parameters
+    ----------
+    expansion : SteeringExpansion
+        R_b(phi) and J_b(phi) as sums over the steering basis b(phi).
+    B : ndarray, shape (nv, r)
+        Actuation in body coordinates, unit columns on distinct coordinates (:func:`actuation_matrix`).
+
+    Raises
+    ------
+    VehicleError
+        B^T B is not the identity (the square form needs unit columns).
+    """
+
+    def __init__(self, expansion, B: np.ndarray):
+        nv, k, m = expansion.nv, expansion.k, expansion.m
+        r = B.shape[1]
+        if not np.array_equal(B.T @ B, np.eye(r)) or k + m != nv:
+            raise VehicleError("SteeredAllocation needs unit actuator columns on distinct coordinates and k + m = nv")
+        self.nv, self.k, self.r = nv, k, r
+        sel = B @ B.T
+        Ft, T = [], []
+        for i in range(expansion.R_stack.shape[0]):
+            R_i = expansion.R_stack[i].reshape(nv, k)
+            J_i = expansion.J_stack[i].reshape(m, nv) if i < expansion.J_stack.shape[0] else np.zeros((m, nv))
+            Ft.append(np.vstack(((sel @ R_i).T, J_i)).ravel())  # F^T: F then reshapes Fortran-ordered
+            T.append((B.T @ R_i).ravel())
+        #: F(phi)^T = (b(phi) @ F_stack).reshape(nv, nv);  B^T R_b(phi) = (b(phi) @ T_stack).reshape(r, k).
+        self.F_stack, self.T_stack = np.array(Ft), np.array(T)
+
+    def solve(self, b: np.ndarray, w: np.ndarray, t: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """(tau, lambda) for the body-frame generalized force w (nv,) at the angle with basis values b (5,).
+
+        Raises
+        ------
+        SimulationError
+            The square system is singular to round-off (:func:`nonholo_pin.linalg.solve_general`).
+        """
+        nv = self.nv
+        return self.solve_with(b.dot(self.F_stack).reshape(nv, nv), b.dot(self.T_stack).reshape(self.r, self.k), w, t)
+
+    def solve_with(self, Ft: np.ndarray, T: np.ndarray, w: np.ndarray, t: float | None = None):
+        """:meth:`solve` from F^T (nv, nv) and B^T R_b (r, k) already evaluated at the state."""
+        x = solve_general(Ft.T, w, "the force split's [B B^T R, J^T]", t)
+        k = self.k
+        return T.dot(x[:k]), x[k:]
 
 
 def allocate(R: np.ndarray, J: np.ndarray, B: np.ndarray, w: np.ndarray, lam_d: np.ndarray | None,

@@ -22,7 +22,7 @@ import numpy as np
 
 from ..errors import GainError
 
-__all__ = ["CascadeGains", "gains_from_poles", "gains_from_bandwidth", "virtual_control"]
+__all__ = ["CascadeGains", "gains_from_poles", "gains_from_bandwidth", "virtual_control", "virtual_control_floats"]
 
 
 @dataclass(frozen=True)
@@ -127,21 +127,26 @@ def virtual_control(
     u_c, u_c_dot : ndarray, shape (2,)
     """
     cw = (g.weights(sigma) if weights is None else weights).tolist()
-    # Plain floats: n is small (3..6) and this runs every control step.
-    xl, yl = x.tolist(), y.tolist()
-    u1, u2 = float(u[0]), float(u[1])
-    u1d, u2d = float(u_d[0]), float(u_d[1])
+    uc1, uc2, ucd1, ucd2 = virtual_control_floats(
+        g.k1, sigma, cw, x.tolist(), y.tolist(), float(u[0]), float(u[1]), float(u_d[0]), float(u_d[1]),
+        float(u_d_dot[0]), float(u_d_dot[1]))
+    return np.array([uc1, uc2]), np.array([ucd1, ucd2])
+
+
+def virtual_control_floats(k1: float, sigma: float, cw: list[float], x: list[float], y: list[float],
+                           u1: float, u2: float, u1d: float, u2d: float, u1d_dot: float, u2d_dot: float,
+                           ) -> tuple[float, float, float, float]:
+    """:func:`virtual_control` on plain floats (the control step's hot path): (u_c1, u_c2, u_c1', u_c2').
+
+    ``cw`` = ``g.weights(sigma)`` as a list; x, y lists of n floats.
+    """
     du1 = u1 - u1d
     # y' from (10) with the actual u: y2' = u2 - u2d, y_i' = u1d y_(i-1) + x_(i-1) (u1 - u1d)
     S = 0.0
     S_dot = cw[0] * (u2 - u2d)
     for j in range(len(cw)):
-        S += cw[j] * yl[j + 1]
+        S += cw[j] * y[j + 1]
         if j:
-            S_dot += cw[j] * (u1d * yl[j] + du1 * xl[j])
+            S_dot += cw[j] * (u1d * y[j] + du1 * x[j])
     a = abs(u1d)
-    ud1_dot, ud2_dot = float(u_d_dot[0]), float(u_d_dot[1])
-    return (
-        np.array([u1d - g.k1 * yl[0], u2d - a * S]),
-        np.array([ud1_dot - g.k1 * du1, ud2_dot - sigma * ud1_dot * S - a * S_dot]),
-    )
+    return u1d - k1 * y[0], u2d - a * S, u1d_dot - k1 * du1, u2d_dot - sigma * u1d_dot * S - a * S_dot

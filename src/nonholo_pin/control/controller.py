@@ -29,19 +29,28 @@ torques both clipped to the limit drive straight). lambda stays exact: on a satu
 recomputed from the constrained dynamics under the applied tau,
     lambda = (J D^-1 J^T)^-1 (J D^-1 (h - B tau) - J' v),
 which is what the plant produces (the same KKT system, without Baumgarte's term, zero on the manifold).
+
+Hot path. :meth:`MotionForceController.step` does the 2..4-dimensional chained math in plain floats
+(the transforms' ``chained_floats`` / ``nu_dot_floats``, :func:`virtual_control_floats`), the linear
+maps as one matrix product each (constant P, R and the force split's K; for a steered vehicle their
+sums over the steering basis, :class:`SteeringExpansion` and :class:`SteeredAllocation`), and builds the
+logged x, y, u, u_c, z as views of one fresh array (so no two steps share memory). The implementation it
+replaced is kept as :meth:`MotionForceController._step_reference`, the array-by-array path through the
+generic builders; tests compare the two on recorded closed-loop states.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from operator import sub as _sub
 
 import numpy as np
 import pinocchio as pin
 
-from .actuation import ForceAllocation, actuation_matrix, allocate
-from .cascade import CascadeGains, gains_from_poles, virtual_control
-from ..errors import GainError, StateError, TrajectoryError
+from .actuation import ForceAllocation, SteeredAllocation, actuation_matrix, allocate
+from .cascade import CascadeGains, gains_from_poles, virtual_control, virtual_control_floats
+from ..errors import GainError, SimulationError, StateError, TrajectoryError, VehicleError
 from ..model.chained import wrap_angle
 from ..model.dynamics import constrained_forward_dynamics
 from ..model.limits import actuator_limits, torque_limits as _torque_limits
@@ -55,6 +64,19 @@ DEFAULT_POLES = (-1.5, -1.5)
 DEFAULT_KZ = 10.0
 #: Joint-space gain of free joints, 1/s.
 DEFAULT_KQ = 5.0
+
+
+def _frame_floats(frame) -> tuple[float, float, float, float, float]:
+    """(x0, y0, theta0, cos theta0, sin theta0) of a Frame, for :func:`_to_local` on plain floats."""
+    x0, y0, th0 = frame.origin
+    return x0, y0, th0, math.cos(th0), math.sin(th0)
+
+
+def _to_local(f, s: tuple) -> tuple:
+    """:meth:`Frame.to_local` of a state tuple (x, y, th, ...) with the frame's floats f; same arithmetic."""
+    x0, y0, th0, c, sn = f
+    dx, dy = s[0] - x0, s[1] - y0
+    return (c * dx + sn * dy, -sn * dx + c * dy, s[2] - th0) + tuple(s[3:])
 
 
 @dataclass
@@ -136,10 +158,12 @@ class JointTarget:
         c = robot.free_positions(q_center)
         A = np.array([moves.get(n, (0.0, 0.0))[0] for n in names], dtype=float)
         w = np.array([moves.get(n, (0.0, 0.0))[1] for n in names], dtype=float)
+        Aw, mAww = A * w, -A * w * w  # the products of the derivatives, formed once
 
         def fn(t):
-            sw, cw = np.sin(w * t), np.cos(w * t)
-            return c + A * sw, A * w * cw, -A * w * w * sw
+            wt = w * t
+            sw = np.sin(wt)
+            return c + A * sw, Aw * np.cos(wt), mAww * sw
 
         return cls(fn)
 
@@ -247,6 +271,51 @@ class MotionForceController:
         self._weights = gains.weights(self.sigma)
         self._no_lam_d = np.full(robot.m, np.nan)
         self._no_lam_d.flags.writeable = False
+        self._init_fast_path()
+
+    def _init_fast_path(self) -> None:
+        """What :meth:`step` precomputes: plain-float gains, the frame, the structure of R, P and the split."""
+        robot = self.robot
+        self._k1, self._cw = float(self.gains.k1), self._weights.tolist()
+        self._kz1, self._kz2 = (float(k) for k in self.Kz[:2])
+        self._body = robot.root_coordinates.body_frame_velocity
+        self._state_floats = robot.vehicle.state_floats
+        self._frame_cs = None if self.frame.identity else _frame_floats(self.frame)
+        self._last_frame, self._last_frame_cs = None, None
+        self._bounds = None if self.torque_bound is None else [float(b) for b in self.torque_bound]
+        self._r = self.B.shape[1]
+        # the constant split without a force objective is one product: [tau; lambda] = K w
+        self._K = None if self._varying_allocation else self.allocation._K
+        n = self.transform.n
+        # layout of the one array the logged chained quantities are views of
+        k = 2 + self.nf
+        self._views = (slice(0, n), slice(n, 2 * n), slice(2 * n, 2 * n + k), slice(2 * n + k, 2 * n + 2 * k),
+                       slice(2 * n + 2 * k, 2 * n + 3 * k))
+        # steered vehicle: R_b, the acceleration's E and the split as sums over the steering basis, all
+        # refilled by one product per step (SteeringSnapshot)
+        self._steer = self._steer_alloc = None
+        if not robot.constant:
+            ex = robot.vehicle.steering_expansion
+            if ex is not None and not (self._B_moves_base and not self._body):
+                try:
+                    self._steer_alloc = SteeredAllocation(ex, self.B)
+                except VehicleError:
+                    self._steer_alloc = None
+            if ex is not None:
+                sa = self._steer_alloc
+                extra = () if sa is None else ((sa.F_stack, (robot.nv, robot.nv)), (sa.T_stack, (self._r, ex.k)))
+                self._steer = ex.snapshot(extra)
+                self._nu_dot = self._steer.nu_dot
+        self._hot = (self._P, self._R, self._steer, self._body, self.nf, self.transform.angle_coordinate)
+        # the free joints' law, with one Kz for all of them, is one 3 x 5 map of the rows (q_f, q_f', q_d, q_d', q_d''):
+        # u_c,f = q_d' - Kq (q_f - q_d),  z_f = q_f' - u_c,f,  nu'_f = q_d'' - Kq (q_f' - q_d') - Kz z_f
+        self._free_law = None
+        kz = self.Kz[2:]
+        if self.nf and np.all(kz == kz[0]):
+            Kq, Kz = self.Kq, float(kz[0])
+            self._free_law = np.array([[-Kq, 0.0, Kq, 1.0, 0.0],
+                                       [Kq, 1.0, -Kq, -1.0, 0.0],
+                                       [-Kq * Kz, -(Kq + Kz), Kq * Kz, Kq + Kz, 1.0]])
 
     # ------------------------------------------------------------------
     def allocate(self, q: np.ndarray, w_b: np.ndarray, lam_d, t: float | None = None) -> tuple[np.ndarray, np.ndarray]:
@@ -258,6 +327,133 @@ class MotionForceController:
 
     def step(self, t: float, q: np.ndarray, v: np.ndarray) -> ControlOutput:
         """One control step at time t (s) and state (q, v) in the model's coordinates.
+
+        Raises
+        ------
+        StateError
+            Non-finite state, or a state near the chained transform's singularity.
+        TrajectoryError
+            u1d breaks Assumption 1 at t (sign change, or |u1d| < U1_MIN); ``.t`` and ``.u1d`` hold the data.
+        SimulationError
+            A solve of the force split fails at this state (steered vehicles).
+        """
+        if not math.isfinite(q.dot(q) + v.dot(v)):  # one NaN/inf anywhere makes it non-finite
+            self._refuse_state(t, q, v)
+        tr = self.transform
+        x_d, u_d, u_d_dot = self.reference.evaluate(t)
+        u1d, u2d = float(u_d[0]), float(u_d[1])
+        if not self.sigma * u1d >= U1_MIN:
+            self._refuse_u1d(t, u1d)
+        s = self._state_floats(q)
+        if self._anchored:
+            fr = self.reference.frame_at(t)
+            if fr is not self._last_frame:
+                self._last_frame, self._last_frame_cs = fr, (None if fr.identity else _frame_floats(fr))
+            if self._last_frame_cs is not None:
+                s = _to_local(self._last_frame_cs, s)
+        elif self._frame_cs is not None:
+            s = _to_local(self._frame_cs, s)
+        why = tr.singularity(s)
+        if why is not None:
+            raise StateError(f"t = {t:.6g} s: {why}", t=float(t))
+        robot = self.robot
+        P, R_const, steer, body, nf, ac = self._hot
+        v_b = v if body else robot.body_velocity(q, v)
+        if P is not None:
+            nu = P.dot(v_b)
+        elif steer is not None:
+            steer.update(s[3] if len(s) > 3 else steer.expansion.phi(q))
+            nu = steer.inputs(v_b)
+        else:
+            nu = robot.inputs_from_velocity(q, v_b)
+        nul = nu[:2].tolist() if nf else nu.tolist()
+        x, u1, u2 = tr.chained_floats(s, nul[0], nul[1])
+        y = list(map(_sub, x, x_d.tolist()))
+        if ac is not None:
+            y[ac] = wrap_angle(y[ac])
+        ud_dot = u_d_dot.tolist()
+        uc1, uc2, ucd1, ucd2 = virtual_control_floats(self._k1, self.sigma, self._cw, x, y, u1, u2, u1d, u2d,
+                                                      ud_dot[0], ud_dot[1])
+        z1, z2 = u1 - uc1, u2 - uc2
+        nu_dot = self._nu_dot
+        nu_dot[0], nu_dot[1] = tr.nu_dot_floats(s, u1, u2, ucd1 - self._kz1 * z1, ucd2 - self._kz2 * z2)
+        if nf:
+            qf, qfd = robot.free_positions(q), nu[2:]
+            if self.hold_position is None:
+                self.hold_position = qf.copy()
+            q_d, qd_d, qdd_d = self.joint_target(t, nf, self.hold_position)
+            if self._free_law is not None:  # one Kz for every free joint: (u_c,f; z_f; nu'_f) = C (q_f; ...; q_d'')
+                uc_f, z_f, nu_dot[2:] = self._free_law.dot(np.array((qf, qfd, q_d, qd_d, qdd_d)))
+            else:
+                Kq = self.Kq
+                uc_f = qd_d - Kq * (qf - q_d)
+                z_f = qfd - uc_f
+                nu_dot[2:] = (qdd_d - Kq * (qfd - qd_d)) - self.Kz[2:] * z_f
+            flat = np.concatenate((np.array(x + y + [u1, u2]), qfd, np.array((uc1, uc2)), uc_f, np.array((z1, z2)), z_f))
+        else:
+            flat = np.array(x + y + [u1, u2, uc1, uc2, z1, z2])
+        if R_const is not None:
+            a = R_const.dot(nu_dot)
+        elif steer is not None:
+            a = steer.body_acceleration(s, v_b, nu)
+        else:
+            a = robot.body_acceleration(q, v_b, nu, nu_dot)
+        if not body:
+            a = robot.model_acceleration(q, v_b, a)
+        w = pin.rnea(self._model, self._data, q, v, a)
+        if not body:
+            w = robot.body_force(q, w)
+        lam_d = None
+        if self.force_reference is not None:
+            lam_d = self.force_reference(t)
+        if self._K is not None and lam_d is None:  # constant structure, lambda follows the motion
+            tl = self._K.dot(w)
+            r = self._r
+            tau, lam = tl[:r], tl[r:]
+        elif not self._varying_allocation:
+            tau, lam = self.allocation.solve(w, lam_d)
+        elif lam_d is None and self._steer_alloc is not None:
+            try:
+                tau, lam = self._steer_alloc.solve_with(*steer.extra, w, t)
+            except SimulationError:  # the generic split says what failed, or copes
+                tau, lam = self.allocate(q, w, None, t)
+        else:
+            tau, lam = self.allocate(q, w, lam_d, t)
+        saturated = False
+        bounds = self._bounds
+        if bounds is not None:
+            for ti, bi in zip(tau.tolist(), bounds):
+                if abs(ti) > bi:
+                    tau, lam = self._saturate(q, v, tau)
+                    saturated = True
+                    break
+        sx, sy, su, suc, sz = self._views
+        return ControlOutput(tau, lam, self._no_lam_d if lam_d is None else np.asarray(lam_d, dtype=float),
+                             flat[sx], x_d, flat[sy], flat[su], flat[suc], flat[sz], saturated)
+
+    def _saturate(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """tau clipped to the bounds, and the lambda the constrained dynamics make of it (module docstring)."""
+        robot = self.robot
+        tau = np.clip(tau, -self.torque_bound, self.torque_bound)
+        lam = constrained_forward_dynamics(self._model, self._data, q, v, self.B @ tau,
+                                           robot.constraint_jacobian(q), robot.constraint_drift(q, v))[1]
+        return tau, lam
+
+    def _refuse_state(self, t: float, q: np.ndarray, v: np.ndarray):
+        raise StateError(
+            f"t = {t:.6g} s: the state is not finite (q has {np.count_nonzero(~np.isfinite(q))}, "
+            f"v has {np.count_nonzero(~np.isfinite(v))} NaN/inf entries); check the initial state, "
+            "the time step and the gains"
+        )
+
+    def _refuse_u1d(self, t: float, u1d: float):
+        raise TrajectoryError(
+            f"t = {t:.6g} s: u1d = {u1d:.6g} breaks Assumption 1 (the law was built with sign(u1d) = "
+            f"{self.sigma:+.0f} and needs |u1d| >= {U1_MIN:g}); {self.transform.u1_hint}, or split the reference "
+            "where it reverses", t=float(t), u1d=u1d)
+
+    def _step_reference(self, t: float, q: np.ndarray, v: np.ndarray) -> ControlOutput:
+        """:meth:`step` as it was before its fast path: arrays throughout, the generic builders (the oracle).
 
         Raises
         ------
@@ -359,16 +555,18 @@ class MotionForceController:
         x_d, u_d, u_d_dot = self.reference.evaluate(t)
         s = tr.state_from_x(x_d)
         q_d = robot.configuration_from_state(self.reference.frame_at(t).to_world(s), q_joints=q_template)
-        nu = np.zeros(2 + self.nf)
-        nu_dot = np.zeros(2 + self.nf)
-        nu[:2] = tr.nu_from_u(s, u_d)
-        nu_dot[:2] = tr.nu_dot(s, u_d, u_d_dot)
+        nu, nu_dot = tr.nu_from_u(s, u_d), tr.nu_dot(s, u_d, u_d_dot)
         if self.nf:
             qf_d, qfd_d, qfdd_d = self.joint_reference(t, q_template)
             q_d = robot.set_free_positions(q_d, qf_d)
-            nu[2:], nu_dot[2:] = qfd_d, qfdd_d
-        v_b = robot.null_space_body(q_d) @ nu
-        a_b = robot.body_acceleration(q_d, v_b, nu, nu_dot)
+            nu, nu_dot = np.concatenate((nu, qfd_d)), np.concatenate((nu_dot, qfdd_d))
+        if self._R is not None:  # constant structure: v_b = R nu, v_b' = R nu'
+            v_b, a_b = self._R.dot(nu), self._R.dot(nu_dot)
+        else:
+            v_b = robot.null_space_body(q_d) @ nu
+            a_b = robot.body_acceleration(q_d, v_b, nu, nu_dot)
+        if self._body:
+            return q_d, v_b, a_b
         return q_d, robot.model_velocity(q_d, v_b), robot.model_acceleration(q_d, v_b, a_b)
 
 
@@ -386,8 +584,10 @@ class ConstraintForceAlongReference:
         self._data = controller.robot.model.createData()
 
     def __call__(self, t: float) -> np.ndarray:
-        robot = self.c.robot
-        q_d, v_d, a_d = self.c.reference_state(t, self.q_template)
-        w = pin.rnea(robot.model, self._data, q_d, v_d, a_d)
-        _, lam = self.c.allocate(q_d, robot.body_force(q_d, w), None, t)
-        return lam
+        c = self.c
+        robot = c.robot
+        q_d, v_d, a_d = c.reference_state(t, self.q_template)
+        w = robot.body_force(q_d, pin.rnea(robot.model, self._data, q_d, v_d, a_d))
+        if c._K is not None:  # the constant split: lambda = rows r: of K w
+            return c._K[c._r:].dot(w)
+        return c.allocate(q_d, w, None, t)[1]

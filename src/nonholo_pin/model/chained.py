@@ -20,6 +20,12 @@ Car-like (n = 4): ``CarXAligned``, see its docstring. Every transform is a
 :class:`ChainedTransform`; a vehicle class says which ones fit it (:mod:`nonholo_pin.model.vehicles`).
 The state s is always expressed in the frame of the reference being tracked
 (:class:`nonholo_pin.model.frames.Frame`).
+
+Hot path. The control step calls :meth:`ChainedTransform.chained_floats` (x and u in one pass) and
+:meth:`ChainedTransform.nu_dot_floats` on plain floats (s a tuple): at n = 3..4 every numpy call costs
+more than the arithmetic. Their defaults go through the array methods, so a new transform needs only
+those; the shipped transforms override them with the same formulas in scalars, and the array methods
+stay the reference the tests compare the scalar ones with.
 """
 
 from __future__ import annotations
@@ -90,6 +96,20 @@ class ChainedTransform(ABC):
         """nu' = Omega1 u' + (d/dt Omega1) u."""
         return self.omega1(s) @ u_dot + self.omega1_dot_u(s, u)
 
+    def chained_floats(self, s, nu1: float, nu2: float) -> tuple[list[float], float, float]:
+        """(x = Psi(s) as a list of n floats, u1, u2) with (u1, u2) = Omega1(s)^-1 (nu1, nu2).
+
+        The control step's hot path: s is a sequence of floats (a tuple), nothing is an array.
+        """
+        s = np.asarray(s, dtype=float)
+        u = self.u_from_nu(s, np.array([nu1, nu2]))
+        return self.psi(s).tolist(), float(u[0]), float(u[1])
+
+    def nu_dot_floats(self, s, u1: float, u2: float, du1: float, du2: float) -> tuple[float, float]:
+        """nu' = Omega1(s) u' + (d/dt Omega1) u for u = (u1, u2), u' = (du1, du2), as two floats."""
+        out = self.nu_dot(np.asarray(s, dtype=float), np.array([u1, u2]), np.array([du1, du2]))
+        return float(out[0]), float(out[1])
+
     @abstractmethod
     def singular_mask(self, S: np.ndarray) -> np.ndarray:
         """For states S (N, k): which are too near a singularity, shape (N,) bool."""
@@ -156,6 +176,18 @@ class XAligned(ChainedTransform):
         omega = u[1] * c2
         return np.array([u_dot[0] / c + sn / c2 * omega * u[0], u_dot[1] * c2 - 2.0 * c * sn * omega * u[1]])
 
+    def chained_floats(self, s, nu1, nu2):
+        """(x, u1, u2) in plain floats (see :meth:`ChainedTransform.chained_floats`)."""
+        c = math.cos(s[2])
+        return [s[0], math.tan(s[2]), s[1]], nu1 * c, nu2 / (c * c)
+
+    def nu_dot_floats(self, s, u1, u2, du1, du2):
+        """:meth:`nu_dot` in plain floats."""
+        c, sn = math.cos(s[2]), math.sin(s[2])
+        c2 = c * c
+        omega = u2 * c2
+        return du1 / c + sn / c2 * omega * u1, du2 * c2 - 2.0 * c * sn * omega * u2
+
     def singular_mask(self, S: np.ndarray) -> np.ndarray:
         """For states S (N, 3): which are too near the singularity (vectorised :meth:`singularity`)."""
         return np.abs(wrap_angle(S[:, 2])) > self.max_heading
@@ -216,6 +248,18 @@ class Heading(ChainedTransform):
         c, sn = math.cos(s[2]), math.sin(s[2])
         x2, x3 = s[0] * c + s[1] * sn, s[0] * sn - s[1] * c
         return np.array([x3 * u_dot[0] + u_dot[1] + x2 * u[0] * u[0], u_dot[0]])
+
+    def chained_floats(self, s, nu1, nu2):
+        """(x, u1, u2) in plain floats (see :meth:`ChainedTransform.chained_floats`)."""
+        c, sn = math.cos(s[2]), math.sin(s[2])
+        x3 = s[0] * sn - s[1] * c
+        return [s[2], s[0] * c + s[1] * sn, x3], nu2, nu1 - x3 * nu2
+
+    def nu_dot_floats(self, s, u1, u2, du1, du2):
+        """:meth:`nu_dot` in plain floats."""
+        c, sn = math.cos(s[2]), math.sin(s[2])
+        x2, x3 = s[0] * c + s[1] * sn, s[0] * sn - s[1] * c
+        return x3 * du1 + du2 + x2 * u1 * u1, du1
 
     def singular_mask(self, S: np.ndarray) -> np.ndarray:
         """The heading transform is global: never singular."""
@@ -288,6 +332,27 @@ class CarXAligned(ChainedTransform):
                - 6.0 * sp * cp * sn / (L * c * c) * phi_dot)
         d22 = -3.0 * L * cp * cp * c * c * sn * th_dot - 2.0 * L * c**3 * cp * sp * phi_dot
         return np.array([d11 * u[0], d21 * u[0] + d22 * u[1]])
+
+    def chained_floats(self, s, nu1, nu2):
+        """(x, u1, u2) in plain floats (see :meth:`ChainedTransform.chained_floats`)."""
+        L, c, sn = self.wheelbase, math.cos(s[2]), math.sin(s[2])
+        tp, cp = math.tan(s[3]), math.cos(s[3])
+        c3 = c**3
+        return ([s[0], tp / (L * c3), math.tan(s[2]), s[1]], nu1 * c,
+                nu2 / (L * cp * cp * c3) + 3.0 * nu1 * tp * tp * sn / (L * L * c**4))
+
+    def nu_dot_floats(self, s, u1, u2, du1, du2):
+        """nu' = Omega1 u' + (d/dt Omega1) u in plain floats (the formulas of :meth:`omega1` and
+        :meth:`omega1_dot_u`, with their common factors computed once)."""
+        L, c, sn = self.wheelbase, math.cos(s[2]), math.sin(s[2])
+        sp, cp = math.sin(s[3]), math.cos(s[3])
+        c2, c3 = c * c, c**3
+        o21, o22 = -3.0 * sp * sp * sn / (L * c2), L * cp * cp * c3
+        phi_dot = o21 * u1 + o22 * u2
+        th_dot = u1 / c * sp / (cp * L)
+        d21 = (-3.0 * sp * sp / L * (c2 + 2.0 * sn * sn) / c3 * th_dot - 6.0 * sp * cp * sn / (L * c2) * phi_dot)
+        d22 = -3.0 * L * cp * cp * c2 * sn * th_dot - 2.0 * L * c3 * cp * sp * phi_dot
+        return du1 / c + sn / c2 * th_dot * u1, o21 * du1 + o22 * du2 + d21 * u1 + d22 * u2
 
     def singular_mask(self, S: np.ndarray) -> np.ndarray:
         """For states S (N, 4): which are too near a singularity (vectorised :meth:`singularity`)."""

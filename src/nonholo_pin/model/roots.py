@@ -18,6 +18,18 @@ Mapping (both models list the same joints after the root, in the same order):
 
 with Rot(th) the planar rotation; T is block-diagonal (Rot(th), 1, I).
 
+RK4 on the planar root (:meth:`RootCoordinates.base_tangent_rate`). A stage at q0 (+) delta moves delta at
+delta' = Jr(delta)^-1 v, Jr the right Jacobian of SE(2)'s exponential (``pin.dIntegrate``, ARG1). With
+delta = (rho, theta) it has the closed form
+
+    theta' = omega,   rho' = (h / sin h) Rot(h) ((vx, vy) - omega [[g, -b], [b, g]] rho),   h = theta / 2,
+    g = (theta - sin theta) / theta^2,   b = (1 - cos theta) / theta^2,
+
+(Jr = [[A, A_theta], [0, 1]] with A = (sin theta / theta) I + ((1 - cos theta) / theta) [[0, 1], [-1, 0]],
+whose inverse is the scaled half-angle rotation above), with g by its Taylor series below |theta| = 1, where
+theta - sin theta cancels; it replaces a 3 x 3 solve with ``dIntegrate``'s matrix at every stage.
+The other joints commute (unbounded revolute joints are SO(2)), so only the root's block is corrected.
+
 :class:`RootCoordinates` is the strategy the rest of the library uses: every place that depends on
 the root choice (pose read-out, body-frame maps, the rotation of J's base columns, whether RK4 needs
 a Lie-group correction) is a method of :class:`PlanarRoot` or :class:`XYYawRoot`, and
@@ -160,6 +172,15 @@ class RootCoordinates(ABC):
     def pose(self, q: np.ndarray) -> tuple[float, float, float, float, float]:
         """(x m, y m, th rad, cos th, sin th) of the root link frame."""
 
+    def pose_floats(self, q: np.ndarray) -> tuple[float, float, float, float, float]:
+        """:meth:`pose` as plain floats (the hot paths)."""
+        return tuple(float(p) for p in self.pose(q))
+
+    def base_tangent_rate(self, delta, v) -> tuple[float, float, float]:
+        """Jr(delta)^-1 v on the root's three velocity coordinates (plain floats in and out): the rate of an
+        RK4 stage's tangent offset delta (module docstring). Vector-space roots: v itself."""
+        return v[0], v[1], v[2]
+
     @abstractmethod
     def set_pose(self, q: np.ndarray, x: float, y: float, th: float) -> None:
         """Write the root link's pose into q (in place)."""
@@ -211,6 +232,30 @@ class PlanarRoot(RootCoordinates):
         c, s = q[2], q[3]
         return q[0], q[1], math.atan2(s, c), c, s
 
+    def pose_floats(self, q):
+        x, y, c, s = q[:4].tolist()
+        return x, y, math.atan2(s, c), c, s
+
+    def base_tangent_rate(self, delta, v):
+        r1, r2, th = delta[0], delta[1], delta[2]
+        vx, vy, w = v[0], v[1], v[2]
+        t2 = th * th
+        if abs(th) < 1e-2:  # an RK4 stage's angle: three terms are exact to round-off (next: theta^6 / 6e4)
+            g = th / 6.0 * (1.0 - t2 / 20.0 * (1.0 - t2 / 42.0))
+        elif abs(th) < 1.0:  # (theta - sin theta) cancels: its series, to theta^17 (Horner)
+            g = th / 6.0 * (1.0 - t2 / 20.0 * (1.0 - t2 / 42.0 * (1.0 - t2 / 72.0 * (1.0 - t2 / 110.0 * (
+                1.0 - t2 / 156.0 * (1.0 - t2 / 210.0 * (1.0 - t2 / 272.0 * (1.0 - t2 / 342.0))))))))
+        else:
+            g = (th - math.sin(th)) / t2
+        ch, sh = math.cos(0.5 * th), math.sin(0.5 * th)
+        if th == 0.0:
+            b, scale = 0.5, 1.0
+        else:  # (1 - cos theta) / theta^2 = (sin h / h)^2 / 2 has no cancellation
+            scale = 0.5 * th / sh
+            b = 0.5 / (scale * scale)
+        ex, ey = vx - w * (g * r1 - b * r2), vy - w * (b * r1 + g * r2)
+        return scale * (ch * ex - sh * ey), scale * (sh * ex + ch * ey), w
+
     def set_pose(self, q, x, y, th):
         q[0], q[1], q[2], q[3] = x, y, math.cos(th), math.sin(th)
 
@@ -253,6 +298,10 @@ class XYYawRoot(RootCoordinates):
     def pose(self, q):
         th = q[2]
         return q[0], q[1], th, math.cos(th), math.sin(th)
+
+    def pose_floats(self, q):
+        x, y, th = q[:3].tolist()
+        return x, y, th, math.cos(th), math.sin(th)
 
     def set_pose(self, q, x, y, th):
         q[0], q[1], q[2] = x, y, th

@@ -14,6 +14,7 @@ q_i = q_0 (+) delta_i moves delta at delta' = Jr(delta)^-1 v_i with Jr = d integ
 
 from __future__ import annotations
 
+import math
 import time
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
@@ -23,7 +24,8 @@ import pinocchio as pin
 
 from ..errors import SimulationError
 from ..linalg import solve_general
-from ..model.dynamics import HAS_CPP_KKT, constrained_forward_dynamics, constrained_forward_dynamics_cpp
+from ..model.dynamics import (HAS_CPP_KKT, constrained_acceleration_cpp, constrained_forward_dynamics,
+                              constrained_forward_dynamics_cpp)
 
 __all__ = ["constrained_forward_dynamics", "Plant", "ConstrainedPlant", "SimulationLog", "simulate", "check_timing"]
 
@@ -87,7 +89,24 @@ class ConstrainedPlant(Plant):
         tiago), or our own checked Schur-complement solve. ``"auto"``: C++ where the robot's rolling
         rows have a structurally constant rank (every wheel on the base: J = J_body T^T with J_body
         constant, its rank checked here once), the checked Python solve otherwise (steered wheels) and
-        where the installed Pinocchio lacks the overload.
+        where the installed Pinocchio lacks the overload. ``"cpp"`` on steered wheels (one steering
+        joint) first proves the rows independent over the whole steering range (:meth:`steering_rank_bound`).
+
+    Notes
+    -----
+    Hot path (:meth:`step` with the torque held). B tau is formed once per step; the KKT solve takes J and
+    gamma from the structure (constant J: gamma = (k_b J) v; one steering joint: J and its drift as sums
+    over the steering basis, :class:`~nonholo_pin.model.vehicles.SteeringExpansion`); the C++ solve reads
+    D and h from ``crba`` and ``nonLinearEffects`` instead of ``computeAllTerms``
+    (:func:`~nonholo_pin.model.dynamics.constrained_acceleration_cpp`); the planar root's Jr(delta)^-1 is
+    its closed form (:meth:`~nonholo_pin.model.roots.RootCoordinates.base_tangent_rate`); and the RK4
+    combination uses v_2 + v_3 = 2 v + dt (a_1 + a_2) / 2, v_4 = v + dt a_3, i.e.
+
+        delta = dt v + dt^2 / 6 (a_1 + a_2 + a_3)   (the root block: dt / 6 (k_1 + 2 k_2 + 2 k_3 + k_4)),
+        v+ = v + dt / 6 (a_1 + 2 a_2 + 2 a_3 + a_4),
+
+    the same RK4 step, rounded differently. :meth:`rk4_step_reference` is the step as it was
+    (:meth:`acceleration` and ``pin.dIntegrate`` at every stage), the oracle the tests compare with.
     """
 
     def __init__(self, robot, B: np.ndarray, baumgarte: float = 10.0, kkt: str = "auto"):
@@ -118,9 +137,23 @@ class ConstrainedPlant(Plant):
             if sv[-1] < 1e-9 * sv[0]:
                 raise SimulationError(f"the constraint rows are dependent (singular values {sv}); the C++ KKT "
                                       "solve cannot be used")
+            ex = robot.vehicle.steering_expansion
+            if ex is not None:  # the C++ solve reports no failure: the rows must be independent at EVERY angle
+                lo, hi = robot.model.lowerPositionLimit[ex.idx_q], robot.model.upperPositionLimit[ex.idx_q]
+                lo, hi = sorted((ex.sign * max(lo, -math.pi), ex.sign * min(hi, math.pi)))
+                bound = self.steering_rank_bound(ex, lo, hi)
+                if not bound > 1e-9 * sv[0]:
+                    raise SimulationError(f"the constraint rows may become dependent within the steering range "
+                                          f"[{lo:.4g}, {hi:.4g}] rad (lower bound of their smallest singular value "
+                                          f"{bound:.3g}); the C++ KKT solve cannot be used, use kkt='python'")
         self.kkt = kkt
         self._solve = constrained_forward_dynamics_cpp if kkt == "cpp" else constrained_forward_dynamics
         self._q, self._v = robot.neutral(), np.zeros(robot.nv)
+        # the hot path's structure (module docstring)
+        self._rc = rc
+        self._kbJ = None if self._J_const is None else self.kb * self._J_const
+        self._steer = robot.vehicle.steering_expansion if (self._body and not robot.constant) else None
+        self._weights_dt = (None, None)
 
     name = "kkt"
 
@@ -131,9 +164,18 @@ class ConstrainedPlant(Plant):
         return self._q, self._v
 
     def step(self, tau, dt, torque_at=None, t: float = 0.0):
+        if torque_at is None:
+            self._q, self._v, a, lam = self._rk4_held(self._q, self._v, tau, dt)
+            return a, lam
         a, lam = self.acceleration(self._q, self._v, tau)
         self._q, self._v = self.rk4_step(self._q, self._v, tau, dt, a1=a, torque_at=torque_at, t=t)
         return a, lam
+
+    def constraint_velocity(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """J(q) v (m,), m/s."""
+        if self._J_const is not None:
+            return self._J_const.dot(v)
+        return self.robot.constraint_jacobian(q) @ v
 
     def acceleration(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(a, lambda) at (q, v) under torque tau (r,)."""
@@ -148,6 +190,95 @@ class ConstrainedPlant(Plant):
             gamma = self.robot.constraint_drift(q, v) + self.kb * (J @ v)
         return self._solve(self.model, self.data, q, v, self.B @ tau, J, gamma)
 
+    @staticmethod
+    def steering_rank_bound(expansion, lo: float, hi: float, step: float = 1e-3) -> float:
+        """A proven lower bound of min over phi in [lo, hi] (rad) of sigma_min(J_b(phi)).
+
+        J_b(phi) = J_0 + cos phi J_1 + sin phi J_2, so |dJ_b/dphi|_2 <= L = sqrt(|J_1|_2^2 + |J_2|_2^2), and
+        singular values move by at most the spectral norm of a perturbation (Weyl): with samples phi_i at
+        spacing h, sigma_min(J_b(phi)) >= min_i sigma_min(J_b(phi_i)) - L h / 2 everywhere in the range.
+        """
+        n = max(2, int(math.ceil((hi - lo) / step)) + 1)
+        phis = np.linspace(lo, hi, n)
+        m, nv = expansion.m, expansion.nv
+        J0, J1, J2 = (expansion.J_stack[i].reshape(m, nv) for i in range(3))
+        Js = J0 + np.cos(phis)[:, None, None] * J1 + np.sin(phis)[:, None, None] * J2
+        smin = float(np.sqrt(max(np.linalg.eigvalsh(Js @ Js.transpose(0, 2, 1))[:, 0].min(), 0.0)))
+        L = math.hypot(np.linalg.norm(J1, 2), np.linalg.norm(J2, 2))
+        return smin - L * 0.5 * (phis[1] - phis[0])
+
+    def _kkt(self, q: np.ndarray, v: np.ndarray, f: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(a, lambda) at (q, v) under the generalized force f (nv,): :meth:`acceleration`'s solve, with J
+        and gamma from the structure. lambda may be a view of ``data.lambda_c`` (C++): copy it to keep it."""
+        if self._kbJ is not None:
+            J, gamma = self._J_const, self._kbJ.dot(v)
+        elif self._steer is not None:
+            st = self._steer
+            phi = st.sign * float(q[st.idx_q])
+            c, sn = math.cos(phi), math.sin(phi)
+            J = st.jacobian((1.0, c, sn))
+            gamma = st.drift(phi, v) + self.kb * J.dot(v)
+        elif self._body:
+            J = self._J_body(q)
+            gamma = self._drift_body(q, v) + self.kb * (J @ v)
+        else:
+            J = self.robot.constraint_jacobian(q)
+            gamma = self.robot.constraint_drift(q, v) + self.kb * (J @ v)
+        if self.kkt == "cpp":
+            return constrained_acceleration_cpp(self.model, self.data, q, v, f, J, gamma), self.data.lambda_c
+        return constrained_forward_dynamics(self.model, self.data, q, v, f, J, gamma)
+
+    def _rk4_held(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, dt: float, a1: np.ndarray | None = None):
+        """One RK4 step under a held tau (module docstring): (q+, v+, a_1, lambda_1)."""
+        model = self.model
+        f = self.B.dot(tau)
+        # constant J and the C++ solve (every shipped robot but the car): no dispatch per stage
+        kbJ = self._kbJ if self.kkt == "cpp" else None
+        J, data = self._J_const, self.data
+        lam = None
+        if a1 is None:
+            if kbJ is not None:
+                a1 = constrained_acceleration_cpp(model, data, q, v, f, J, kbJ.dot(v))
+                lam = np.array(data.lambda_c)
+            else:
+                a1, lam = self._kkt(q, v, f)
+                lam = np.array(lam)
+        lie = self._lie
+        h = 0.5 * dt
+        rate = self._rc.base_tangent_rate
+        k = v[:3].tolist()  # the root block of k_1 = v
+        k_sum = list(k)
+        acc = [v, a1]
+        a, v_prev = a1, v
+        for c, weight in ((h, 2.0), (h, 2.0), (dt, 1.0)):
+            d = c * v_prev
+            if lie:
+                d[0], d[1], d[2] = c * k[0], c * k[1], c * k[2]
+            v_i = v + c * a
+            if kbJ is not None:
+                a = constrained_acceleration_cpp(model, data, pin.integrate(model, q, d), v_i, f, J, kbJ.dot(v_i))
+            else:
+                a = self._kkt(pin.integrate(model, q, d), v_i, f)[0]
+            acc.append(a)
+            if lie:
+                k = rate((c * k[0], c * k[1], c * k[2]), v_i[:3].tolist())
+                k_sum[0] += weight * k[0]
+                k_sum[1] += weight * k[1]
+                k_sum[2] += weight * k[2]
+            v_prev = v_i
+        W = self._weights_dt[1] if self._weights_dt[0] == dt else self._rk4_weights(dt)
+        delta, v_new = W.dot(np.array(acc))
+        if lie:
+            w6 = dt / 6.0
+            delta[0], delta[1], delta[2] = w6 * k_sum[0], w6 * k_sum[1], w6 * k_sum[2]
+        return pin.integrate(model, q, delta), v_new, a1, lam
+
+    def _rk4_weights(self, dt: float) -> np.ndarray:
+        """Rows: delta and v+ as combinations of (v, a_1, a_2, a_3, a_4) (class notes); cached per dt."""
+        W = np.array([[dt] + [dt * dt / 6.0] * 3 + [0.0], [1.0, dt / 6.0, dt / 3.0, dt / 3.0, dt / 6.0]])
+        self._weights_dt = (dt, W)
+        return W
+
     def _tangent_rate(self, q0: np.ndarray, delta: np.ndarray, v: np.ndarray) -> np.ndarray:
         if not self._lie:
             return v
@@ -161,10 +292,17 @@ class ConstrainedPlant(Plant):
     def rk4_step(self, q, v, tau, dt, a1=None, torque_at=None, t: float = 0.0):
         """One RK4 step of length dt (s).
 
-        With ``torque_at`` None, tau is held over the step (zero-order hold); otherwise the stages
-        use ``torque_at(t + c dt, q_c, v_c)`` (the controller sampled at every stage, c = 1/2, 1/2, 1).
-        a1 = acceleration at (q, v) under tau, if known.
+        With ``torque_at`` None, tau is held over the step (zero-order hold; the hot path of the module
+        docstring); otherwise the stages use ``torque_at(t + c dt, q_c, v_c)`` (the controller sampled at
+        every stage, c = 1/2, 1/2, 1). a1 = acceleration at (q, v) under tau, if known.
         """
+        if torque_at is None:
+            return self._rk4_held(q, v, tau, dt, a1)[:2]
+        return self.rk4_step_reference(q, v, tau, dt, a1, torque_at, t)
+
+    def rk4_step_reference(self, q, v, tau, dt, a1=None, torque_at=None, t: float = 0.0):
+        """:meth:`rk4_step` as it was before its hot path: :meth:`acceleration` and ``pin.dIntegrate`` at every
+        stage (the oracle of the tests, and the path of stage-sampled torques)."""
         model = self.model
         tau_at = (lambda c, qq, vv: tau) if torque_at is None else (lambda c, qq, vv: torque_at(t + c * dt, qq, vv))
         if a1 is None:
