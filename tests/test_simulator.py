@@ -88,7 +88,8 @@ def test_non_finite_state_is_named_with_its_step():
 
 
 @pytest.mark.parametrize("name,root,expected", [("diffdrive", "planar", "cpp"), ("diffdrive", "xyyaw", "cpp"),
-                                                 ("tiago_no_hand", "planar", "cpp"), ("carlike", "planar", "python")])
+                                                 ("tiago_no_hand", "planar", "cpp"), ("carlike", "planar", "cpp"),
+                                                 ("carlike", "xyyaw", "cpp")])
 def test_the_cpp_and_python_kkt_plants_give_the_same_closed_loop(name, root, expected):
     """The C++ KKT (forwardDynamics' J/gamma overload) where J has a constant rank, our checked solve
     elsewhere; forced either way, the two plants give the same run (2 s, default controller)."""

@@ -114,11 +114,14 @@ class Circle(Reference):
             if not (math.isfinite(value) and value > 0):
                 why = " (u1d = speed / radius must stay away from zero: Assumption 1)" if what == "speed" else ""
                 raise TrajectoryError(f"circle {what} must be a positive number, got {value}{why}", **{what: value})
+        # the control loop's constants, once (frozen dataclass: set through object.__setattr__)
+        object.__setattr__(self, "_w", (1.0 if self.ccw else -1.0) * self.speed / self.radius)
+        object.__setattr__(self, "_kappa", self.radius if self.ccw else -self.radius)
 
     @property
     def yaw_rate(self) -> float:
         """rad/s."""
-        return (1.0 if self.ccw else -1.0) * self.speed / self.radius
+        return self._w
 
     @functools.cached_property
     def frame(self) -> Frame:
@@ -134,8 +137,7 @@ class Circle(Reference):
 
         About the centre: x = (th, 0, +-radius), u = (omega, 0), u' = 0 (th = heading0 + omega t).
         """
-        w = self.yaw_rate
-        kappa = self.radius if self.ccw else -self.radius  # = speed / yaw rate
+        w, kappa = self._w, self._kappa  # kappa = speed / yaw rate
         if isinstance(t, float | int):  # the control loop's case: scalar math, no array machinery
             return np.array([self.heading0 + w * t, 0.0, kappa]), np.array([w, 0.0]), np.zeros(2)
         th = self.heading0 + w * np.asarray(t, dtype=float)

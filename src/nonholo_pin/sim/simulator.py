@@ -87,9 +87,9 @@ class ConstrainedPlant(Plant):
     kkt : {"auto", "cpp", "python"}
         The KKT solver: Pinocchio's C++ ``forwardDynamics`` (about 4x faster on the diffdrive, 1.5x on
         tiago), or our own checked Schur-complement solve. ``"auto"``: C++ where the robot's rolling
-        rows have a structurally constant rank (every wheel on the base: J = J_body T^T with J_body
-        constant, its rank checked here once), the checked Python solve otherwise (steered wheels) and
-        where the installed Pinocchio lacks the overload. ``"cpp"`` on steered wheels (one steering
+        rows are proven independent once (every wheel on the base: J = J_body T^T with J_body constant,
+        its rank checked here; one steering joint: over the whole steering range), the checked Python
+        solve otherwise and where the installed Pinocchio lacks the overload. ``"cpp"`` on steered wheels (one steering
         joint) first proves the rows independent over the whole steering range (:meth:`steering_rank_bound`).
 
     Notes
@@ -126,26 +126,16 @@ class ConstrainedPlant(Plant):
         self._body = rc.body_frame_velocity
         self._J_const = robot.constraint_jacobian(robot.neutral()) if robot.constant and self._body else None
         self._J_body, self._drift_body = robot.constraints.jacobian_body, robot.constraints.drift_body
-        if kkt == "auto":
-            kkt = "cpp" if HAS_CPP_KKT and robot.constant else "python"
+        auto = kkt == "auto"
+        if auto:  # C++ where the rows' independence is proven once (constant J, or over the steering range)
+            kkt = "cpp" if HAS_CPP_KKT and (robot.constant or robot.vehicle.steering_expansion is not None) else "python"
         if kkt == "cpp":
-            if not HAS_CPP_KKT:
-                raise SimulationError("this Pinocchio has no forwardDynamics(model, data, q, v, tau, J, gamma) "
-                                      "overload; use kkt='python'")
-            J0 = robot.constraint_jacobian(robot.neutral())
-            sv = np.linalg.svd(J0, compute_uv=False)
-            if sv[-1] < 1e-9 * sv[0]:
-                raise SimulationError(f"the constraint rows are dependent (singular values {sv}); the C++ KKT "
-                                      "solve cannot be used")
-            ex = robot.vehicle.steering_expansion
-            if ex is not None:  # the C++ solve reports no failure: the rows must be independent at EVERY angle
-                lo, hi = robot.model.lowerPositionLimit[ex.idx_q], robot.model.upperPositionLimit[ex.idx_q]
-                lo, hi = sorted((ex.sign * max(lo, -math.pi), ex.sign * min(hi, math.pi)))
-                bound = self.steering_rank_bound(ex, lo, hi)
-                if not bound > 1e-9 * sv[0]:
-                    raise SimulationError(f"the constraint rows may become dependent within the steering range "
-                                          f"[{lo:.4g}, {hi:.4g}] rad (lower bound of their smallest singular value "
-                                          f"{bound:.3g}); the C++ KKT solve cannot be used, use kkt='python'")
+            try:
+                self._check_cpp(robot)
+            except SimulationError:
+                if not auto:
+                    raise
+                kkt = "python"
         self.kkt = kkt
         self._solve = constrained_forward_dynamics_cpp if kkt == "cpp" else constrained_forward_dynamics
         self._q, self._v = robot.neutral(), np.zeros(robot.nv)
@@ -154,6 +144,26 @@ class ConstrainedPlant(Plant):
         self._kbJ = None if self._J_const is None else self.kb * self._J_const
         self._steer = robot.vehicle.steering_expansion if (self._body and not robot.constant) else None
         self._weights_dt = (None, None)
+
+    def _check_cpp(self, robot) -> None:
+        """Refuse the C++ KKT solve (which reports no failure) unless the rows are independent everywhere."""
+        if not HAS_CPP_KKT:
+            raise SimulationError("this Pinocchio has no forwardDynamics(model, data, q, v, tau, J, gamma) "
+                                  "overload; use kkt='python'")
+        J0 = robot.constraint_jacobian(robot.neutral())
+        sv = np.linalg.svd(J0, compute_uv=False)
+        if sv[-1] < 1e-9 * sv[0]:
+            raise SimulationError(f"the constraint rows are dependent (singular values {sv}); the C++ KKT "
+                                  "solve cannot be used")
+        ex = robot.vehicle.steering_expansion
+        if ex is not None:  # the C++ solve reports no failure: the rows must be independent at EVERY angle
+            lo, hi = robot.model.lowerPositionLimit[ex.idx_q], robot.model.upperPositionLimit[ex.idx_q]
+            lo, hi = sorted((ex.sign * max(lo, -math.pi), ex.sign * min(hi, math.pi)))
+            bound = self.steering_rank_bound(ex, lo, hi)
+            if not bound > 1e-9 * sv[0]:
+                raise SimulationError(f"the constraint rows may become dependent within the steering range "
+                                      f"[{lo:.4g}, {hi:.4g}] rad (lower bound of their smallest singular value "
+                                      f"{bound:.3g}); the C++ KKT solve cannot be used, use kkt='python'")
 
     name = "kkt"
 
@@ -407,14 +417,13 @@ def simulate(plant: Plant, controller, q0, v0, duration: float, dt: float, progr
     extra = {name: [] for name in plant.extra_fields}
     start = time.perf_counter()
     plant.reset(q, v)
-    for k in range(N + 1):
-        t = T[k]
+    for k, t in enumerate(T.tolist()):
         q, v = plant.state()
-        if k and not np.isfinite(np.sum(q) + np.sum(v)):  # (the controller names a bad initial state)
+        if k and not math.isfinite(q.dot(q) + v.dot(v)):  # (the controller names a bad initial state)
             raise SimulationError(
                 f"step {k} (t = {t:.6g} s): the state became NaN/inf; reduce dt or the gains", step=k, t=float(t))
         tau = np.asarray(controller(t, q, v), dtype=float)
-        if tau.shape != (r,) or not np.isfinite(np.sum(tau)):
+        if tau.shape != (r,) or not math.isfinite(tau.dot(tau)):
             raise SimulationError(f"step {k} (t = {t:.6g} s): controller returned tau = {tau} (need {r} finite values)",
                                   step=k, t=float(t))
         Q[k], V[k], TAU[k] = q, v, tau
