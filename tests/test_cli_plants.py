@@ -92,3 +92,38 @@ def test_unknown_plant_is_refused():
     robot = nh.load_robot("diffdrive")
     with pytest.raises(NonholoError, match="unknown plant 'bullet'; choose one of kkt, mujoco"):
         make_plant("bullet", robot, np.zeros((robot.nv, 2)))
+
+
+@pytest.mark.parametrize("extra,message", [
+    (["--path", "examples/waypoints.csv"], "--path is read only with --reference path"),
+    (["--contact-timeconst", "0.002"], "--contact-timeconst sets MuJoCo's contacts"),
+], ids=["path-without-reference", "timeconst-on-kkt"])
+def test_options_that_would_be_ignored_are_refused(tmp_path, capsys, extra, message):
+    rc, out = _track(tmp_path, *extra)
+    assert rc == 2 and message in capsys.readouterr().err and not out.exists()
+
+
+def test_an_output_location_that_cannot_be_written_is_refused_before_the_run(tmp_path, capsys):
+    blocker = tmp_path / "a_file"
+    blocker.write_text("")
+    rc, out = _track(tmp_path, "--plots", str(blocker / "plots"))
+    assert rc == 2 and f"{blocker} is a file" in capsys.readouterr().err and not out.exists()
+
+
+def test_a_write_that_fails_late_leaves_nothing_behind(tmp_path, monkeypatch):
+    """The replay fails after run.npz and summary.json were written: they are removed again."""
+    import nonholo_pin.outputs.replay as replay
+    from nonholo_pin.cli.track import write_outputs
+    from nonholo_pin.sim.scenario import make_reference, run_tracking
+    import nonholo_pin as nh
+
+    def refuse(run, path, **kw):
+        raise OSError(28, "No space left on device", str(path))
+
+    monkeypatch.setattr(replay, "write_replay_html", refuse)
+    robot = nh.load_robot("diffdrive")
+    run = run_tracking(robot, make_reference("circle", vehicle=robot.vehicle), duration=0.05)
+    out = tmp_path / "run"
+    with pytest.raises(OSError):
+        write_outputs(run, out, html=tmp_path / "r.html")
+    assert not out.exists()

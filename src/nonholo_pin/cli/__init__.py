@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import warnings
 
 from ..errors import NonholoError
 
@@ -120,14 +121,27 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    # a user reads what to do, not the library's source line
+    print(f"nonholo-pin: warning: {message}", file=sys.stderr)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
-    try:
-        return args.func(args)
-    except NonholoError as exc:
-        print(f"nonholo-pin: error: {exc}", file=sys.stderr)
-        return 2
+    with warnings.catch_warnings():
+        warnings.showwarning = _show_warning
+        if getattr(args, "quiet", False):
+            warnings.simplefilter("ignore")
+        try:
+            return args.func(args)
+        except NonholoError as exc:
+            print(f"nonholo-pin: error: {exc}", file=sys.stderr)
+            return 2
+        except OSError as exc:  # an output location that cannot be written, found late
+            print(f"nonholo-pin: error: cannot write {exc.filename or ''}: {exc.strerror or exc}; choose another "
+                  "output location", file=sys.stderr)
+            return 2
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -8,7 +8,7 @@ from pathlib import Path
 
 from ..sim.scenario import DEFAULT_FRICTION
 
-__all__ = ["add_track_parser", "add_scenario_options", "add_plant_options", "add_run_options", "plant_kwargs", "build_scenario", "cmd_track", "run_from_args", "format_summary",
+__all__ = ["add_track_parser", "add_scenario_options", "check_writable", "write_outputs", "add_plant_options", "add_run_options", "plant_kwargs", "build_scenario", "cmd_track", "run_from_args", "format_summary",
            "limit_warnings"]
 
 
@@ -104,6 +104,11 @@ def build_scenario(args):
     robot = load_robot(args.robot, root=args.root, wheels=args.wheels, wheel_radius=args.wheel_radius,
                        vehicle=args.vehicle, steering=args.steering)
     ref_name = args.reference or robot.vehicle.default_reference
+    if getattr(args, "path", None) and ref_name != "path":
+        from ..errors import NonholoError
+
+        raise NonholoError(f"--path is read only with --reference path (the reference is {ref_name}); add "
+                           "--reference path, or drop --path")
     reference = make_reference(ref_name, speed=args.speed, radius=args.radius, amplitude=args.amplitude,
                                wavenumber=args.wavenumber, vehicle=robot.vehicle, origin=args.origin,
                                path=getattr(args, "path", None))
@@ -226,14 +231,73 @@ def run_from_args(args, progress=None):
 
 def plant_kwargs(args) -> dict:
     """run_tracking's plant and fault arguments from the options of :func:`add_plant_options`."""
+    if args.contact_timeconst is not None and args.plant != "mujoco":
+        from ..errors import NonholoError
+
+        raise NonholoError(f"--contact-timeconst sets MuJoCo's contacts; the {args.plant} plant has none: add "
+                           "--plant mujoco, or drop --contact-timeconst")
     return {"plant": args.plant, "contact_timeconst": args.contact_timeconst,
             "controller": getattr(args, "controller", "paper"), "plant_mass_scale": args.plant_mass_scale,
             "plant_com_shift": tuple(args.plant_com_shift), "control_rate_hz": args.control_rate,
             "sensor_noise": tuple(args.sensor_noise), "seed": args.seed}
 
 
-def cmd_track(args) -> int:
+def check_writable(*paths) -> None:
+    """Refuse, before a run, an output location that cannot be created (nothing is created here).
+
+    Each path's nearest existing ancestor must be a writable directory (a file there, or a read-only
+    directory, would fail only after the simulation).
+    """
+    import os
+
+    from ..errors import NonholoError
+
+    for path in paths:
+        if path is None:
+            continue
+        target = Path(path)
+        if target.exists() and not os.access(target, os.W_OK):
+            raise NonholoError(f"cannot write {target}: permission denied; choose another output location")
+        probe = target if target.exists() and target.is_dir() else target.parent
+        while not probe.exists():
+            probe = probe.parent
+        if not probe.is_dir() or not os.access(probe, os.W_OK | os.X_OK):
+            why = "is a file" if not probe.is_dir() else "is not writable"
+            raise NonholoError(f"cannot write {target}: {probe} {why}; choose another output location")
+
+
+def write_outputs(run, out, html=None, plots=None) -> list[Path]:
+    """run.npz and summary.json in ``out``, the replay and the figures if asked: all of them, or none.
+
+    A write that fails part way (a disk full, a location that refuses files) removes what this call
+    had written, so a failed command leaves no partial result behind.
+    """
     from ..outputs.results import save_run
+
+    written: list[Path] = []
+    fresh = [Path(d) for d in (out, plots) if d is not None and not Path(d).exists()]
+    try:
+        written.extend(save_run(run, Path(out)))
+        if html:
+            from ..outputs.replay import write_replay_html
+
+            written.append(write_replay_html(run, html))
+        if plots:
+            from ..outputs.plots import write_plots
+
+            written.extend(write_plots(run, plots))
+    except BaseException:
+        for path in written:
+            Path(path).unlink(missing_ok=True)
+        for d in fresh:
+            if d.is_dir() and not any(d.iterdir()):
+                d.rmdir()
+        raise
+    return written
+
+
+def cmd_track(args) -> int:
+    check_writable(args.out, args.html, args.plots)
 
     progress, close = _progress_bar(not args.quiet and sys.stdout.isatty(), args.progress_delay)
     try:
@@ -241,16 +305,7 @@ def cmd_track(args) -> int:
     finally:
         if close:
             close()
-    out = Path(args.out)
-    written = list(save_run(run, out))
-    if args.html:
-        from ..outputs.replay import write_replay_html
-
-        written.append(write_replay_html(run, args.html))
-    if args.plots:
-        from ..outputs.plots import write_plots
-
-        written.extend(write_plots(run, args.plots))
+    written = write_outputs(run, args.out, args.html, args.plots)
     if not args.quiet:
         print(format_summary(run.summary))
         print("wrote " + ", ".join(str(p) for p in written))
