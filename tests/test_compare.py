@@ -1,10 +1,13 @@
 """compare: every law converges on the shipped diffdrive circle, the row's numbers against the run's own series
-computed another way, equal peak torque met, the files written by the CLI, and bad input refused up front."""
+computed another way, equal peak torque met (and reported when it is not), the files written by the CLI with the
+scenario they ran, the force error only where a force reference exists, and bad input refused up front."""
 
 from __future__ import annotations
 
 import argparse
 import csv
+import json
+import math
 
 import numpy as np
 import pytest
@@ -13,7 +16,8 @@ import nonholo_pin as nh
 from nonholo_pin.cli import _add_robot_options
 from nonholo_pin.cli.compare import add_compare_parser
 from nonholo_pin.control.baselines import CONTROLLERS
-from nonholo_pin.sim.compare import COLUMNS, EXTRA_COLUMNS, SETTLE_TOL_M, run_comparison
+from nonholo_pin.sim.compare import (COLUMNS, EXTRA_COLUMNS, PEAK_SEARCH_RUNS, SETTLE_TOL_M, _scale_for_peak,
+                                     run_comparison, smallest_torque_limit)
 
 
 @pytest.fixture(scope="module")
@@ -77,20 +81,157 @@ def _cli(argv):
     return args.func(args)
 
 
-def test_cli_writes_the_table_the_markdown_and_the_figure(tmp_path):
+def test_cli_writes_the_table_the_markdown_the_json_and_the_figure(tmp_path):
+    """The scenario in comparison.json and the .md header is the one given on the command line (the arguments are
+    the oracle); the CSV keeps its public columns, the JSON rows hold the CSV's numbers; with no force reference the
+    force error is an empty cell, "-" in the table, null in the JSON."""
     out = tmp_path / "cmp"
-    assert _cli(["compare", "--robot", "diffdrive", "--reference", "sine", "--duration", "1", "--quiet",
-                 "--controllers", "paper,kinematic-pid", "--control-rate", "200", "--sensor-noise", "0.001,0,0",
-                 "--plant-mass-scale", "1.2", "--out", str(out)]) == 0
+    assert _cli(["compare", "--robot", "diffdrive", "--reference", "sine", "--duration", "0.6", "--dt", "0.002",
+                 "--offset=0,0.4,-0.2", "--quiet", "--controllers", "paper,kinematic-pid", "--control-rate", "100",
+                 "--sensor-noise", "0.001,0,0.01", "--seed", "3", "--plant-mass-scale", "1.2", "--plant-com-shift",
+                 "0.03,-0.01", "--friction", "0.6", "--out", str(out)]) == 0
     with (out / "comparison.csv").open() as fh:
         rows = list(csv.DictReader(fh))
     assert tuple(rows[0]) == COLUMNS + EXTRA_COLUMNS
     assert [r["controller"] for r in rows] == ["paper", "kinematic-pid"]
+    assert [r["max_force_error_N"] for r in rows] == ["", ""]
+    doc = json.loads((out / "comparison.json").read_text())
+    sc = doc["scenario"]
+    assert sc["robot"].endswith("diffdrive.urdf") and sc["reference"] == "sine"
+    assert sc["controllers"] == ["paper", "kinematic-pid"]
+    assert (sc["duration_s"], sc["dt_s"], sc["offset"]) == (0.6, 0.002, [0.0, 0.4, -0.2])
+    assert (sc["plant"], sc["friction"], sc["torque_limits"]) == ("kkt", 0.6, "urdf")
+    assert (sc["plant_mass_scale"], sc["plant_com_shift_m"]) == (1.2, [0.03, -0.01])
+    assert (sc["control_rate_hz"], sc["control_period_steps"]) == (100.0, 5)  # 500 Hz plant / 100 Hz law
+    assert (sc["sensor_noise"], sc["seed"]) == ([0.001, 0.0, 0.01], 3)
+    assert (sc["equal"], sc["target_peak_torque_Nm"], sc["force_reference"]) == ("bandwidth", None, False)
+    assert doc["columns"] == list(COLUMNS + EXTRA_COLUMNS)
+    for row, cells in zip(doc["rows"], rows):
+        assert row["max_force_error_N"] is None
+        assert row["controller"] == cells["controller"] and row["status"] == cells["status"] == "ok"
+        for key in ("final_position_error_m", "rms_position_error_m", "peak_torque_Nm", "control_effort_N2m2s"):
+            assert row[key] == pytest.approx(float(cells[key]), rel=1e-15)
     md = (out / "comparison.md").read_text()
-    assert "| paper |" in md and "| kinematic-pid |" in md
+    for line in ("- reference: sine", "- duration_s: 0.6", "- dt_s: 0.002", "- offset: 0, 0.4, -0.2",
+                 "- plant: kkt", "- friction: 0.6", "- plant_mass_scale: 1.2", "- plant_com_shift_m: 0.03, -0.01",
+                 "- control_rate_hz: 100", "- sensor_noise: 0.001, 0, 0.01", "- seed: 3", "- equal: bandwidth",
+                 "- target_peak_torque_Nm: -"):
+        assert line + "\n" in md, line
+    table = [ln for ln in md.splitlines() if ln.startswith("| paper |") or ln.startswith("| kinematic-pid |")]
+    assert len(table) == 2
+    force_col = 1 + list(COLUMNS).index("max_force_error_N")
+    assert [ln.split("|")[force_col].strip() for ln in table] == ["-", "-"]
     import matplotlib.image
 
     assert matplotlib.image.imread(out / "comparison.png").shape[2] in (3, 4)
+
+
+def test_force_error_only_with_a_force_reference(robot):
+    """With a force reference lambda_d the column is max |lambda - lambda_d| over the last quarter, recomputed here
+    from a separate run_tracking run of the same law (deterministic: same numbers); without one it is None."""
+    lam_d = np.array([0.5, -1.0, 0.5])  # N, one per constraint row of the diffdrive (m = 3)
+    ref = nh.Circle()
+    rows = run_comparison(robot, ref, ["paper", "kinematic-pid"], duration=0.4, timing_samples=3,
+                          force_reference=lambda t: lam_d).rows
+    for row in rows:
+        a = nh.run_tracking(robot, ref, duration=0.4, controller=row["controller"], force_reference=lambda t: lam_d).arrays
+        n = len(a["t"])
+        last = slice(int(0.75 * (n - 1)), n)
+        expect = np.abs(a["lam"][last] - lam_d).max()
+        assert expect > 0.1  # a number that could be told from an empty cell
+        assert row["max_force_error_N"] == pytest.approx(expect, rel=1e-12)
+    plain = run_comparison(robot, ref, ["kinematic-pid"], duration=0.4, timing_samples=3).rows[0]
+    assert plain["max_force_error_N"] is None and plain["status"] == "ok"
+
+
+def test_equal_peak_torque_not_met_is_reported(robot):
+    """0.01 N m on the circle: the paper's law cannot go that low at any gain (its peak keeps the reference's own
+    torque), kinematic-pid can. The row that misses says so with its peak, and still holds its numbers."""
+    c = run_comparison(robot, nh.Circle(), ["paper", "kinematic-pid"], duration=0.5, equal="peak-torque",
+                       peak_torque=0.01, timing_samples=3)
+    assert c.target_peak_torque_Nm == 0.01
+    paper, pid = c.rows
+    assert abs(paper["peak_torque_Nm"] / 0.01 - 1.0) > 0.01
+    assert paper["status"] == f"target not met (peak {paper['peak_torque_Nm']:.3g} N m)"
+    assert math.isfinite(paper["final_position_error_m"]) and paper["control_effort_N2m2s"] > 0
+    assert pid["peak_torque_Nm"] == pytest.approx(0.01, rel=0.01) and pid["status"] == "ok"
+    assert c.scenario["target_peak_torque_Nm"] == 0.01 and c.scenario["equal"] == "peak-torque"
+
+
+def test_default_peak_target_is_capped_at_the_limit(robot):
+    """A 1 N m limit below every law's unclipped peak at equal bandwidth (three runs without limits here): the
+    default target is the limit, and every law, slowed to it, meets it under the clip."""
+    ref = nh.Circle()
+    peaks = [nh.run_tracking(robot, ref, duration=0.5, controller=n, torque_limits=None).summary["peak_torque_Nm"]
+             for n in CONTROLLERS]
+    assert min(peaks) > 1.0
+    c = run_comparison(robot, ref, duration=0.5, equal="peak-torque", torque_limits=1.0, timing_samples=2)
+    assert c.target_peak_torque_Nm == 1.0
+    for row in c.rows:
+        assert row["status"] == "ok" and 0.99 <= row["peak_torque_Nm"] <= 1.0 + 1e-12
+
+
+def test_peak_search_on_closed_form_peaks():
+    """The secant on peak(s) = 2 s^1.5 (+ a floor): reaches 1 % of a reachable target; for an unreachable one
+    (below the floor) stops within PEAK_SEARCH_RUNS runs and returns its iterate nearest the target."""
+    calls = []
+
+    def power(s):
+        calls.append(s)
+        return 2.0 * s**1.5
+
+    s, p = _scale_for_peak(power, 0.7)
+    assert p == pytest.approx(0.7, rel=0.01) and s == pytest.approx((0.35) ** (1 / 1.5), rel=0.01)
+    calls.clear()
+
+    def floored(s):
+        calls.append(s)
+        return 0.24 + 2.0 * s**1.5
+
+    s, p = _scale_for_peak(floored, 0.01, (1.0, floored(1.0)))
+    tried = list(calls)
+    assert len(tried) <= PEAK_SEARCH_RUNS
+    assert p == min(0.24 + 2.0 * x**1.5 for x in tried) and s > 0  # the nearest of the tried (all above the target)
+    assert p >= 0.24 and p / 0.01 - 1.0 > 0.01  # the caller reports it as not met
+
+
+@pytest.mark.parametrize("kwargs,error,what", [
+    (dict(equal="peak-torque", peak_torque=100.0), nh.SimulationError, "above the torque limit 3 N m"),
+    (dict(equal="peak-torque", peak_torque=2.0, torque_limits=1.5), nh.SimulationError, "give at most 1.5 N m"),
+    (dict(equal="peak-torque", peak_torque=0.0), nh.NonholoError, "positive"),
+    (dict(equal="peak-torque", peak_torque=-1.0), nh.NonholoError, "positive"),
+    (dict(equal="peak-torque", peak_torque=math.nan), nh.NonholoError, "positive"),
+    (dict(peak_torque=1.0), nh.NonholoError, "only used with equal='peak-torque'"),
+])
+def test_bad_peak_targets_are_refused_before_running(robot, kwargs, error, what):
+    ran = []
+    with pytest.raises(error, match=what):
+        run_comparison(robot, nh.Circle(), duration=0.2, progress=ran.append, **kwargs)
+    assert ran == []
+
+
+def test_smallest_torque_limit_against_the_urdf(robot):
+    """The URDF's effort limits read here with yourdfpy's joint map (the wheels' 3 N m), a number, and none."""
+    efforts = {n: j.limit.effort for n, j in robot.urdf.joint_map.items() if j.type in ("revolute", "continuous")}
+    bound, joint = smallest_torque_limit(robot)
+    assert bound == min(efforts.values()) and efforts[joint] == bound
+    assert smallest_torque_limit(robot, 1.5)[0] == 1.5
+    assert smallest_torque_limit(robot, "none") == (math.inf, None)
+    run_comparison(robot, nh.Circle(), ["kinematic-pid"], duration=0.2, equal="peak-torque", peak_torque=100.0,
+                   torque_limits="none", timing_samples=2)  # no limit: any positive target is allowed
+
+
+@pytest.mark.parametrize("argv,what", [
+    (["--peak-torque", "1"], "only used with equal='peak-torque'"),
+    (["--equal", "peak-torque", "--peak-torque", "100"], "above the torque limit"),
+    (["--equal", "peak-torque", "--peak-torque", "0"], "positive"),
+])
+def test_cli_refuses_bad_peak_targets_with_status_2(tmp_path, capsys, argv, what):
+    from nonholo_pin.cli import main
+
+    assert main(["compare", "--duration", "0.2", "--quiet", "--out", str(tmp_path / "cmp")] + argv) == 2
+    assert what in capsys.readouterr().err
+    assert not (tmp_path / "cmp").exists()
 
 
 @pytest.mark.parametrize("argv,what", [

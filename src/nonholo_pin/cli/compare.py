@@ -1,4 +1,11 @@
-"""``nonholo-pin compare``: the paper's law and the baselines on the same plant and start, one table."""
+"""``nonholo-pin compare``: the paper's law and the baselines on the same plant and start, one table.
+
+Writes DIR/comparison.csv, comparison.md (the scenario in its header), comparison.json (the scenario
+and the rows) and comparison.png (:func:`nonholo_pin.sim.compare.write_comparison`). Bad input (an
+unknown law, a bad fault, ``--peak-torque`` without ``--equal peak-torque`` or above the tightest
+torque limit) is refused by :func:`~nonholo_pin.sim.compare.run_comparison` before anything runs:
+``nonholo-pin`` then exits with status 2 and the message.
+"""
 
 from __future__ import annotations
 
@@ -26,7 +33,8 @@ def add_compare_parser(sub, add_robot_options) -> None:
         "compare",
         help="run the paper's law and the baselines on the same plant and start; write a comparison table",
         description="Run several tracking laws (paper, fierro-lewis, kinematic-pid) on the same robot, reference, "
-        "start, limits and faults; write DIR/comparison.csv, comparison.md and comparison.png. Values starting with "
+        "start, limits and faults; write DIR/comparison.csv, comparison.md, comparison.json (both with the scenario: "
+        "robot, reference, timing, plant, faults, equal mode) and comparison.png. Values starting with "
         "'-' go after '=' (e.g. --offset=-0.2,0.5,0.3).",
     )
     add_scenario_options(p, add_robot_options)
@@ -37,8 +45,9 @@ def add_compare_parser(sub, add_robot_options) -> None:
                    help="bandwidth: every law at the paper's linearised bandwidth (default); peak-torque: each law's "
                    "velocity-level gain scaled to the same peak torque")
     p.add_argument("--peak-torque", type=float, default=None, metavar="NM",
-                   help="target peak torque for --equal peak-torque, N m (default: the smallest among the laws at "
-                   "equal bandwidth)")
+                   help="target peak torque for --equal peak-torque (refused without it), N m, at most the tightest "
+                   "torque limit in use (default: the smallest peak among the laws at equal bandwidth, capped at "
+                   "that limit); a law that cannot reach it within 1 %% is reported as 'target not met'")
     p.add_argument("--sampling", choices=("zoh", "stage"), default="zoh",
                    help="zoh: torque held over each step (default); stage: laws evaluated at every RK4 stage")
     p.add_argument("--out", default="runs/compare", metavar="DIR", help="output directory (default runs/compare)")

@@ -11,24 +11,40 @@ faults. Two ways to make the comparison fair (``equal``):
                  pole; the kinematic gains stay at equal bandwidth) scaled by the factor that makes its
                  peak |tau| over the run, unclipped, equal a common target: ``peak_torque`` (N m), by
                  default the smallest unclipped peak among the laws at equal bandwidth (the others are
-                 slowed to it, so none saturates below the limits). The factor is found by a secant
+                 slowed to it, so none saturates below the limits), capped at the tightest revolute
+                 torque limit in use. The factor is found by a secant
                  search on log(peak) vs log(scale) on runs without torque limits (at most
-                 ``PEAK_SEARCH_RUNS`` runs, to 1 %); the reported run then keeps the user's limits.
+                 ``PEAK_SEARCH_RUNS`` runs, to ``PEAK_TOL`` = 1 %); the reported run then keeps the
+                 user's limits. A law whose reported peak is not within 1 % of the target (its peak
+                 does not go that low at any gain, the search ran out of runs, or the limits clip it)
+                 is reported with the status ``target not met (peak X N m)``, its row still measured.
+                 A target <= 0 or above the smallest revolute actuator's torque limit in use (it could
+                 only be met unclipped) is refused before anything runs, as is a target given with
+                 ``equal="bandwidth"`` (it would be ignored).
 
 Row columns (:data:`COLUMNS`): final position and heading errors (against the reference evaluated at
 each instant: :func:`tracking_errors`); settling time, the last time the
 position error exceeds 1 cm (None: it ends above); rms position error; peak torque (revolute
 actuators); control effort, the integral of |tau|^2 over the run (tau is held over each step, so the
-sum of |tau_k|^2 dt is exact); the largest |lambda - lambda_d| over the last quarter (lambda_d the
-force reference, or the constraint force along the reference when none is given); and the step
-cost, the median wall time of one call of the law's ``step`` on 200 states recorded in the run (a
-measurement reported, never asserted). Extra columns: the gain scale, the saturated fraction and
-the status (``ok``, or why the run stopped: a diverging law is reported, not raised).
+sum of |tau_k|^2 dt is exact); the largest |lambda - lambda_d| over the last quarter of the run
+(N; lambda the simulator's constraint force, lambda_d the given ``force_reference``), or None when
+no force reference is given (the run's lambda_d is then only the constraint force along the
+reference, a motion quantity, not a force anyone asked for); and the step cost, the median wall
+time of one call of the law's ``step`` on 200 states recorded in the run (a measurement reported,
+never asserted). Extra columns: the gain scale, the saturated fraction and
+the status (``ok``, ``target not met (peak X N m)``, or why the run stopped: a diverging law is
+reported, not raised).
+
+The scenario (:func:`scenario_record`: robot, reference, duration, dt, offset, plant, friction, every
+fault, the equal mode and the peak-torque target) is kept in :attr:`Comparison.scenario` and written
+into the header of ``comparison.md`` and into ``comparison.json``.
 """
 
 from __future__ import annotations
 
 import csv
+import dataclasses
+import json
 import math
 import time
 from dataclasses import dataclass, field
@@ -36,18 +52,21 @@ from pathlib import Path
 
 import numpy as np
 
+from ..control.actuation import actuation_matrix
 from ..control.baselines import CONTROLLERS
+from ..control.references import check_reference
 from ..errors import NonholoError, SimulationError, StateError, TrajectoryError
 from ..model.chained import wrap_angle
-from ..control.references import check_reference
+from ..model.limits import actuator_limits, torque_limits as _torque_limits
 from .faults import check_faults
-from .scenario import run_tracking
+from .scenario import DEFAULT_FRICTION, run_tracking
 from .simulator import check_timing
 from .tuning import settling_time
 
-__all__ = ["COLUMNS", "EXTRA_COLUMNS", "SETTLE_TOL_M", "EQUALS", "Comparison", "compare", "run_comparison",
-           "check_controllers", "tracking_errors", "control_effort", "markdown_table", "write_comparison", "write_csv",
-           "write_markdown", "write_plot"]
+__all__ = ["COLUMNS", "EXTRA_COLUMNS", "SETTLE_TOL_M", "EQUALS", "PEAK_TOL", "Comparison", "compare",
+           "run_comparison", "check_controllers", "check_peak_target", "smallest_torque_limit", "scenario_record",
+           "scenario_lines", "tracking_errors", "control_effort", "markdown_table", "write_comparison", "write_csv",
+           "write_json", "write_markdown", "write_plot"]
 
 COLUMNS = ("controller", "final_position_error_m", "final_heading_error_rad", "settling_time_s",
            "rms_position_error_m", "peak_torque_Nm", "control_effort_N2m2s", "max_force_error_N", "step_cost_us")
@@ -57,6 +76,8 @@ SETTLE_TOL_M = 0.01
 EQUALS = ("bandwidth", "peak-torque")
 #: Most runs the peak-torque search spends on one controller.
 PEAK_SEARCH_RUNS = 8
+#: Relative tolerance of "the peak torque meets the target".
+PEAK_TOL = 0.01
 #: States the step cost is timed on.
 TIMING_SAMPLES = 200
 #: Errors that stop a run of a law that does not cope (reported in the row's status).
@@ -79,6 +100,8 @@ class Comparison:
         The peak-torque target (``equal="peak-torque"``).
     wheel_names : list of str
         The driven wheels whose torques ``series`` holds.
+    scenario : dict
+        What every law ran on (:func:`scenario_record`); JSON-ready.
     """
 
     rows: list[dict]
@@ -86,6 +109,7 @@ class Comparison:
     equal: str = "bandwidth"
     target_peak_torque_Nm: float | None = None
     wheel_names: list = field(default_factory=list)
+    scenario: dict = field(default_factory=dict)
 
 
 def check_controllers(controllers) -> list[str]:
@@ -98,6 +122,148 @@ def check_controllers(controllers) -> list[str]:
     if not names:
         raise NonholoError(f"no controller to compare; known controllers: {', '.join(CONTROLLERS)}")
     return list(dict.fromkeys(names))
+
+
+def smallest_torque_limit(robot, torque_limits="urdf", actuated=None) -> tuple[float, str | None]:
+    """(bound N m, actuator) of the tightest torque limit in use on a revolute actuator; (inf, None) if none.
+
+    ``torque_limits`` and ``actuated`` as for :func:`~nonholo_pin.sim.scenario.run_tracking`. Only
+    revolute (and continuous) actuators count: the peak torque of a row is taken over them (a
+    prismatic torso's bound is a force, N).
+    """
+    names = actuation_matrix(robot, actuated)[1]
+    limits = actuator_limits(robot, names)
+    bound = _torque_limits(torque_limits, limits)
+    if bound is None or not limits.revolute.any():
+        return math.inf, None
+    revolute = np.flatnonzero(limits.revolute)
+    k = int(revolute[np.argmin(bound[revolute])])
+    return (float(bound[k]), names[k]) if np.isfinite(bound[k]) else (math.inf, None)
+
+
+def check_peak_target(peak_torque, equal: str, limit: tuple[float, str | None] = (math.inf, None)) -> float | None:
+    """The peak-torque target as a float (None: the default target), checked against ``equal`` and ``limit``.
+
+    Parameters
+    ----------
+    peak_torque : float or None
+        N m.
+    equal : str
+    limit : (float, str or None)
+        :func:`smallest_torque_limit`: the tightest revolute bound in use, N m, and its actuator.
+
+    Raises
+    ------
+    NonholoError
+        A target with ``equal="bandwidth"`` (it would be ignored), or one that is not a positive number.
+    SimulationError
+        A target above the tightest torque limit in use: the limits would clip every law below it.
+    """
+    if peak_torque is None:
+        return None
+    if equal != "peak-torque":
+        raise NonholoError(f"a peak-torque target ({peak_torque} N m) is only used with equal='peak-torque' "
+                           f"(--equal peak-torque); with equal={equal!r} it would be ignored: drop it or add "
+                           "--equal peak-torque", option="peak_torque", value=peak_torque)
+    try:
+        target = float(peak_torque)
+    except (TypeError, ValueError):
+        raise NonholoError(f"the peak-torque target must be a number of N m, got {peak_torque!r}",
+                           option="peak_torque", value=peak_torque) from None
+    if not (math.isfinite(target) and target > 0):
+        raise NonholoError(f"the peak-torque target must be a positive number of N m, got {target:g}",
+                           option="peak_torque", value=target)
+    bound, actuator = limit
+    if target > bound:
+        raise SimulationError(f"the peak-torque target {target:g} N m is above the torque limit {bound:g} N m of "
+                              f"{actuator}: every law would be clipped below it; give at most {bound:g} N m, or "
+                              "raise the limit (--torque-limit VALUE or none; torque_limits=)",
+                              option="peak_torque", value=target, limit=bound, actuator=actuator)
+    return target
+
+
+def _jsonable(value):
+    """Numbers, strings, None and (nested) lists/dicts of them; numpy scalars and arrays as Python ones."""
+    if isinstance(value, dict):
+        return {str(k): _jsonable(v) for k, v in value.items()}
+    if isinstance(value, list | tuple | np.ndarray):
+        return [_jsonable(v) for v in value]
+    if isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value if value is None or isinstance(value, bool | int | float | str) else str(value)
+
+
+def _reference_parameters(reference) -> dict:
+    """The reference's scalar and tuple fields (radius, speed, amplitude, origin, ...): what sets its shape."""
+    if not dataclasses.is_dataclass(reference):
+        return {}
+    out = {}
+    for f in dataclasses.fields(reference):
+        value = getattr(reference, f.name)
+        if f.name != "name" and isinstance(value, bool | int | float | str | tuple):
+            out[f.name] = _jsonable(value)
+    return out
+
+
+def scenario_record(robot, reference, controllers, *, duration: float, dt: float, offset, equal: str,
+                    target_peak_torque_Nm: float | None, faults: dict, Kz=10.0, run_kwargs: dict | None = None) -> dict:
+    """What every law of a comparison ran on, JSON-ready (``comparison.json``'s ``scenario``, the .md header).
+
+    Parameters
+    ----------
+    robot, reference, controllers
+        As for :func:`run_comparison`.
+    duration, dt : float
+        s.
+    offset : (float, float, float)
+        m, m, rad.
+    equal : str
+    target_peak_torque_Nm : float or None
+    faults : dict
+        :func:`~nonholo_pin.sim.faults.check_faults`'s record (plant_mass_scale, plant_com_shift_m,
+        control_rate_hz, control_period_steps, sensor_noise, seed).
+    Kz : float or sequence of float
+        1/s.
+    run_kwargs : dict
+        The rest of what :func:`run_tracking` was given (plant, friction, torque_limits, sampling, gains, ...).
+
+    Returns
+    -------
+    dict
+        robot (URDF path), vehicle, reference, transform, reference_parameters, controllers, duration_s,
+        dt_s, offset, plant, contact_timeconst_s, friction, torque_limits, sampling, Kz_per_s, k1_per_s and
+        poles_s_time (when gains are given), force_reference (bool), the fault fields, equal,
+        target_peak_torque_Nm, peak_tolerance.
+    """
+    kw = dict(run_kwargs or {})
+    gains = kw.get("gains")
+    record = {
+        "robot": str(robot.source.path),
+        "vehicle": robot.vehicle.name,
+        "reference": reference.name,
+        "transform": reference.transform.name,
+        "reference_parameters": _reference_parameters(reference),
+        "controllers": list(controllers),
+        "duration_s": float(duration),
+        "dt_s": float(dt),
+        "offset": [float(o) for o in offset],
+        "plant": kw.get("plant", "kkt"),
+        "contact_timeconst_s": kw.get("contact_timeconst"),
+        "friction": float(kw.get("friction", DEFAULT_FRICTION)),
+        "torque_limits": kw.get("torque_limits", "urdf"),
+        "sampling": kw.get("sampling", "zoh"),
+        "Kz_per_s": np.atleast_1d(np.asarray(Kz, dtype=float)).tolist(),
+    }
+    if gains is not None:
+        record["k1_per_s"] = float(gains.k1)
+        record["poles_s_time"] = [float(p) for p in np.real(gains.poles)]
+    record["force_reference"] = kw.get("force_reference") is not None
+    record.update(faults)
+    record.update(equal=equal, target_peak_torque_Nm=target_peak_torque_Nm,
+                  peak_tolerance=PEAK_TOL if equal == "peak-torque" else None)
+    return _jsonable(record)
 
 
 def tracking_errors(reference, t: np.ndarray, pose: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -132,9 +298,12 @@ def _step_cost_us(run, samples: int = TIMING_SAMPLES, repeat: int = 3) -> float:
     return float(np.median(per) * 1e6)
 
 
-def _row(name: str, run, errors, equal: str, scale: float, timing_samples: int) -> dict:
+def _row(name: str, run, errors, equal: str, scale: float, timing_samples: int, force_reference: bool,
+         target: float | None) -> dict:
     s, a = run.summary, run.arrays
     position, heading = errors
+    peak = s["peak_torque_Nm"]
+    met = target is None or abs(peak / target - 1.0) <= PEAK_TOL
     return {
         "controller": name,
         "final_position_error_m": float(position[-1]),
@@ -143,12 +312,12 @@ def _row(name: str, run, errors, equal: str, scale: float, timing_samples: int) 
         "rms_position_error_m": float(np.sqrt(np.mean(position**2))),
         "peak_torque_Nm": s["peak_torque_Nm"],
         "control_effort_N2m2s": control_effort(a["t"], a["tau"]),
-        "max_force_error_N": s["max_force_error_N"],
+        "max_force_error_N": s["max_force_error_N"] if force_reference else None,
         "step_cost_us": _step_cost_us(run, timing_samples),
         "equal": equal,
         "velocity_gain_scale": scale,
         "saturated_fraction": s["saturated_fraction"],
-        "status": "ok",
+        "status": "ok" if met else f"target not met (peak {peak:.3g} N m)",
     }
 
 
@@ -165,23 +334,31 @@ def _series(run, errors, wheel_cols) -> dict:
 
 
 def _scale_for_peak(run_at, target: float, first: tuple[float, float] | None = None) -> tuple[float, float]:
-    """(scale, peak) with peak(scale) within 1 % of target: secant on log peak vs log scale.
+    """(scale, peak): secant on log peak vs log scale towards peak(scale) within ``PEAK_TOL`` of target.
 
     ``run_at(scale) -> peak`` runs the law unclipped; ``first`` = (1, peak at 1) if already known.
+    Returns the iterate closest to the target in log(peak) when none meets it within
+    ``PEAK_SEARCH_RUNS`` runs, or once two iterates' peaks agree within PEAK_TOL / 10 (a floor the
+    gain does not move); the caller checks the reported run against the target.
     """
     s0, p0 = first if first is not None else (1.0, run_at(1.0))
-    if abs(p0 / target - 1.0) <= 0.01:
+    tried = [(s0, p0)]
+    if abs(p0 / target - 1.0) <= PEAK_TOL:
         return s0, p0
     s1 = s0 * target / p0  # the first torques are about M Kz |u_c(0)|: linear in the velocity gain
     p1 = run_at(s1)
+    tried.append((s1, p1))
     for _ in range(PEAK_SEARCH_RUNS - 2):
-        if abs(p1 / target - 1.0) <= 0.01:
-            break
+        if abs(p1 / target - 1.0) <= PEAK_TOL:
+            return s1, p1
+        if s1 != s0 and abs(p1 / p0 - 1.0) <= 0.1 * PEAK_TOL:
+            break  # the peak no longer moves with the gain (the reference's own torque): no scale meets the target
         slope = math.log(p1 / p0) / math.log(s1 / s0) if s1 != s0 and p1 != p0 else 1.0
         slope = min(max(slope, 0.2), 3.0)  # keep the step sane where the peak moves to another instant
         s0, p0, s1 = s1, p1, s1 * (target / p1) ** (1.0 / slope)
         p1 = run_at(s1)
-    return s1, p1
+        tried.append((s1, p1))
+    return min(tried, key=lambda sp: abs(math.log(sp[1] / target)))
 
 
 def run_comparison(robot, reference, controllers=CONTROLLERS, *, duration: float = 25.0, dt: float = 1e-3,
@@ -201,7 +378,8 @@ def run_comparison(robot, reference, controllers=CONTROLLERS, *, duration: float
         Start = reference pose at t = 0 plus (dx m, dy m, dth rad), at rest.
     equal : {"bandwidth", "peak-torque"}
     peak_torque : float, optional
-        Target peak |tau|, N m, for ``equal="peak-torque"``.
+        Target peak |tau| over the revolute actuators, N m, for ``equal="peak-torque"`` only; at most the
+        tightest revolute torque limit in use (:func:`smallest_torque_limit`).
     Kz : float or sequence of float
         The paper's backstepping gain (the baselines' velocity gains follow it).
     timing_samples : int
@@ -212,26 +390,36 @@ def run_comparison(robot, reference, controllers=CONTROLLERS, *, duration: float
         Everything else :func:`run_tracking` takes (gains, torque_limits, plant_mass_scale,
         control_rate_hz, sensor_noise, seed, q_joints, joint_target, ...), the same for every law.
 
+    Returns
+    -------
+    Comparison
+        Its ``scenario`` records what every law ran on (:func:`scenario_record`).
+
     Raises
     ------
     NonholoError
-        An unknown controller name (listing the known ones), an unknown ``equal``, a bad target.
+        An unknown controller name (listing the known ones), an unknown ``equal``, a target that is not
+        a positive number or given with ``equal="bandwidth"``.
+    SimulationError
+        A target above the tightest torque limit in use; bad timing or faults (before anything runs).
     VehicleError
         A baseline asked for on a vehicle it does not exist for (car-like).
     """
     names = check_controllers(controllers)
     if equal not in EQUALS:
         raise NonholoError(f"equal must be one of {', '.join(EQUALS)}, got {equal!r}")
-    if peak_torque is not None and not (math.isfinite(peak_torque) and peak_torque > 0):
-        raise NonholoError(f"the peak-torque target must be a positive number of N m, got {peak_torque}")
     if "controller" in run_kwargs:
         raise NonholoError("give the laws as controllers=[...], not controller=")
     # bad input is refused here, once: what fails inside a run is then the law's doing (reported in its row)
     check_timing(duration, dt)
     check_reference(reference, duration, dt)
-    check_faults(run_kwargs.get("plant_mass_scale", 1.0), run_kwargs.get("plant_com_shift", (0.0, 0.0)),
-                 run_kwargs.get("control_rate_hz"), run_kwargs.get("sensor_noise", (0.0, 0.0, 0.0)), dt,
-                 run_kwargs.get("sampling", "zoh"), run_kwargs.get("seed", 0))
+    faults = check_faults(run_kwargs.get("plant_mass_scale", 1.0), run_kwargs.get("plant_com_shift", (0.0, 0.0)),
+                          run_kwargs.get("control_rate_hz"), run_kwargs.get("sensor_noise", (0.0, 0.0, 0.0)), dt,
+                          run_kwargs.get("sampling", "zoh"), run_kwargs.get("seed", 0))
+    limit = (smallest_torque_limit(robot, run_kwargs.get("torque_limits", "urdf"), run_kwargs.get("actuated"))
+             if equal == "peak-torque" else (math.inf, None))
+    peak_torque = check_peak_target(peak_torque, equal, limit)
+    has_force_reference = run_kwargs.get("force_reference") is not None
     base = dict(run_kwargs, duration=duration, dt=dt, offset=offset)
     Kz0 = np.asarray(Kz, dtype=float)
     say = progress or (lambda message: None)
@@ -253,7 +441,8 @@ def run_comparison(robot, reference, controllers=CONTROLLERS, *, duration: float
         if not known and peak_torque is None:
             raise SimulationError("no law completed its run at equal bandwidth: there is no peak torque to match; "
                                   "give peak_torque=")
-        target = float(peak_torque if peak_torque is not None else min(known))
+        # the default: the smallest peak, capped at the tightest limit (a target above it cannot be met clipped)
+        target = float(peak_torque if peak_torque is not None else min(min(known), limit[0]))
         for n in names:
             if peaks[n] is None:
                 continue
@@ -272,9 +461,12 @@ def run_comparison(robot, reference, controllers=CONTROLLERS, *, duration: float
             continue
         cols = [r.controller.actuator_names.index(w) for w in wheel_names]
         errors = tracking_errors(reference, r.arrays["t"], r.arrays["pose"])
-        rows.append(_row(n, r, errors, equal, scales[n], timing_samples))
+        rows.append(_row(n, r, errors, equal, scales[n], timing_samples, has_force_reference, target))
         series[n] = _series(r, errors, cols)
-    return Comparison(rows=rows, series=series, equal=equal, target_peak_torque_Nm=target, wheel_names=wheel_names)
+    scenario = scenario_record(robot, reference, names, duration=duration, dt=dt, offset=offset, equal=equal,
+                               target_peak_torque_Nm=target, faults=faults, Kz=Kz, run_kwargs=run_kwargs)
+    return Comparison(rows=rows, series=series, equal=equal, target_peak_torque_Nm=target, wheel_names=wheel_names,
+                      scenario=scenario)
 
 
 def compare(robot, reference, controllers=CONTROLLERS, *, duration: float = 25.0, dt: float = 1e-3,
@@ -285,8 +477,13 @@ def compare(robot, reference, controllers=CONTROLLERS, *, duration: float = 25.0
 
 
 # ---------------------------------------------------------------------------------- writers
+def _missing(value) -> bool:
+    """None, or a float NaN: a cell with no number (empty in the CSV, "-" in the table)."""
+    return value is None or (isinstance(value, float | np.floating) and math.isnan(value))
+
+
 def _fmt(value, key: str) -> str:
-    if value is None:
+    if _missing(value):
         return "not settled" if key == "settling_time_s" else "-"
     if isinstance(value, str):
         return value
@@ -298,13 +495,13 @@ def _fmt(value, key: str) -> str:
 
 
 def write_csv(rows: list[dict], path) -> Path:
-    """``comparison.csv``: :data:`COLUMNS` then :data:`EXTRA_COLUMNS`; empty cells for None."""
+    """``comparison.csv``: :data:`COLUMNS` then :data:`EXTRA_COLUMNS`; empty cells for None and NaN."""
     path = Path(path)
     with path.open("w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=list(COLUMNS + EXTRA_COLUMNS))
         w.writeheader()
         for row in rows:
-            w.writerow({k: ("" if row.get(k) is None else row[k]) for k in COLUMNS + EXTRA_COLUMNS})
+            w.writerow({k: ("" if _missing(row.get(k)) else row[k]) for k in COLUMNS + EXTRA_COLUMNS})
     return path
 
 
@@ -316,14 +513,44 @@ def markdown_table(rows: list[dict]) -> str:
     return "\n".join(lines)
 
 
+def _scenario_value(value) -> str:
+    if value is None:
+        return "-"
+    if isinstance(value, float):
+        return f"{value:g}"
+    if isinstance(value, list):
+        return ", ".join(_scenario_value(v) for v in value)
+    if isinstance(value, dict):
+        return ", ".join(f"{k} {_scenario_value(v)}" for k, v in value.items())
+    return str(value)
+
+
+def scenario_lines(scenario: dict) -> list[str]:
+    """The scenario as Markdown list items, ``- key: value`` (the keys of :func:`scenario_record`)."""
+    return [f"- {key}: {_scenario_value(value)}" for key, value in scenario.items()]
+
+
 def write_markdown(comparison: Comparison, path, title: str = "") -> Path:
-    """``comparison.md``: a title line, how the gains were made equal, the table."""
+    """``comparison.md``: a title line, the scenario (:func:`scenario_lines`), how the gains were made equal,
+    the table."""
     path = Path(path)
     how = ("equal linearised bandwidth (the paper's gains; the baselines' from matched_gains)"
            if comparison.equal == "bandwidth" else
            f"equal peak torque {comparison.target_peak_torque_Nm:.4g} N m (velocity-level gains scaled)")
-    text = (f"# {title}\n\n" if title else "") + f"Gains: {how}.\n\n" + markdown_table(comparison.rows) + "\n"
+    scenario = "\n".join(scenario_lines(comparison.scenario)) + "\n\n" if comparison.scenario else ""
+    text = ((f"# {title}\n\n" if title else "") + scenario + f"Gains: {how}.\n\n" + markdown_table(comparison.rows)
+            + "\n")
     path.write_text(text)
+    return path
+
+
+def write_json(comparison: Comparison, path) -> Path:
+    """``comparison.json``: {"scenario": :func:`scenario_record`, "columns": the CSV's, "rows": [...]}, with
+    null for a missing number (strict JSON: no NaN)."""
+    path = Path(path)
+    doc = {"scenario": comparison.scenario, "columns": list(COLUMNS + EXTRA_COLUMNS),
+           "rows": [{k: row.get(k) for k in COLUMNS + EXTRA_COLUMNS} for row in comparison.rows]}
+    path.write_text(json.dumps(_jsonable(doc), indent=2, allow_nan=False) + "\n")
     return path
 
 
@@ -363,9 +590,11 @@ def write_plot(comparison: Comparison, path, title: str = "") -> Path:
 
 
 def write_comparison(comparison: Comparison, out_dir, title: str = "") -> list[Path]:
-    """Write ``comparison.csv``, ``comparison.md`` and ``comparison.png`` into ``out_dir`` (created)."""
+    """Write ``comparison.csv``, ``comparison.md``, ``comparison.json`` and ``comparison.png`` into ``out_dir``
+    (created)."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     return [write_csv(comparison.rows, out / "comparison.csv"),
             write_markdown(comparison, out / "comparison.md", title),
+            write_json(comparison, out / "comparison.json"),
             write_plot(comparison, out / "comparison.png", title)]
