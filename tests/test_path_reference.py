@@ -274,8 +274,8 @@ def tracked(robot, path_name):
 
 
 def tau_jumps(ref, run):
-    """Per switch: (t_k, |Delta tau| over the step that crosses t_k, max per-step |Delta tau| within 0.5 s, position
-    error at t_k)."""
+    """Per switch inside the run: (t_k, |Delta tau| over the step that crosses t_k, max per-step |Delta tau| within
+    0.5 s of it (that step left out), position error m and |heading error| rad at t_k)."""
     a = run.arrays
     t, tau = a["t"], a["tau"]
     d = np.abs(np.diff(tau, axis=0)).max(axis=1)
@@ -286,8 +286,30 @@ def tau_jumps(ref, run):
             continue
         near = np.abs(t[1:] - ta) < 0.5
         near[k - 1] = False
-        out.append((ta, float(d[k - 1]), float(d[near].max()), float(a["position_error"][k])))
+        out.append((ta, float(d[k - 1]), float(d[near].max()), float(a["position_error"][k]),
+                    float(abs(a["heading_error"][k]))))
     return out
+
+
+#: N m per (m + rad). Measured over every switch of the tracking runs below (the three paths, both robots, from
+#: 0.1 m / 0.1 rad and from the CLI's 0.5 m / 0.3 rad): |Delta tau| / (e_pos + e_head) is 1.5 to 29 while the error
+#: at the switch spans 2e-5 to 9e-2 (the jump follows the error over three decades), and the part of the jump
+#: beyond twice the nearby per-step change, (|Delta tau| - 2 typical) / (e_pos + e_head), is at most 19 (the car on
+#: the figure-eight at 9.8 s, where its velocity error z is 15 times the pose error). C = 40 leaves a factor 2.
+JUMP_PER_ERROR = 40.0
+
+
+def assert_tau_jumps_scale_with_the_error(ref, run):
+    """At EVERY switch in the run: |Delta tau| <= JUMP_PER_ERROR (e_pos + e_head) + 2 x the largest per-step change
+    within 0.5 s. Near convergence (errors 1e-5 m) the bound is a few 1e-4 N m: a frame switch that moved the
+    torque by a fixed amount, whatever the error, fails it. Returns the switches checked."""
+    jumps = tau_jumps(ref, run)
+    assert len(jumps) >= 1  # the run went through at least one switch: something was checked
+    for ta, jump, typical, e_pos, e_head in jumps:
+        print(f"  switch t = {ta:7.3f} s: |dtau| {jump:.2e} N m, nearby per-step <= {typical:.2e}, error "
+              f"{e_pos:.2e} m + {e_head:.2e} rad, |dtau| / error {jump / (e_pos + e_head):.3g} N m")
+        assert jump <= JUMP_PER_ERROR * (e_pos + e_head) + 2.0 * typical, ta
+    return jumps
 
 
 def test_tracks_the_path_to_a_millimetre(tracked):
@@ -297,7 +319,7 @@ def test_tracks_the_path_to_a_millimetre(tracked):
     rms = float(np.sqrt(np.mean(last**2)))
     print(f"{s['vehicle']} {ref!r}: final {a['position_error'][-1]:.2e} m, rms last quarter {rms:.2e} m, "
           f"peak |tau| {np.abs(a['tau']).max():.2f} N m")
-    for ta, jump, typical, err in tau_jumps(ref, run):
+    for ta, jump, typical, err, _ in tau_jumps(ref, run):
         print(f"  switch t = {ta:7.3f} s: |dtau| {jump:.2e} N m (max per-step nearby {typical:.2e}), error {err:.1e} m")
     assert a["position_error"][-1] <= 1e-3
     assert rms <= 1e-3
@@ -307,13 +329,19 @@ def test_tracks_the_path_to_a_millimetre(tracked):
 
 
 def test_tau_jump_at_switches_vanishes_with_the_tracking_error(tracked):
-    """Where the robot tracks (error under 0.1 mm at the switch) the torque jump is invisible next to the run's
-    torques: under 0.5 % of the peak |tau|."""
-    ref, run = tracked
-    peak = float(np.abs(run.arrays["tau"]).max())
-    converged = [(ta, j) for ta, j, _, err in tau_jumps(ref, run) if err <= 1e-4]
-    for ta, jump in converged:
-        assert jump <= 5e-3 * peak, ta
+    """The torque step over each switch is of the order of the tracking error there (module docstring of path.py:
+    y, u_c and z change by O(e) when the frame changes), at every switch of the run."""
+    assert_tau_jumps_scale_with_the_error(*tracked)
+
+
+@pytest.mark.parametrize("robot_name", ["diffdrive", "carlike"])
+def test_tau_jump_from_the_cli_default_start(robot_name):
+    """examples/waypoints.csv from the CLI's defaults (0.5 m / 0.3 rad off at rest, dt = 1 ms, URDF torque limits):
+    larger errors at the switches than the fixture's runs, the same bound."""
+    robot = nh.load_robot(robot_name)
+    ref = PathReference.from_csv(EXAMPLES / "waypoints.csv", robot.vehicle.transform("x-aligned"))
+    run = run_tracking(robot, ref, duration=ref.duration, dt=1e-3, offset=(0.0, 0.5, 0.3), torque_limits="urdf")
+    assert len(assert_tau_jumps_scale_with_the_error(ref, run)) == 3
 
 
 @pytest.mark.parametrize("robot_name", ["diffdrive", "carlike"])
@@ -480,6 +508,69 @@ def test_csv_header_comments_order_and_columns(tmp_path):
     assert timed.columns == ("t", "x", "y") and timed.timed
 
 
+@pytest.mark.parametrize("sep", [",", ";", "\t", " ", "  \t "])
+def test_csv_columns_may_be_separated_by_commas_semicolons_tabs_or_spaces(tmp_path, sep):
+    """The same waypoints (written with repr: exact) and lines, whatever the separator; with and without a header."""
+    P = u_turn()
+    rows = "\n".join(f"{float(x)!r}{sep}{float(y)!r}" for x, y in P)
+    for head in ("", f"x{sep}y\n"):
+        f = read_path_csv(write(tmp_path, f"# U-turn, in metres; see x{sep}y\n{head}{rows}\n"))
+        assert f.columns == ("x", "y") and np.array_equal(f.data, P)
+        assert f.lines == tuple(range(2 + bool(head), 2 + bool(head) + len(P)))
+    timed = read_path_csv(write(tmp_path, f"t{sep}x{sep}y{sep}theta\n0{sep}0{sep}0{sep}0\n1{sep}1{sep}0{sep}0.5\n"))
+    assert timed.columns == ("t", "x", "y", "theta") and timed.data.tolist() == [[0, 0, 0, 0], [1, 1, 0, 0.5]]
+
+
+def test_csv_with_a_byte_order_mark_reads_like_without(tmp_path):
+    """Spreadsheets' 'CSV UTF-8' starts with the UTF-8 byte-order mark EF BB BF (and uses CRLF line ends)."""
+    P = u_turn()
+    body = "x,y\r\n" + "".join(f"{float(x)!r},{float(y)!r}\r\n" for x, y in P)
+    f = tmp_path / "excel.csv"
+    f.write_bytes(b"\xef\xbb\xbf" + body.encode())
+    ref = PathReference.from_csv(f, XAligned())
+    assert np.array_equal(ref.waypoints, P) and ref.labels[0] == f"{f}:2"
+    g = tmp_path / "excel_noheader.csv"
+    g.write_bytes(b"\xef\xbb\xbf" + body.split("\r\n", 1)[1].encode())
+    assert np.array_equal(read_path_csv(g).data, P)
+
+
+@pytest.mark.parametrize("raw,offset,match", [
+    # Latin-1: e-acute is the single byte 0xe9 (UTF-8 writes it as two), 3 lines down
+    ("x,y\n0,0\n# caf\u00e9 survey\n1,0\n2,1\n".encode("latin-1"), 13, "is not UTF-8 text: save the file as UTF-8 CSV"),
+    ("x,y\n0,0\n1,0\n2,1\n".encode("utf-16"), 0, "is UTF-16"),  # its byte-order mark FF FE is not UTF-8
+])
+def test_csv_that_is_not_utf8_is_refused_with_file_line_and_byte(tmp_path, raw, offset, match, capsys):
+    """Refused with file:line and the byte offset of the first byte that is not UTF-8; the CLI exits 2 without a
+    traceback and writes nothing."""
+    from nonholo_pin.cli import main
+
+    f = tmp_path / "survey.csv"
+    f.write_bytes(raw)
+    assert raw[:offset].decode("utf-8") is not None  # the offset is the first bad byte: all before it decodes
+    with pytest.raises(nh.TrajectoryError, match=match) as info:
+        read_path_csv(f)
+    line = raw[:offset].count(b"\n") + 1
+    assert info.value.offset == offset and info.value.line == f"{f}:{line}"
+    assert str(info.value).startswith(f"{f}:{line}: byte {offset} (0x{raw[offset]:02x})")
+    assert main(["track", "--reference", "path", "--path", str(f), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert "UTF-8 CSV" in err and "Traceback" not in err and not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("text,line,match", [
+    ("0|0\n1|0\n2|1\n", 1, "one value '0|0', expected comma-separated columns x, y"),
+    ("x,y\n0,0\n1 0\n2,1\n", 3, "one value '1 0', expected comma-separated columns x, y like the rows above"),
+    ("t;x;y\n0;0;0\n1;1\n", 3, "2 values, expected 3"),
+    ("x;y\n0;0\n1,5;0\n", 3, "x = '1,5' is not a number; write numbers with a decimal point"),
+    ("x\ty\n0\t0\n7\n", 3, "one value '7', expected space- or tab-separated columns x, y"),
+])
+def test_csv_rows_that_do_not_split_name_file_line_and_the_separator(tmp_path, text, line, match):
+    f = write(tmp_path, text)
+    with pytest.raises(nh.TrajectoryError, match=match) as info:
+        read_path_csv(f)
+    assert str(info.value).startswith(f"{f}:{line}: ") and info.value.line == f"{f}:{line}"
+
+
 def test_nan_one_point_duplicates_speed_and_times_are_refused(tmp_path):
     P = u_turn()
     bad = P.copy()
@@ -511,12 +602,82 @@ def test_nan_one_point_duplicates_speed_and_times_are_refused(tmp_path):
     assert info.value.index == 2
 
 
+def test_too_slow_a_speed_is_refused_before_the_run(tmp_path, capsys):
+    """u1d = V cos(heading in the frame) reaches V cos(cone) at each switch; the controller refuses u1d < U1_MIN
+    (1e-3 m/s), so V < U1_MIN / cos(cone) is refused when the reference is built (at 1e-9 m/s the spline in time
+    is numerically meaningless: a path lasting 1e10 s). Just above the floor, u1d at the switches is >= U1_MIN."""
+    from nonholo_pin.cli import main
+    from nonholo_pin.references import U1_MIN
+
+    floor = U1_MIN / math.cos(math.radians(60.0))  # 2e-3 m/s at the default cone
+    for speed in (1e-9, 1e-5, 0.99 * floor):
+        with pytest.raises(nh.TrajectoryError, match="too slow") as info:
+            PathReference(u_turn(), XAligned(), speed=speed)
+        assert floor <= info.value.min_speed <= 1.05 * floor and info.value.speed == speed
+    e = pytest.raises(nh.TrajectoryError, PathReference, u_turn(), XAligned(), speed=1e-3, cone_deg=30.0).value
+    assert e.min_speed == pytest.approx(U1_MIN / math.cos(math.radians(30.0)), rel=0.05)
+    ref = PathReference(u_turn(), CAR, speed=1.05 * floor)
+    u1_at_switches = [ref.evaluate(float(np.nextafter(ta, -np.inf)))[1][0] for ta in ref.anchor_times]
+    assert len(u1_at_switches) == 3 and min(u1_at_switches) >= U1_MIN
+    assert main(["track", "--reference", "path", "--path", str(EXAMPLES / "waypoints.csv"), "--speed", "1e-9",
+                 "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert "too slow" in err and "at least 0.00202 m/s" in err and "scan step" not in err
+    # timed poses: a recording in milliseconds is 1000 times too slow
+    f = read_path_csv(EXAMPLES / "recorded_drive.csv")
+    poses = np.c_[1000.0 * f.column("t"), f.column("x"), f.column("y")]
+    with pytest.raises(nh.TrajectoryError, match="give the times in seconds") as info:
+        PathReference.from_poses(poses, XAligned())
+    first = math.hypot(f.column("x")[1], f.column("y")[1]) / (poses[1, 0] - poses[0, 0])  # 0.504 m/s, in m/ms
+    assert info.value.t == 0.0 and info.value.speed == pytest.approx(first, rel=0.02)  # too slow from the start
+
+
+def test_heading_refusal_during_a_path_run_says_what_to_do_for_a_path(tmp_path, capsys):
+    """The x-aligned form's own advice (use the heading transform) does not apply to a PathReference: its
+    refusal names the path's frame and cone and says lower the speed, start nearer, more torque."""
+    import pickle
+
+    from nonholo_pin.cli import main
+
+    ref = PathReference(u_turn(), XAligned())
+    assert ref.transform == XAligned() and type(ref.transform) is XAligned  # the controller's per-class tables
+    why = ref.transform.singularity(np.array([1.0, 2.0, -1.5]))
+    assert "path's current frame" in why and "Lower the speed" in why and "heading transform" not in why
+    assert "-85.9 degrees" in why  # -1.5 rad
+    assert ref.transform.singularity(np.array([1.0, 2.0, 1.3])) is None  # inside 80 degrees
+    assert pickle.loads(pickle.dumps(ref.transform)).singularity(np.array([0.0, 0.0, 1.5])) == \
+        ref.transform.singularity(np.array([0.0, 0.0, 1.5]))
+    again = PathReference(u_turn(), ref.transform)  # a reference's transform reused: not wrapped twice
+    assert again.transform.singularity.transform.__dict__.get("singularity") is None
+    car = PathReference(u_turn(), CAR)
+    assert "Lower the speed" in car.transform.singularity(np.array([0.0, 0.0, 1.45, 0.1]))
+    steer = car.transform.singularity(np.array([0.0, 0.0, 0.1, 1.56]))  # the steering singularity keeps its advice
+    assert steer == CAR.singularity(np.array([0.0, 0.0, 0.1, 1.56])) and steer is not None
+    # 5 m/s from rest is more than the diffdrive's 3 N m motors can follow through the U-turn
+    assert main(["track", "--robot", "diffdrive", "--reference", "path", "--path", str(EXAMPLES / "waypoints.csv"),
+                 "--speed", "5", "--quiet", "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert "Lower the speed" in err and "heading transform" not in err and not (tmp_path / "out").exists()
+
+
 # ------------------------------------------------------------------------------------ example
 def test_example_runs():
-    res = subprocess.run([sys.executable, str(EXAMPLES / "track_waypoints.py"), "4"], capture_output=True, text=True,
+    """Both robots drive both files; 8 s reaches the recorded drive's switch (at 7.0 s), which the script prints."""
+    res = subprocess.run([sys.executable, str(EXAMPLES / "track_waypoints.py"), "8"], capture_output=True, text=True,
                          timeout=300)
     assert res.returncode == 0, res.stderr
-    assert "carlike" in res.stdout and "recorded drive" in res.stdout and "Traceback" not in res.stderr
+    assert "Traceback" not in res.stderr
+    lines = res.stdout.splitlines()
+    runs = [ln for ln in lines if not ln.startswith(" ")]
+    for robot in ("diffdrive", "carlike"):
+        for label in ("waypoints.csv", "recorded drive"):
+            row = [i for i, ln in enumerate(lines) if ln.startswith(label) and f" {robot} " in ln]
+            assert len(row) == 1, (robot, label, res.stdout)
+            error = float(lines[row[0]].split("final error ")[1].split()[0])
+            assert 0.0 < error < 0.2  # 8 s of a start 0.1 m off: converging, not diverged
+            if label == "recorded drive":
+                assert lines[row[0] + 1].lstrip().startswith("switch at  6.98")
+    assert len(runs) == 4
 
 
 def test_cli_tracks_a_path_file_and_reports_bad_lines(tmp_path):

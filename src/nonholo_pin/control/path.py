@@ -38,6 +38,10 @@ Choices (the source is silent on these; DESIGN.md 14 sketches them):
   and its speed is V to the re-interpolation error (|v - V| / V below 1e-6 on the paths of the tests;
   ``summary()["path_speed_deviation"]`` reports it). Exact arc-length speed would need the inverse of the
   arc-length integral inside the loop; this costs nothing per step.
+- CSV files: UTF-8 (the byte-order mark spreadsheets write is dropped; other encodings are refused
+  with the byte offset); columns separated by commas, semicolons, or spaces and tabs, the first row
+  deciding for the whole file (semicolon first: a semicolon file may carry decimal commas, which are
+  refused, not guessed).
 - Timed poses (t, x, y[, theta]): the natural quintic through (t_i, x_i, y_i) in time (times shifted
   to start at 0); the speed is what was recorded. theta is not needed (it follows from the flat
   outputs); it is checked against the direction of motion: a recorded heading more than 90 degrees
@@ -64,12 +68,22 @@ Choices (the source is silent on these; DESIGN.md 14 sketches them):
   order of the tracking error (continuous to first order: zero for exact tracking), and so is the jump
   in tau: with y = z = 0, tau is the reference's own feedforward torque, which does not depend on the
   frame. The tests check this at the controller (one state read in both frames: the torque jump is 0 on
-  the reference and linear in the error off it) and measure |Delta tau| at every switch of tracking
-  runs against the per-step change of tau.
+  the reference and linear in the error off it) and at every switch of tracking runs: |Delta tau| <=
+  40 N m x (position error m + heading error rad) + twice the nearby per-step change of tau (measured
+  |Delta tau| / error: 1.5 to 29 N m while the error spans 2e-5 to 9e-2).
+- A robot that does not keep up: the path's own heading is up to the cone from the frame's axis, so a
+  robot heading more than (``max_heading`` - cone) = 20 degrees off the path's can pass the form's
+  limit, and the run stops (StateError). The reference's transform (a copy, same class, equal to the
+  one given) words that refusal for a path: a lower speed, a nearer start, more torque. The
+  transform's own advice (the heading transform, a path of small slope) does not apply to a path
+  that re-anchors, and a wider cone would only leave less room.
 - Feasibility, checked when the reference is built (:class:`TrajectoryError` with the data as fields):
   fewer than 3 waypoints (3 distinct for a closed path), non-finite values, waypoints closer than
   ``min_spacing_ratio`` times the median spacing (a kink-making near-duplicate), times that do not
-  increase, a non-positive speed; a cusp (the chord-length spline's parametric speed |p'(sigma)|
+  increase, a non-positive speed or one under U1_MIN / cos(cone) (the controller's Assumption 1 bound on
+  u1d = V cos(theta - theta_k): 2e-3 m/s at 60 degrees; far slower speeds also make the spline in time
+  numerically meaningless, at 1e-9 m/s a path of 1e10 s), a recording slower than that (times not in
+  seconds); a cusp (the chord-length spline's parametric speed |p'(sigma)|
   falling below ``CUSP_SPEED``: the path doubles back, where a drive would stop and reverse); a stop
   in timed poses (speed below ``min_speed``, default 10 % of the mean speed); curvature over the car's
   steering limit, max |kappa| L <= tan(phi_max) (L and phi_max from the car transform, or given), and
@@ -82,6 +96,8 @@ Choices (the source is silent on these; DESIGN.md 14 sketches them):
 
 from __future__ import annotations
 
+import codecs
+import copy
 import csv
 import functools
 import math
@@ -96,7 +112,7 @@ from scipy.optimize import brentq
 from ..errors import TrajectoryError
 from ..model.chained import ChainedTransform, XAligned, wrap_angle
 from ..model.frames import Frame
-from .references import Reference
+from .references import U1_MIN, Reference
 
 __all__ = [
     "PathReference",
@@ -126,8 +142,11 @@ _NATURAL = ([(3, 0.0), (4, 0.0)], [(3, 0.0), (4, 0.0)])
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(16)
 #: s: an open path's end pieces are extended by this much (a simulator's last step may round past the end).
 END_SLACK_S = 0.01
+#: Factor on the slowest speed Assumption 1 allows (the re-timed speed is V to 1e-6; the heading reaches the cone).
+U1_MARGIN = 1.01
 _TIME_TOL = 1e-9  # s: evaluation just before t = 0 is round-off
 _COLUMN_SETS = {2: ("x", "y"), 3: ("t", "x", "y"), 4: ("t", "x", "y", "theta")}
+_SEP_NAMES = {",": "comma", ";": "semicolon", None: "space- or tab"}
 _ALIASES = {"x": "x", "y": "y", "t": "t", "time": "t", "theta": "theta", "yaw": "theta", "heading": "theta"}
 
 
@@ -185,32 +204,83 @@ def _header_columns(cells: list[str], where: str) -> tuple[str, ...] | None:
     return names
 
 
-def read_path_csv(path) -> PathFile:
-    """Read a path CSV: columns x, y (m), or t, x, y[, theta] (s, m, m, rad); comma separated.
+def _decode(raw: bytes, where: str) -> str:
+    """The text of a path file: UTF-8, a leading byte-order mark (spreadsheet exports write one) dropped."""
+    try:
+        return raw.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        line = raw.count(b"\n", 0, exc.start) + 1
+        utf16 = raw[:2] in (codecs.BOM_UTF16_LE, codecs.BOM_UTF16_BE)
+        kind = " (the file is UTF-16, as a spreadsheet's 'Unicode text' export is)" if utf16 else ""
+        raise TrajectoryError(
+            f"{where}:{line}: byte {exc.start} (0x{raw[exc.start]:02x}) is not UTF-8 text{kind}: save the file as "
+            "UTF-8 CSV (in a spreadsheet: 'CSV UTF-8'), columns x, y or t, x, y[, theta]",
+            line=f"{where}:{line}", offset=exc.start) from None
 
-    A header row is optional (names x, y, t or time, theta or yaw or heading, any order); without one
-    the column count decides (2: x, y; 3: t, x, y; 4: t, x, y, theta). Blank lines and lines starting
-    with ``#`` are skipped.
+
+def _separator(row: str) -> str | None:
+    """The column separator of a file, read off its first row: ';' (a spreadsheet's export where the
+    decimal mark is a comma), else ',', else None (runs of spaces or tabs)."""
+    return ";" if ";" in row else "," if "," in row else None
+
+
+def _cells(row: str, sep: str | None) -> list[str]:
+    if sep is None:
+        return row.split()
+    return [c.strip() for c in next(csv.reader([row], delimiter=sep))]
+
+
+def _not_a_number(where: str, name: str, cell: str, sep: str | None) -> TrajectoryError:
+    hint = "; write numbers with a decimal point" if sep == ";" and "," in cell else ""
+    return TrajectoryError(f"{where}: {name} = {cell!r} is not a number{hint}", line=where)
+
+
+def _one_value(where: str, cell: str, sep: str | None, columns: tuple[str, ...] | None) -> TrajectoryError:
+    """A row of one cell: columns the reader could not split (``columns``: those of the rows above)."""
+    if columns is None:
+        expected = ("comma-separated columns x, y (or t, x, y[, theta]); semicolons, spaces or tabs between "
+                    "the columns are read too")
+    else:
+        expected = f"{_SEP_NAMES[sep]}-separated columns {', '.join(columns)} like the rows above"
+    return TrajectoryError(f"{where}: one value {cell!r}, expected {expected}", line=where)
+
+
+def read_path_csv(path) -> PathFile:
+    """Read a path CSV: columns x, y (m), or t, x, y[, theta] (s, m, m, rad).
+
+    Text in UTF-8 (a byte-order mark is dropped). Columns are separated by commas, by semicolons or
+    by spaces and tabs: the first row that is not blank or a comment decides which, for the whole file
+    (a row with a ``;`` means semicolons, else a ``,`` commas, else whitespace), so a file's rows cannot
+    be read two ways. A header row is optional (names x, y, t or time, theta or yaw or heading, any
+    order); without one the column count decides (2: x, y; 3: t, x, y; 4: t, x, y, theta). Blank lines
+    and lines starting with ``#`` are skipped.
 
     Raises
     ------
     TrajectoryError
-        Missing file, no rows, a cell that is not a number, NaN or inf, or a row whose column count
-        differs from the first one or is not 2, 3 or 4; the message starts with ``file:line``
-        (``.line`` holds it).
+        Missing file, text that is not UTF-8 (``.offset``: the byte), no rows, a cell that is not a
+        number, NaN or inf, or a row whose column count differs from the first one or is not 2, 3 or
+        4; the message starts with ``file:line`` (``.line`` holds it).
     """
     p = Path(path)
     try:
-        text = p.read_text()
+        raw = p.read_bytes()
     except OSError as exc:
         raise TrajectoryError(f"cannot read the path file {str(p)!r}: {exc.strerror or exc}", line=str(p)) from None
+    text = _decode(raw, str(p))
     columns: tuple[str, ...] | None = None
+    sep: str | None = ""  # "" until the first row decides
     rows, lines = [], []
-    for lineno, cells in enumerate(csv.reader(text.splitlines()), start=1):
-        cells = [c.strip() for c in cells]
-        if not cells or all(c == "" for c in cells) or cells[0].startswith("#"):
+    for lineno, row in enumerate(text.splitlines(), start=1):
+        row = row.strip()
+        if not row or row.startswith("#"):
             continue
+        if sep == "":
+            sep = _separator(row)
+        cells = _cells(row, sep)
         where = f"{p}:{lineno}"
+        if len(cells) == 1:
+            raise _one_value(where, cells[0], sep, columns if rows else None)
         if columns is None and not rows:
             named = _header_columns(cells, where)
             if named is not None:
@@ -230,7 +300,7 @@ def read_path_csv(path) -> PathFile:
             try:
                 value = float(cell)
             except ValueError:
-                raise TrajectoryError(f"{where}: {name} = {cell!r} is not a number", line=where) from None
+                raise _not_a_number(where, name, cell, sep) from None
             if not math.isfinite(value):
                 raise TrajectoryError(f"{where}: {name} = {cell!r}; every value must be a finite number", line=where)
             values.append(value)
@@ -421,7 +491,15 @@ def _place(P: np.ndarray, placement) -> np.ndarray:
     return frame.to_world(np.column_stack((P, np.zeros(len(P)))))[:, :2]
 
 
-def _check_speed(speed) -> float:
+def _u1_floor(cone_deg: float) -> float:
+    """Slowest speed (m/s) whose u1d = v cos(theta - theta_k) >= v cos(cone) stays above U1_MIN, the
+    controller's Assumption 1 bound (a slower reference is refused by the controller during the run), with
+    U1_MARGIN for the re-timing's speed error."""
+    return U1_MARGIN * U1_MIN / math.cos(math.radians(cone_deg))
+
+
+def _check_speed(speed, cone_deg: float) -> float:
+    """V (m/s): a finite number, positive, and fast enough for Assumption 1 (:func:`_u1_floor`)."""
     try:
         V = float(speed)
     except (TypeError, ValueError):
@@ -430,6 +508,13 @@ def _check_speed(speed) -> float:
         raise TrajectoryError(
             f"speed must be a positive number of m/s, got {speed!r} (the path is driven forwards at V; "
             "Assumption 1 needs u1d away from zero)", speed=V)
+    floor = _u1_floor(cone_deg)
+    if V < floor:
+        raise TrajectoryError(
+            f"speed {V:g} m/s is too slow: between re-anchorings the path's heading is up to {cone_deg:g} degrees "
+            f"from the frame's x axis, so u1d = V cos(heading) falls to {V * math.cos(math.radians(cone_deg)):.3g} "
+            f"m/s, under the {U1_MIN:g} m/s the controller needs (Assumption 1: u1d away from zero); give a speed "
+            f"of at least {floor:.3g} m/s", speed=V, min_speed=floor)
     return V
 
 
@@ -510,22 +595,31 @@ def _resample(p, sigma: np.ndarray, closed: bool, V: float):
 
 
 # ------------------------------------------------------------------------------------ the reference
-def _check_stops(curve: _Curve, min_speed, labels: list[str], tt: np.ndarray) -> None:
-    """Refuse timed poses whose spline speed falls under min_speed (default 10 % of the mean): a stop."""
+def _check_stops(curve: _Curve, min_speed, labels: list[str], tt: np.ndarray, cone_deg: float) -> None:
+    """Refuse timed poses whose spline speed falls under min_speed (default 10 % of the mean): a stop; or
+    under :func:`_u1_floor`: a recording too slow for Assumption 1 (times not in seconds, most likely)."""
     times = curve.scan_times()
     speed = np.hypot(*curve.derivatives(times, 1)[1].T)
     mean = float(curve.arc_length(np.array([curve.t1]))[0]) / curve.period
     limit = 0.1 * mean if min_speed is None else float(min_speed)
-    if speed.min() < limit:
-        j = int(np.argmax(speed < limit))
-        t = float(times[j])
-        s = float(curve.arc_length(np.array([t]))[0])
-        i = int(np.clip(np.searchsorted(tt, t, side="right") - 1, 0, len(labels) - 2))
+    floor = _u1_floor(cone_deg)
+    if speed.min() >= max(limit, floor):
+        return
+    j = int(np.argmax(speed < max(limit, floor)))
+    t = float(times[j])
+    s = float(curve.arc_length(np.array([t]))[0])
+    i = int(np.clip(np.searchsorted(tt, t, side="right") - 1, 0, len(labels) - 2))
+    where = f"at arc length {s:.4g} m (t = {t:.4g} s, between {labels[i]} and {labels[i + 1]})"
+    if speed[j] < limit:
         raise TrajectoryError(
-            f"the recorded speed falls to {speed[j]:.3g} m/s (under {limit:.3g} m/s) at arc length {s:.4g} m "
-            f"(t = {t:.4g} s, between {labels[i]} and {labels[i + 1]}): a stop or reversal breaks Assumption 1 "
-            "(u1d away from zero); cut it out of the recording, or re-time the path at a constant speed",
-            t=t, s=s, speed=float(speed[j]))
+            f"the recorded speed falls to {speed[j]:.3g} m/s (under {limit:.3g} m/s) {where}: a stop or reversal "
+            "breaks Assumption 1 (u1d away from zero); cut it out of the recording, or re-time the path at a "
+            "constant speed", t=t, s=s, speed=float(speed[j]))
+    raise TrajectoryError(
+        f"the recorded speed is {speed[j]:.3g} m/s {where}, under the {floor:.3g} m/s that keeps u1d = v cos(heading "
+        f"in the frame) at or above the controller's {U1_MIN:g} m/s (Assumption 1; the heading is up to {cone_deg:g} "
+        "degrees from the frame's x axis): give the times in seconds, or re-time the path at a constant speed "
+        "(speed=, --speed)", t=t, s=s, speed=float(speed[j]), min_speed=floor)
 
 
 def _recorded_heading_mismatch(curve: _Curve, tt: np.ndarray, theta: np.ndarray, labels: list[str]) -> float:
@@ -563,6 +657,50 @@ def _switches(grid: np.ndarray, th: np.ndarray, cone: float, rel) -> list[tuple[
             t_k = hi if abs(f_hi) <= abs(f_lo) else lo
         out.append((float(t_k), target))
         k_th, i = target, j
+    return out
+
+
+class _PathAdvice:
+    """``singularity`` of a PathReference's transform: the transform's own test, with advice for a path.
+
+    The transform's advice (use the heading transform, a path whose slope stays small) does not apply
+    to a reference that re-anchors: the path's heading stays within the cone of the current frame, so a
+    robot heading beyond ``max_heading`` in it is that far off the path (it is not keeping up: too fast
+    for its torques, or too far off at the start). Other singularities (the car's steering) keep the
+    transform's message. Set on the reference's copy of the transform as an instance attribute, so the
+    controller's ``transform.singularity(s)`` finds it and the transform keeps its class.
+    """
+
+    def __init__(self, transform: ChainedTransform, cone: float):
+        self.transform, self.cone = transform, cone
+
+    def __call__(self, s) -> str | None:
+        why = self.transform.singularity(s)
+        if why is None:  # every step of a run that tracks: nothing more to do
+            return None
+        limit = getattr(self.transform, "max_heading", math.pi / 2)
+        th = float(wrap_angle(float(s[2])))  # x_(n-1) = tan th: the heading is s[2] (checked by _check_transform)
+        if abs(th) <= limit:
+            return why
+        cone, lim = math.degrees(self.cone), math.degrees(limit)
+        return (f"the robot's heading is {math.degrees(th):.1f} degrees from the x axis of the path's current frame, "
+                f"beyond the x-aligned form's limit of {lim:.0f} degrees (it is singular at 90); the path itself "
+                f"stays within {cone:.0f} degrees of that axis, so the robot is more than {lim - cone:.0f} degrees "
+                "off the path's heading: it is not keeping up. Lower the speed (--speed, speed=), start nearer the "
+                "path (--offset), or give the motors more torque (--torque-limit); the re-anchoring cone cannot "
+                "widen that limit")
+
+
+def _with_path_advice(transform: ChainedTransform, cone: float) -> ChainedTransform:
+    """A copy of ``transform`` (same class, equal to it) whose ``singularity`` is :class:`_PathAdvice`; the
+    transform itself if its class has no instance dictionary (``__slots__``: its own message stays)."""
+    own = getattr(transform, "__dict__", {}).get("singularity")
+    base = own.transform if isinstance(own, _PathAdvice) else transform  # a PathReference's transform again
+    out = copy.copy(base)
+    try:
+        object.__setattr__(out, "singularity", _PathAdvice(base, cone))  # frozen dataclasses refuse setattr
+    except AttributeError:
+        return base
     return out
 
 
@@ -641,6 +779,9 @@ class PathReference(Reference):
 
     Attributes
     ----------
+    transform : ChainedTransform
+        A copy of the transform given (same class, equal to it) whose ``singularity`` message gives the
+        remedies for a path (a lower speed, a nearer start, more torque).
     waypoints : ndarray, shape (N, 2)
         World frame, m.
     anchor_times : tuple of float
@@ -664,9 +805,9 @@ class PathReference(Reference):
                  laps: int = 1, cone_deg: float = DEFAULT_CONE_DEG, max_steering_rad: float | None = None,
                  wheelbase_m: float | None = None, max_curvature_per_m: float | None = None,
                  min_spacing_ratio: float = 0.01, labels=None, placement=(0.0, 0.0, 0.0), name: str = "path"):
-        V = _check_speed(DEFAULT_SPEED if speed is None else speed)
         transform = _transform_for(transform, vehicle)
         _check_options(transform, laps, cone_deg)
+        V = _check_speed(DEFAULT_SPEED if speed is None else speed, cone_deg)
         P0 = np.asarray(waypoints, dtype=float)
         lab = _labels(labels, len(P0)) if P0.ndim == 2 else None
         P = _place(_points(waypoints, lab, "waypoints", 2), placement)
@@ -741,7 +882,7 @@ class PathReference(Reference):
         tt = t - t[0]
         spline = make_interp_spline(tt, P, k=DEGREE, bc_type=_NATURAL)
         curve = _Curve(spline, 0.0, float(tt[-1]), False)
-        _check_stops(curve, min_speed, lab, tt)
+        _check_stops(curve, min_speed, lab, tt, cone_deg)
         mismatch = _recorded_heading_mismatch(curve, tt, A[:, 3], lab) if cols == 4 else None
         self = cls.__new__(cls)
         self._setup(transform, P, lab, curve, tt, laps, cone_deg, max_steering_rad, wheelbase_m,
@@ -767,7 +908,7 @@ class PathReference(Reference):
         if laps > 1 and not curve.periodic:
             raise TrajectoryError(f"laps = {laps} needs a closed path (first waypoint = last, or closed=True); "
                                   "this one is open", laps=laps)
-        self.transform = transform
+        self.transform = _with_path_advice(transform, math.radians(cone_deg))
         self.name = name
         self.waypoints = P
         self.labels = list(labels)
