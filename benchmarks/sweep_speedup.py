@@ -1,6 +1,6 @@
 """Speed-up of a sweep on 2 local Dask workers over the same cases run one after another, in one process run.
 
-    python benchmarks/sweep_speedup.py [--duration 10] [--workers 2]
+    python benchmarks/sweep_speedup.py [--duration 25] [--workers 2]
 
 The 8 cases: diffdrive, circle, 4 start offsets x 2 Kz, ``--duration`` s of simulated time each.
 Timed, in this order, each into its own directory:
@@ -59,7 +59,7 @@ def _measure(cases, tmp: Path, workers: int) -> dict[str, float]:
 
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--duration", type=float, default=10.0, help="simulated time of each case, s (default 10)")
+    p.add_argument("--duration", type=float, default=25.0, help="simulated time of each case, s (default 25: track's)")
     p.add_argument("--workers", type=int, default=2, help="local worker processes (default 2)")
     p.add_argument("--repeat", type=int, default=3, help="measurements, one table line each (default 3)")
     args = p.parse_args()

@@ -208,3 +208,19 @@ def test_a_bad_mass_scale_is_refused_by_the_perturbation_itself(diffdrive):
         perturbed_robot(diffdrive, 0.0)
     with pytest.raises(nh.SimulationError):
         SensorNoise(diffdrive, (0.0, -0.1, 0.0))
+
+
+def test_normal_forces_carry_the_plants_mass_under_mismatch():
+    """With the plant 1.5x heavier, the supports carry 1.5x the weight at rest (sum of normal forces = m g)."""
+    import nonholo_pin as nh
+    from nonholo_pin.sim.scenario import make_reference, run_tracking
+
+    robot = nh.load_robot("diffdrive")
+    ref = make_reference("circle", vehicle=robot.vehicle)
+    totals = []
+    for scale in (1.0, 1.5):
+        a = run_tracking(robot, ref, duration=0.01, plant_mass_scale=scale).arrays
+        totals.append(a["normal_force"][0].sum())
+    g = 9.81
+    assert totals[0] == pytest.approx(robot.total_mass * g, rel=1e-3)
+    assert totals[1] == pytest.approx(1.5 * robot.total_mass * g, rel=1e-3)

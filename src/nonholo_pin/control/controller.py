@@ -51,12 +51,15 @@ import pinocchio as pin
 from .actuation import ForceAllocation, SteeredAllocation, actuation_matrix, allocate
 from .cascade import CascadeGains, gains_from_poles, virtual_control, virtual_control_floats
 from ..errors import GainError, SimulationError, StateError, TrajectoryError, VehicleError
-from ..model.chained import wrap_angle
+from ..linalg import PIVOT_RATIO
+from ..model.chained import CarXAligned, Heading, XAligned, wrap_angle
 from ..model.dynamics import constrained_forward_dynamics
 from ..model.limits import actuator_limits, torque_limits as _torque_limits
+from ..model.dynamics import rnea_many
 from .references import U1_MIN
 
-__all__ = ["MotionForceController", "ControlOutput", "JointTarget", "DEFAULT_POLES", "DEFAULT_KZ"]
+__all__ = ["MotionForceController", "ControlOutput", "JointTarget", "ConstraintForceAlongReference",
+           "joint_targets_many", "DEFAULT_POLES", "DEFAULT_KZ"]
 
 #: Double pole at -1.5 in s-time (c = (3, 2.25)) for n = 3.
 DEFAULT_POLES = (-1.5, -1.5)
@@ -570,18 +573,145 @@ class MotionForceController:
         return q_d, robot.model_velocity(q_d, v_b), robot.model_acceleration(q_d, v_b, a_b)
 
 
+def _heading_inputs_many(tr, S, U, UD):
+    """:meth:`Heading.nu_from_u` and :meth:`Heading.nu_dot` on rows:
+    nu = (x3 u1 + u2, u1), nu' = (x3 u1' + u2' + x2 u1^2, u1')."""
+    c, sn = np.cos(S[:, 2]), np.sin(S[:, 2])
+    x2, x3 = S[:, 0] * c + S[:, 1] * sn, S[:, 0] * sn - S[:, 1] * c
+    u0, u1, ud0, ud1 = U[:, 0], U[:, 1], UD[:, 0], UD[:, 1]
+    return np.column_stack((x3 * u0 + u1, u0)), np.column_stack((x3 * ud0 + ud1 + x2 * u0 * u0, ud0))
+
+
+def _x_aligned_inputs_many(tr, S, U, UD):
+    """:meth:`XAligned.nu_from_u` and :meth:`XAligned.nu_dot` on rows (th' = omega = u2 cos^2 th)."""
+    c, sn = np.cos(S[:, 2]), np.sin(S[:, 2])
+    c2 = c * c
+    u0, u1, ud0, ud1 = U[:, 0], U[:, 1], UD[:, 0], UD[:, 1]
+    omega = u1 * c2
+    return (np.column_stack((u0 / c, u1 * c * c)),
+            np.column_stack((ud0 / c + sn / c2 * omega * u0, ud1 * c2 - 2.0 * c * sn * omega * u1)))
+
+
+def _car_inputs_many(tr, S, U, UD):
+    """:meth:`CarXAligned.nu_from_u` (Omega1 u) and its nu' = Omega1 u' + Omega1' u (the formulas of
+    :meth:`CarXAligned.nu_dot_floats`) on rows."""
+    L, c, sn = tr.wheelbase, np.cos(S[:, 2]), np.sin(S[:, 2])
+    sp, cp = np.sin(S[:, 3]), np.cos(S[:, 3])
+    c2, c3 = c * c, c**3
+    o11, o21, o22 = 1.0 / c, -3.0 * sp * sp * sn / (L * c2), L * cp * cp * c3
+    u0, u1, ud0, ud1 = U[:, 0], U[:, 1], UD[:, 0], UD[:, 1]
+    phi_dot = o21 * u0 + o22 * u1
+    th_dot = u0 / c * sp / (cp * L)
+    d21 = (-3.0 * sp * sp / L * (c2 + 2.0 * sn * sn) / c3 * th_dot - 6.0 * sp * cp * sn / (L * c2) * phi_dot)
+    d22 = -3.0 * L * cp * cp * c2 * sn * th_dot - 2.0 * L * c3 * cp * sp * phi_dot
+    return (np.column_stack((o11 * u0, phi_dot)),
+            np.column_stack((ud0 / c + sn / c2 * th_dot * u0, o21 * ud0 + o22 * ud1 + d21 * u0 + d22 * u1)))
+
+
+#: Shipped transform class -> its (nu, nu') on rows of (S, u, u'); any other transform goes state by state.
+_INPUTS_MANY = {Heading: _heading_inputs_many, XAligned: _x_aligned_inputs_many, CarXAligned: _car_inputs_many}
+
+
+def _reference_inputs_many(transform, S: np.ndarray, U: np.ndarray, UD: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """nu = Omega1(s) u and nu' = Omega1(s) u' + (d/dt Omega1) u at N states; each (N, 2).
+
+    Parameters
+    ----------
+    transform : ChainedTransform
+    S : ndarray, shape (N, k)
+        Vehicle states in the transform's frame.
+    U, UD : ndarray, shape (N, 2)
+        u and u' at those states.
+
+    The shipped transforms on whole columns (their scalar formulas, numpy's cos and sin); another
+    transform (or a subclass) through its own ``nu_from_u`` and ``nu_dot``, row by row.
+    """
+    batched = _INPUTS_MANY.get(type(transform))
+    if batched is not None:
+        return batched(transform, S, U, UD)
+    nu = np.array([transform.nu_from_u(s, u) for s, u in zip(S, U)], dtype=float).reshape(len(S), 2)
+    nu_dot = np.array([transform.nu_dot(s, u, ud) for s, u, ud in zip(S, U, UD)], dtype=float).reshape(len(S), 2)
+    return nu, nu_dot
+
+
+def joint_targets_many(controller: MotionForceController, times: np.ndarray, q_template: np.ndarray | None = None):
+    """:meth:`MotionForceController.joint_reference` at every instant of ``times`` (N,) s, stacked:
+    (q_d, q_d', q_d'') of the free joints, each (N, nf) (rad or m, per s, per s^2).
+
+    The target is the user's callable of t, so it is evaluated instant by instant.
+    """
+    times = np.asarray(times, dtype=float).reshape(-1)
+    rows = [controller.joint_reference(t, q_template) for t in times.tolist()]
+    shape = (len(times), controller.nf)
+    return tuple(np.array([r[i] for r in rows], dtype=float).reshape(shape) for i in range(3))
+
+
+def _cholesky_many(G: np.ndarray) -> np.ndarray | None:
+    """Cholesky factors (N, p, p) of G (N, p, p), or None where :func:`nonholo_pin.linalg.solve_spd` would refuse
+    one (not positive definite, or a pivot ratio below PIVOT_RATIO)."""
+    try:
+        C = np.linalg.cholesky(G)
+    except np.linalg.LinAlgError:
+        return None
+    d = np.diagonal(C, axis1=1, axis2=2)
+    return C if np.all(d.min(axis=1) >= PIVOT_RATIO * d.max(axis=1)) else None
+
+
+def _cholesky_solve_many(C: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """X with (C C^T) X = B for N lower factors C (N, p, p) and B (N, p, q): substitution along the p rows,
+    every state at once (p is 2 or 3 here: a Python loop over rows, numpy over states)."""
+    p = C.shape[1]
+    Y = np.empty_like(B)
+    for i in range(p):
+        Y[:, i] = (B[:, i] - np.einsum("nj,njq->nq", C[:, i, :i], Y[:, :i])) / C[:, i, i, None]
+    X = np.empty_like(B)
+    for i in reversed(range(p)):
+        X[:, i] = (Y[:, i] - np.einsum("nj,njq->nq", C[:, i + 1:, i], X[:, i + 1:])) / C[:, i, i, None]
+    return X
+
+
+def _motion_only_lambda_many(R: np.ndarray, J: np.ndarray, B: np.ndarray, W: np.ndarray) -> np.ndarray | None:
+    """lambda of :func:`nonholo_pin.control.actuation.allocate` without lambda_d at N states at once, or None.
+
+    R (N, nv, k), J (N, m, nv), B (nv, r), W (N, nv): the minimum-norm tau = M^T (M M^T)^-1 R^T w meeting the
+    motion rows (M = R^T B), then lambda = L w - L B tau with L = (J J^T)^-1 J; shape (N, m). Both Gram
+    matrices by Cholesky, as ``allocate``'s ``solve_spd``. None when ``allocate`` would take another branch
+    (R^T B square) or refuse a state (a Gram matrix fails ``solve_spd``'s checks): the caller then goes state
+    by state, and gets ``allocate``'s own error.
+    """
+    Rt = R.transpose(0, 2, 1)
+    M = Rt @ B
+    if M.shape[1] == M.shape[2]:
+        return None
+    CJ, CM = _cholesky_many(J @ J.transpose(0, 2, 1)), _cholesky_many(M @ M.transpose(0, 2, 1))
+    if CJ is None or CM is None:
+        return None
+    L = _cholesky_solve_many(CJ, J)
+    tau = M.transpose(0, 2, 1) @ _cholesky_solve_many(CM, Rt @ W[:, :, None])
+    return (L @ W[:, :, None] - L @ (B @ tau))[:, :, 0]
+
+
 class ConstraintForceAlongReference:
     """lambda_d(t): the constraint force of the constrained inverse dynamics along the reference.
 
     For a robot that actuates only its n - m motion directions (wheel torques), lambda cannot be
     assigned; it follows from the motion, and tracking the motion makes lambda -> lambda_d.
     Costs one RNEA per call (a reference signal, not part of the torque law).
+
+    :meth:`many` gives lambda_d along a whole run at once (a run's log): the same quantities as the
+    calls (the controller's :meth:`~MotionForceController.reference_state` and force split), built
+    column-wise, with one batched RNEA (:func:`nonholo_pin.model.robot.rnea_many`); a call per
+    instant is kept as its oracle.
     """
 
     def __init__(self, controller: MotionForceController, q_template: np.ndarray):
         self.c = controller
         self.q_template = np.array(q_template, dtype=float)
         self._data = controller.robot.model.createData()
+        robot = controller.robot
+        # what many() can build column-wise: a body-frame root with constant R, or R(phi) as a steering sum
+        self._steer = None if robot.constant else robot.vehicle.steering_expansion
+        self._batched = controller._body and (controller._R is not None or self._steer is not None)
 
     def __call__(self, t: float) -> np.ndarray:
         c = self.c
@@ -591,3 +721,75 @@ class ConstraintForceAlongReference:
         if c._K is not None:  # the constant split: lambda = rows r: of K w
             return c._K[c._r:].dot(w)
         return c.allocate(q_d, w, None, t)[1]
+
+    def many(self, times: np.ndarray, joint_targets=None) -> np.ndarray:
+        """lambda_d at every instant of ``times`` (N,) s; shape (N, m), N. Row i is ``self(times[i])`` to round-off.
+
+        ``joint_targets``: the free joints' (q_d, q_d', q_d'') at ``times``, (N, nf) each, when the caller has
+        them already (:func:`joint_targets_many` of the same controller); default: evaluated here.
+
+        Column-wise: the reference's ``evaluate_many``, the states (``state_from_x`` on columns, the frames
+        by ``poses_at``), nu and nu' (:func:`_reference_inputs_many`), q_d (:meth:`Robot.configurations_from_states`,
+        the free joints' targets instant by instant), v_b = R nu and v_b' = R nu' (constant R; a steered
+        vehicle's R(phi) and acceleration as sums over the steering basis, as in the control step), one
+        batched RNEA, and the split (the constant K on all rows at once; a steered vehicle's minimum-norm split
+        on all rows at once, :func:`_motion_only_lambda_many`, else instant by instant with ``allocate``).
+        An x-y-yaw root, or a steered vehicle without the steering expansion, is evaluated call by call.
+
+        Raises
+        ------
+        TrajectoryError, SimulationError
+            As the calls (a reference outside its horizon, a singular force split).
+        """
+        times = np.asarray(times, dtype=float).reshape(-1)
+        c = self.c
+        robot = c.robot
+        if not self._batched or not len(times):
+            return np.array([self(t) for t in times], dtype=float).reshape(len(times), robot.m)
+        Q, V, A, maps = self._reference_states(times, joint_targets)
+        W = rnea_many(robot.model, Q, V, A)  # body-frame root: w_b = w
+        if c._K is not None:
+            return W @ c._K[c._r:].T
+        R, J = maps[:2]
+        lam = _motion_only_lambda_many(R, J, c.B, W)
+        if lam is not None:
+            return lam
+        return np.array([allocate(R[i], J[i], c.B, W[i], None, t)[1] for i, t in enumerate(times.tolist())])
+
+    def _reference_states(self, times: np.ndarray, joint_targets=None):
+        """(q_d (N, nq), v_d (N, nv), a_d (N, nv), maps): :meth:`MotionForceController.reference_state` at every
+        instant, for a body-frame root (v_d and a_d are then the body-frame v_b and v_b'); ``maps``: a steered
+        vehicle's :meth:`_steered_maps` at q_d, else None."""
+        c = self.c
+        robot, ref = c.robot, c.reference
+        X, U, UD = ref.evaluate_many(times)
+        S = np.asarray(c.transform.state_from_x(X.T), dtype=float).T
+        world = ref.poses_at(times, X) if ref.anchor_times else ref.frame.to_world(S)
+        nu, nu_dot = _reference_inputs_many(c.transform, S, U, UD)
+        Q = robot.configurations_from_states(world, self.q_template)
+        if c.nf:
+            if joint_targets is None:
+                joint_targets = joint_targets_many(c, times, self.q_template)
+            qf, qfd, qfdd = joint_targets
+            Q = robot.set_free_positions_many(Q, qf)
+            nu, nu_dot = np.hstack((nu, qfd)), np.hstack((nu_dot, qfdd))
+        if c._R is not None:
+            return Q, nu @ c._R.T, nu_dot @ c._R.T, None
+        maps = self._steered_maps(Q)
+        R, _, E, ex = maps
+        V = np.einsum("nik,nk->ni", R, nu)
+        # v_b' = R nu' + E (base_map_dot, phi' v_b) (SteeringExpansion.body_acceleration, row by row in one product)
+        bmd = np.array([robot.vehicle.base_map_dot(s, n) for s, n in zip(world, nu)], dtype=float).reshape(len(Q), 3)
+        rate = ex.sign * V[:, ex.idx_v]
+        A = np.einsum("nik,nk->ni", R, nu_dot) + np.einsum("nij,nj->ni", E, np.hstack((bmd, rate[:, None] * V)))
+        return Q, V, A, maps
+
+    def _steered_maps(self, Q: np.ndarray):
+        """(R_b (N, nv, k), J_b (N, m, nv), E (N, nv, 3 + nv), expansion) at the steering angles of Q's rows."""
+        ex = self._steer
+        phi = ex.sign * Q[:, ex.idx_q]
+        cs, sn = np.cos(phi), np.sin(phi)
+        b = np.column_stack((np.ones_like(phi), cs, sn, sn / cs, 1.0 / cs))  # steering_basis on a column
+        N = len(Q)
+        return ((b @ ex.R_stack).reshape(N, ex.nv, ex.k), (b[:, :3] @ ex.J_stack).reshape(N, ex.m, ex.nv),
+                (b[:, :3] @ ex.E_stack).reshape(N, ex.nv, 3 + ex.nv), ex)

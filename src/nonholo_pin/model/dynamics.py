@@ -13,6 +13,7 @@ import pinocchio as pin
 from ..linalg import solve_spd
 
 __all__ = [
+    "rnea_many",
     "mass_matrix",
     "coriolis_matrix",
     "coriolis_times_velocity",
@@ -150,3 +151,27 @@ def constrained_acceleration_cpp(
     pin.crba(model, data, q)
     pin.nonLinearEffects(model, data, q, v)
     return pin.forwardDynamics(model, data, f, J, gamma, 0.0)
+
+
+_HAS_BATCHED_RNEA = hasattr(pin, "rneaInParallel") and hasattr(pin, "ModelPool")
+
+
+def rnea_many(model: pin.Model, Q: np.ndarray, V: np.ndarray, A: np.ndarray) -> np.ndarray:
+    """RNEA at N states: row i is ``pin.rnea(model, data, Q[i], V[i], A[i])``; shape (N, nv), N / N m.
+
+    One call of Pinocchio's batched RNEA (``rneaInParallel`` on one thread: the same C++ RNEA column by
+    column, bit for bit equal to the single calls, without N Python round trips); a Pinocchio built
+    without it gets the loop. Q (N, nq), V and A (N, nv), model coordinates.
+    """
+    Q, V, A = (np.ascontiguousarray(X, dtype=float) for X in (Q, V, A))
+    out = np.empty((len(Q), model.nv))
+    if not len(Q):
+        return out
+    if _HAS_BATCHED_RNEA:
+        # C-ordered (N, n) arrays are Eigen's column-major (n, N) matrices as they are: no copy either way
+        pin.rneaInParallel(1, pin.ModelPool(model, 1), Q.T, V.T, A.T, out.T)
+        return out
+    data = model.createData()
+    for k, (q, v, a) in enumerate(zip(Q, V, A)):
+        out[k] = pin.rnea(model, data, q, v, a)
+    return out

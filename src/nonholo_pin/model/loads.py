@@ -48,6 +48,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import VehicleError
+from .dynamics import rnea_many
 from .supports import find_supports
 
 __all__ = ["GroundLoads", "COLLINEAR_TOL"]
@@ -227,6 +228,10 @@ class GroundLoads:
     def normal_forces_many(self, Q: np.ndarray, V: np.ndarray, A: np.ndarray, base_force=None) -> np.ndarray:
         """Normal forces along a logged motion.
 
+        The free-flyer states are built column-wise (the same index maps and root conversions as
+        :meth:`wrench`) and the RNEA runs once over all instants (:func:`~nonholo_pin.model.dynamics.rnea_many`);
+        :meth:`normal_forces_per_sample` is the same, instant by instant (the tests' oracle).
+
         Parameters
         ----------
         Q : ndarray, shape (N, nq)
@@ -241,6 +246,33 @@ class GroundLoads:
         ndarray, shape (N, ns)
             N.
         """
+        Q, V, A = (np.asarray(X, dtype=float) for X in (Q, V, A))
+        if not (len(Q) == len(V) == len(A)):
+            raise ValueError(f"Q, V, A must have the same number of rows, got {len(Q)}, {len(V)}, {len(A)}")
+        n = len(Q)
+        Qf = np.tile(pin.neutral(self.model), (n, 1))
+        Vf, Af = np.zeros((n, self.model.nv)), np.zeros((n, self.model.nv))
+        Qf[:, self._qd] = Q[:, self._qs]
+        for src, dst in self._angle_to_cs:
+            Qf[:, dst], Qf[:, dst + 1] = np.cos(Q[:, src]), np.sin(Q[:, src])
+        for src, dst in self._cs_to_angle:
+            Qf[:, dst] = np.arctan2(Q[:, src + 1], Q[:, src])
+        rc = self.robot.root_coordinates
+        if rc.body_frame_velocity:
+            Vb, Ab = V, A
+        else:
+            Vb = np.array([rc.body_velocity(q, v) for q, v in zip(Q, V)]).reshape(n, -1)
+            Ab = np.array([rc.body_acceleration(q, v, a) for q, v, a in zip(Q, V, A)]).reshape(n, -1)
+        Vf[:, [0, 1, 5]], Af[:, [0, 1, 5]] = Vb[:, :3], Ab[:, :3]
+        Vf[:, self._vd], Af[:, self._vd] = V[:, self._vs], A[:, self._vs]
+        t = rnea_many(self.model, Qf, Vf, Af)
+        fx, fy = (t[:, 0], t[:, 1]) if base_force is None else (t[:, 0] - base_force[:, 0], t[:, 1] - base_force[:, 1])
+        h = self.ground_height
+        W = np.column_stack((t[:, 2], t[:, 3] + h * fy, t[:, 4] - h * fx))
+        return W @ self._K.T
+
+    def normal_forces_per_sample(self, Q: np.ndarray, V: np.ndarray, A: np.ndarray, base_force=None) -> np.ndarray:
+        """:meth:`normal_forces_many`, one :meth:`wrench`-like balance per instant; shape (N, ns), N."""
         Q, V, A = np.asarray(Q, dtype=float), np.asarray(V, dtype=float), np.asarray(A, dtype=float)
         if not (len(Q) == len(V) == len(A)):
             raise ValueError(f"Q, V, A must have the same number of rows, got {len(Q)}, {len(V)}, {len(A)}")

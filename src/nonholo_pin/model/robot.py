@@ -8,6 +8,14 @@ Each concept has one home and the robot only composes them:
 - the vehicle class: R, R' nu, nu from v, its chained transforms, its recognition (:mod:`.vehicles`);
 - the index layout of base, spins, steering and free joints (:mod:`.joints`).
 
+Batched read-outs (a logged run, N instants at once): :meth:`Robot.vehicle_poses`,
+:meth:`Robot.configurations_from_states`, :meth:`Robot.free_positions_many`,
+:meth:`Robot.set_free_positions_many` and :func:`rnea_many` do on (N, .) arrays what the per-state
+methods do on one row, with the same arithmetic (numpy's elementwise cos, sin and atan2 in place of
+``math``'s, which may differ from them in the last bit). The root's part is the only one that depends
+on the root choice; it lives in the table ``_BATCHED_ROOTS`` next to :mod:`.roots` strategies (a root
+class not in it is read row by row through its own methods).
+
 All methods take and return the model's own coordinates: for ``root="planar"``, q is a Lie-group
 element (x, y, cos th, sin th, ...) and v = (vx_body, vy_body, omega, joint rates); for
 ``root="xyyaw"``, q = (x, y, th, joint angles) and v = q'. Casters (wheels on a swivel with trail)
@@ -26,20 +34,48 @@ import pinocchio as pin
 
 from ..errors import NonholoError, VehicleError, WheelError
 from . import dynamics
+from .dynamics import rnea_many
 from .constraints import RollingConstraints
 from .detection import WheelLayout, detect_wheels
 from .joints import JointLayout
-from .roots import root_coordinates, root_link_name
+from .roots import PlanarRoot, XYYawRoot, root_coordinates, root_link_name
 from .sources import UrdfSource, read_urdf
 from .urdf_params import parse_urdf
 from .vehicles import Vehicle, select_vehicle
 from .wheels import find_steering, find_wheels
 
-__all__ = ["Robot", "load_robot", "DEFAULT_WHEELS"]
+__all__ = ["Robot", "load_robot", "rnea_many", "DEFAULT_WHEELS"]
 
 #: The wheel joints of the shipped diffdrive and tiago (kept for existing code; wheels are now found
 #: from the geometry, so nothing needs this name any more).
 DEFAULT_WHEELS = ("wheel_left_joint", "wheel_right_joint")
+
+
+#: Pinocchio's batched RNEA (built with OpenMP) is there.
+def _planar_poses(Q):
+    """(x, y, th, c, s) columns of :meth:`PlanarRoot.pose_floats` for Q (N, nq): c, s are q's own entries."""
+    c, s = Q[:, 2], Q[:, 3]
+    return Q[:, 0], Q[:, 1], np.arctan2(s, c), c, s
+
+
+def _xyyaw_poses(Q):
+    """(x, y, th, c, s) columns of :meth:`XYYawRoot.pose_floats` for Q (N, nq)."""
+    th = Q[:, 2]
+    return Q[:, 0], Q[:, 1], th, np.cos(th), np.sin(th)
+
+
+def _planar_set_poses(Q, x, y, th):
+    """:meth:`PlanarRoot.set_pose` on every row of Q (N, nq), in place."""
+    Q[:, 0], Q[:, 1], Q[:, 2], Q[:, 3] = x, y, np.cos(th), np.sin(th)
+
+
+def _xyyaw_set_poses(Q, x, y, th):
+    """:meth:`XYYawRoot.set_pose` on every row of Q (N, nq), in place."""
+    Q[:, 0], Q[:, 1], Q[:, 2] = x, y, th
+
+
+#: Root strategy class -> (poses of Q, set poses into Q): the root's pose formulas on (N, nq) arrays.
+_BATCHED_ROOTS = {PlanarRoot: (_planar_poses, _planar_set_poses), XYYawRoot: (_xyyaw_poses, _xyyaw_set_poses)}
 
 
 def _lock_joints(xml: str, names: set[str]) -> str:
@@ -214,6 +250,56 @@ class Robot:
         s = self.vehicle.state(q)
         s[:3] = x, y, rng.uniform(-np.pi, np.pi)
         return self.vehicle.configuration(q, s)
+
+    # ------------------------------------------------------------------ batched read-outs (module docstring)
+    def vehicle_poses(self, Q: np.ndarray) -> np.ndarray:
+        """:meth:`vehicle_pose` of every row of Q (N, nq): (x m, y m, th rad) of the vehicle frame, shape (N, 3)."""
+        Q = np.asarray(Q, dtype=float)
+        batched = _BATCHED_ROOTS.get(type(self.root_coordinates))
+        if batched is None:
+            return np.array([self.vehicle_pose(q) for q in Q]).reshape(len(Q), 3)
+        x, y, th, c, s = batched[0](Q)
+        ox, oy, oth = (float(o) for o in self.vehicle.offset)
+        return np.column_stack((x + c * ox - s * oy, y + s * ox + c * oy, th + oth))
+
+    def configurations_from_states(self, S: np.ndarray, q_joints: np.ndarray | None = None) -> np.ndarray:
+        """:meth:`configuration_from_state` of every row of S (N, k) (vehicle states, world frame); shape (N, nq).
+
+        Joints the state does not fix are those of ``q_joints`` (nq,) (default neutral) on every row.
+        """
+        S = np.asarray(S, dtype=float)
+        batched = _BATCHED_ROOTS.get(type(self.root_coordinates))
+        if batched is None:
+            return np.array([self.configuration_from_state(s, q_joints) for s in S]).reshape(len(S), self.nq)
+        q0 = self.neutral() if q_joints is None else np.asarray(q_joints, dtype=float)
+        Q = np.tile(q0, (len(S), 1))
+        ox, oy, oth = (float(o) for o in self.vehicle.offset)
+        tb = S[:, 2] - oth  # Vehicle.configuration's arithmetic, column-wise
+        c, sn = np.cos(tb), np.sin(tb)
+        batched[1](Q, S[:, 0] - (c * ox - sn * oy), S[:, 1] - (sn * ox + c * oy), tb)
+        self.vehicle.set_shape(Q.T, S.T)  # shape coordinates are plain index writes: rows of the transposed views
+        return Q
+
+    def free_positions_many(self, Q: np.ndarray) -> np.ndarray:
+        """:meth:`free_positions` of every row of Q (N, nq), shape (N, nf) (rad or m)."""
+        Q = np.asarray(Q, dtype=float)
+        out = np.empty((len(Q), self.joints.nf))
+        for k, j in enumerate(self.joints.free_joint_ids):
+            jm = self.model.joints[j]
+            out[:, k] = np.arctan2(Q[:, jm.idx_q + 1], Q[:, jm.idx_q]) if jm.nq == 2 else Q[:, jm.idx_q]
+        return out
+
+    def set_free_positions_many(self, Q: np.ndarray, P: np.ndarray) -> np.ndarray:
+        """Copy of Q (N, nq) with the free joints of row i at P[i] (P: (N, nf)); :meth:`set_free_positions` per row."""
+        Q = np.array(Q, dtype=float)
+        P = np.asarray(P, dtype=float)
+        for k, j in enumerate(self.joints.free_joint_ids):
+            jm = self.model.joints[j]
+            if jm.nq == 2:
+                Q[:, jm.idx_q], Q[:, jm.idx_q + 1] = np.cos(P[:, k]), np.sin(P[:, k])
+            else:
+                Q[:, jm.idx_q] = P[:, k]
+        return Q
 
     def textbook_state(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(q, v) in textbook coordinates (x, y, th, joint angles), v = q' (see roots module)."""

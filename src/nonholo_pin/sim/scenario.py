@@ -3,16 +3,28 @@
 The layers meet here and only here: the scenario builds the controller and the plant, hands the
 controller to the simulator as a plain callable (recording each control step on the way), and turns
 the logs into arrays and a summary with units in every name.
+
+Post-processing works on whole columns, so that it costs a small fraction of the simulation: the
+logged ControlOutput fields are stacked once per field (the paper law's x, y, u, u_c, z are views of
+one array per step: that array is stacked once, by one buffer join), the poses and the free joints'
+positions are read from Q (N + 1, nq) at once, lambda_d along the reference is
+:meth:`ConstraintForceAlongReference.many` (one batched RNEA), and the normal forces are one batched
+RNEA of the free-flyer model. The per-sample implementations they replaced are kept
+(:func:`_arrays_per_sample`, :func:`_contact_arrays_per_sample`) as the tests' oracle. What is left
+of a run's cost after the simulation is mostly those two RNEA batches, one pass over the recorded
+outputs per stacked field, and freeing the recorded outputs when the run returns.
 """
 
 from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
+from itertools import repeat
+from operator import attrgetter, is_
 
 import numpy as np
 
-from ..control.controller import ConstraintForceAlongReference, MotionForceController
+from ..control.controller import ConstraintForceAlongReference, MotionForceController, joint_targets_many
 from ..control.references import Circle, SinePath, check_reference
 from ..errors import NonholoError, SimulationError, VehicleError
 from ..model.chained import wrap_angle
@@ -222,7 +234,8 @@ def run_tracking(
         (N+1, nv) = B tau in the model's v coordinates; lam, lam_controller, lam_d (N+1, m) N
         (simulator's, controller's, desired); x, x_d, y (N+1, n); z (N+1, k); pose, pose_d (N+1, 3)
         (x m, y m, th rad); position_error (N+1,) m; heading_error (N+1,) rad;
-        constraint_violation (N+1,) m/s = |J v|; normal_force (N+1, supports) N (``summary["supports"]``
+        constraint_violation (N+1,) m/s = |J v|; normal_force (N+1, supports) N (the plant's masses: with a mass or COM
+        mismatch, the perturbed robot's balance; ``summary["supports"]``
         order; negative: that support would lift); friction_use (N+1, wheels) = |f_t| / (mu N);
         saturated (N+1,) bool.
 
@@ -265,8 +278,11 @@ def run_tracking(
     log = simulate(sim_plant, control, q0, v0, duration, dt, progress=progress, sampling=sampling,
                    stage_controller=faults.law)
     controller = paper
-    arrays = _arrays(robot, reference, controller, log, outputs, lam_d_of_t)
-    arrays.update(_contact_arrays(robot, loads, log, friction, controller.B))
+    # the paper law's outputs share one array per step (MotionForceController.step); a baseline's do not
+    arrays = _arrays(robot, reference, controller, log, outputs, lam_d_of_t, shared_views=faults.law is paper)
+    # the supports carry the plant's masses: under model mismatch, its own balance (the plant's URDF)
+    plant_loads = loads if faults.plant_robot is robot else GroundLoads(faults.plant_robot)
+    arrays.update(_contact_arrays(faults.plant_robot, plant_loads, log, friction, controller.B))
     arrays["saturated"] = np.array([o.saturated for o in outputs], dtype=bool)
     arrays.update(log.extra)
     wall = time.perf_counter() - start
@@ -358,7 +374,125 @@ class _Faults:
         return dict(self.record)
 
 
-def _arrays(robot, reference, controller, log, outputs, lam_d_of_t) -> dict[str, np.ndarray]:
+#: The ControlOutput fields logged per instant, and those the paper law makes views of one array.
+_OUTPUT_FIELDS = ("lam", "x", "x_d", "y", "z", "u", "u_c")
+_VIEW_FIELDS = ("x", "y", "u", "u_c", "z")
+
+
+def _view_layout(out, names) -> dict[str, slice] | None:
+    """Where each named field of one ControlOutput sits in the 1-D array they are all views of, or None."""
+    base = out.x.base
+    if not (isinstance(base, np.ndarray) and base.ndim == 1 and base.dtype == float and base.flags.c_contiguous):
+        return None
+    start = base.__array_interface__["data"][0]
+    layout = {}
+    for name in names:
+        f = getattr(out, name)
+        if f.base is not base or f.ndim != 1 or f.strides != (base.itemsize,):
+            return None
+        i = (f.__array_interface__["data"][0] - start) // base.itemsize
+        layout[name] = slice(i, i + f.size)
+    return layout
+
+
+def _join_rows(rows: list) -> np.ndarray | None:
+    """``np.array(rows)`` for float64 1-D C-contiguous arrays of one length, by one buffer join (about half the
+    cost of np.array's conversion row by row), or None if the rows are not that (a strided row cannot be
+    joined; rows of another length or item size do not add up)."""
+    try:
+        buf = bytearray().join(rows)
+    except (TypeError, ValueError, BufferError):
+        return None
+    width = rows[0].size
+    if len(buf) != 8 * width * len(rows):
+        return None
+    return np.frombuffer(buf, dtype=float).reshape(len(rows), width)
+
+
+def _stack_outputs(outputs, shared_views: bool) -> dict[str, np.ndarray]:
+    """The ControlOutput fields of :data:`_OUTPUT_FIELDS` stacked over the steps, each (N + 1, .).
+
+    ``shared_views``: the outputs come from :meth:`MotionForceController.step`, whose x, y, u, u_c and z
+    are views of one float64 array per step at fixed places and whose lambda is float64: that array is then
+    stacked once (checked: the first output's layout, and every output's x and z on one array) and sliced,
+    and both are stacked by :func:`_join_rows`.
+    """
+    cols = {}
+    layout = _view_layout(outputs[0], _VIEW_FIELDS) if shared_views and outputs else None
+    if layout is not None:
+        bases = list(map(attrgetter("x.base"), outputs))
+        ends = map(attrgetter("z.base"), outputs)
+        if all(map(is_, bases, ends)) and all(map(isinstance, bases, repeat(np.ndarray))):
+            flat = _join_rows(bases)
+            if flat is not None:
+                cols = {name: flat[:, sl] for name, sl in layout.items()}  # views: disjoint columns of one array
+        lam = _join_rows(list(map(attrgetter("lam"), outputs)))
+        if lam is not None:
+            cols["lam"] = lam
+    for name in _OUTPUT_FIELDS:
+        if name not in cols:
+            cols[name] = np.array([getattr(o, name) for o in outputs])
+    return cols
+
+
+def _arrays(robot, reference, controller, log, outputs, lam_d_of_t,
+            shared_views: bool = False) -> dict[str, np.ndarray]:
+    """The logged arrays of :func:`run_tracking` from the simulation log and the control outputs."""
+    cols = _stack_outputs(outputs, shared_views)
+    pose = robot.vehicle_poses(log.q)
+    # the reference at the plant's instants (a law sampled below 1/dt holds its own x_d between samples)
+    pose_d = reference.poses_at(log.t, reference.evaluate_many(log.t)[0])[:, :3]
+    targets = joint_targets_many(controller, log.t) if controller.nf else None
+    if isinstance(lam_d_of_t, ConstraintForceAlongReference):
+        # the same controller's targets are lambda_d's too (its q_template only stands in for an unset hold)
+        lam_d = lam_d_of_t.many(log.t, targets if lam_d_of_t.c is controller else None)
+    else:  # a user's force reference: a callable of t
+        lam_d = np.array([lam_d_of_t(t) for t in log.t])
+    joint_error = np.zeros((len(log.t), 0))
+    if controller.nf:
+        joint_error = robot.free_positions_many(log.q) - targets[0]
+    return {
+        "t": log.t,
+        "q": log.q,
+        "v": log.v,
+        "tau": log.tau,
+        "generalized_force": log.tau @ controller.B.T,
+        "lam": log.lam,
+        "lam_controller": cols["lam"],
+        "lam_d": lam_d,
+        "x": cols["x"],
+        "x_d": cols["x_d"],
+        "y": cols["y"],
+        "z": cols["z"],
+        "u": cols["u"],
+        "u_c": cols["u_c"],
+        "pose": pose,
+        "pose_d": pose_d,
+        "position_error": np.hypot(pose[:, 0] - pose_d[:, 0], pose[:, 1] - pose_d[:, 1]),
+        "heading_error": wrap_angle(pose[:, 2] - pose_d[:, 2]),
+        "constraint_violation": np.linalg.norm(log.jv, axis=1),
+        "constraint_velocity_rows": log.jv,
+        "joint_error": joint_error,
+    }
+
+
+def _contact_arrays(robot, loads, log, friction, B) -> dict[str, np.ndarray]:
+    """Normal forces at every support (spatial balance) and each wheel's friction use."""
+    base = None
+    if np.any(B[:3]):  # actuators on the base coordinates push at the base origin, not the ground
+        F = log.tau @ B.T
+        if robot.root_coordinates.body_frame_velocity:  # f_b = T^T f with T = I
+            base = F[:, :3]
+        else:
+            base = np.array([robot.body_force(q, f)[:3] for q, f in zip(log.q, F)])
+    normal = loads.normal_forces_many(log.q, log.v, log.a, base)
+    k = len(robot.wheels)  # the wheels come first among the supports
+    forces = wheel_forces(robot.constraints, log.lam, normal[:, :k])
+    return {"normal_force": normal, "friction_use": friction_use(forces, normal[:, :k], friction)}
+
+
+def _arrays_per_sample(robot, reference, controller, log, outputs, lam_d_of_t) -> dict[str, np.ndarray]:
+    """:func:`_arrays` instant by instant (the implementation it replaced; the tests' oracle)."""
     stack = lambda name: np.array([getattr(o, name) for o in outputs])  # noqa: E731
     x_d = stack("x_d")
     pose = np.array([robot.vehicle_pose(q) for q in log.q])
@@ -395,13 +529,13 @@ def _arrays(robot, reference, controller, log, outputs, lam_d_of_t) -> dict[str,
     }
 
 
-def _contact_arrays(robot, loads, log, friction, B) -> dict[str, np.ndarray]:
-    """Normal forces at every support (spatial balance) and each wheel's friction use."""
+def _contact_arrays_per_sample(robot, loads, log, friction, B) -> dict[str, np.ndarray]:
+    """:func:`_contact_arrays` instant by instant (the implementation it replaced; the tests' oracle)."""
     base = None
     if np.any(B[:3]):  # actuators on the base coordinates push at the base origin, not the ground
         F = log.tau @ B.T
         base = np.array([robot.body_force(q, f)[:3] for q, f in zip(log.q, F)])
-    normal = loads.normal_forces_many(log.q, log.v, log.a, base)
+    normal = loads.normal_forces_per_sample(log.q, log.v, log.a, base)
     k = len(robot.wheels)  # the wheels come first among the supports
     forces = wheel_forces(robot.constraints, log.lam, normal[:, :k])
     return {"normal_force": normal, "friction_use": friction_use(forces, normal[:, :k], friction)}
