@@ -39,6 +39,7 @@ def test_mujoco_run_writes_the_same_files_and_its_contact_fields(tmp_path):
     slip = np.linalg.norm(a["wheel_slip"], axis=-1).max()
     assert s["max_slip_m_per_s"] == pytest.approx(slip, rel=1e-9)
     assert s["slip_detected"] is False and s["max_slip_m_per_s"] < 1e-3
+    assert s["max_stray_contact_force_N"] == 0.0  # only the wheels and the caster touch the ground
     assert a["measured_normal_force"].shape == a["normal_force"].shape
     assert (tmp_path / "plots" / "contact_forces.png").stat().st_size > 10_000
     # mid-transient, the friction plant follows the ideal one (the soft contact's creep is sub-millimetre)
@@ -127,3 +128,12 @@ def test_a_write_that_fails_late_leaves_nothing_behind(tmp_path, monkeypatch):
     with pytest.raises(OSError):
         write_outputs(run, out, html=tmp_path / "r.html")
     assert not out.exists()
+
+
+def test_a_chassis_on_the_ground_is_reported(tmp_path, capsys):
+    """A contact far too soft (time constant 1e9 s) lets the chassis sink onto the ground: said, exit 0."""
+    out = tmp_path / "run"
+    rc = main(["track", "--plant", "mujoco", "--contact-timeconst", "1e9", "--duration", "0.5", "--out", str(out)])
+    s = json.loads((out / "summary.json").read_text())
+    assert rc == 0 and s["max_stray_contact_force_N"] > 1.0
+    assert "parts other than the wheels and supports touched the ground" in capsys.readouterr().err

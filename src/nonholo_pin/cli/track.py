@@ -330,6 +330,10 @@ def limit_warnings(summary: dict) -> list[str]:
         out.append(f"the wheels slipped on the {summary.get('plant')} plant: contact points up to "
                    f"{summary['max_slip_m_per_s']:.3g} m/s (threshold {summary.get('slip_threshold_m_per_s', 0):.3g} m/s) "
                    f"at mu = {summary['friction_coefficient']:g}: the rolling the controller assumes did not hold")
+    if (summary.get("max_stray_contact_force_N") or 0.0) > 0.0:
+        out.append(f"parts other than the wheels and supports touched the ground on the {summary.get('plant')} plant "
+                   f"(up to {summary['max_stray_contact_force_N']:.3g} N): the robot is not the one the controller "
+                   "models (a softer contact than --contact-timeconst allows, or a tipped robot)")
     if summary.get("tip_over_predicted"):
         out.append(f"tip-over predicted: a support's normal force reaches {summary['min_normal_force_N']:.2f} N < 0 "
                    f"(supports: {', '.join(summary['supports'])})")

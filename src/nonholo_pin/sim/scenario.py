@@ -329,9 +329,13 @@ def _contact_summary(arrays, plant) -> dict:
     """A friction plant's slip and the predicted vs measured contact forces."""
     from .mujoco_plant import contact_report
 
-    return contact_report(arrays["t"], arrays["lam_controller"], arrays["contact_force"], arrays["wheel_slip"],
-                          normal_predicted=arrays.get("normal_force"),
-                          normal_measured=arrays.get("measured_normal_force"))
+    report = contact_report(arrays["t"], arrays["lam_controller"], arrays["contact_force"], arrays["wheel_slip"],
+                            normal_predicted=arrays.get("normal_force"),
+                            normal_measured=arrays.get("measured_normal_force"))
+    # any other body on the ground (a chassis that sank on a soft contact, a tipped robot) is not the
+    # robot the controller models
+    report["max_stray_contact_force_N"] = float(np.max(arrays["stray_contact_force"], initial=0.0))
+    return report
 
 
 class _Faults:
