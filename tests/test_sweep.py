@@ -487,3 +487,22 @@ def test_summary_png_lines_for_one_parameter(tmp_path):
     import matplotlib.pyplot as plt
 
     plt.close(fig)
+
+
+def test_a_sweep_without_dask_names_the_pip_install(tmp_path, monkeypatch):
+    """Dask missing (its import fails): a clear error with the extra to install, before anything runs."""
+    import builtins
+
+    from nonholo_pin.sim.sweep import SweepError, dask_client
+
+    real_import = builtins.__import__
+
+    def no_dask(name, *args, **kw):
+        if name.split(".")[0] in ("dask", "distributed"):
+            raise ImportError(f"No module named {name!r}")
+        return real_import(name, *args, **kw)
+
+    monkeypatch.setattr(builtins, "__import__", no_dask)
+    with pytest.raises(SweepError, match=r'pip install "nonholo_pin\[sweep\]"'):
+        with dask_client(1):
+            pass

@@ -502,10 +502,14 @@ def dask_client(workers: int | None = None, scheduler: str | None = None, *, con
     ------
     SweepError
         The scheduler cannot be reached within ``connect_timeout_s`` (the message names it), or has no
-        worker after ``worker_timeout_s``.
+        worker after ``worker_timeout_s``; or Dask is not installed (the message names the ``pip install``).
     """
-    import dask
-    from distributed import Client, LocalCluster
+    try:
+        import dask
+        from distributed import Client, LocalCluster
+    except ImportError:
+        raise SweepError('a sweep on workers needs Dask, which is not installed: pip install "nonholo_pin[sweep]" '
+                         "(or --workers 0 to run the cases one after another in this process)") from None
 
     if scheduler:
         try:
