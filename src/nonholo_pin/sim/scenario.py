@@ -348,6 +348,7 @@ class _Faults:
         self.record = {"controller": controller, **check_faults(mass_scale, com_shift, rate_hz, noise, dt, sampling,
                                                                  seed)}
         self.record.pop("control_period_steps", None)
+        self.record["sensor_noise_units"] = ["m", "rad", "m/s or rad/s"]  # standard deviations of each
         com_shift, noise = tuple(self.record["plant_com_shift_m"]), tuple(self.record["sensor_noise"])
         if controller == "paper":
             self.law = paper
