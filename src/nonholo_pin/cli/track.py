@@ -8,8 +8,11 @@ from pathlib import Path
 
 from ..sim.scenario import DEFAULT_FRICTION
 
-__all__ = ["add_track_parser", "add_scenario_options", "check_writable", "write_outputs", "add_plant_options", "add_run_options", "plant_kwargs", "build_scenario", "cmd_track", "run_from_args", "format_summary",
-           "limit_warnings"]
+__all__ = [
+    "add_track_parser", "add_scenario_options", "check_writable", "write_outputs", "add_plant_options",
+    "add_run_options", "plant_kwargs", "build_scenario", "cmd_track", "run_from_args", "format_summary",
+    "limit_warnings",
+]
 
 
 def _floats(count: int | None = None):

@@ -277,21 +277,20 @@ def run_tracking(
     start = time.perf_counter()
     log = simulate(sim_plant, control, q0, v0, duration, dt, progress=progress, sampling=sampling,
                    stage_controller=faults.law)
-    controller = paper
     # the paper law's outputs share one array per step (MotionForceController.step); a baseline's do not
-    arrays = _arrays(robot, reference, controller, log, outputs, lam_d_of_t, shared_views=faults.law is paper)
+    arrays = _arrays(robot, reference, paper, log, outputs, lam_d_of_t, shared_views=faults.law is paper)
     # the supports carry the plant's masses: under model mismatch, its own balance (the plant's URDF)
     plant_loads = loads if faults.plant_robot is robot else GroundLoads(faults.plant_robot)
-    arrays.update(_contact_arrays(faults.plant_robot, plant_loads, log, friction, controller.B))
+    arrays.update(_contact_arrays(faults.plant_robot, plant_loads, log, friction, paper.B))
     arrays["saturated"] = np.array([o.saturated for o in outputs], dtype=bool)
     arrays.update(log.extra)
     wall = time.perf_counter() - start
-    summary = _summary(robot, reference, controller, arrays, ref_check, duration, dt, offset, wall, sampling)
-    summary.update(_limits_summary(controller, loads, arrays, friction))
+    summary = _summary(robot, reference, paper, arrays, ref_check, duration, dt, offset, wall, sampling)
+    summary.update(_limits_summary(paper, loads, arrays, friction))
     summary.update(faults.summary())
     summary["plant"] = log.plant
     if log.plant != "kkt":
-        summary.update(_contact_summary(arrays, sim_plant))
+        summary.update(_contact_summary(arrays))
     if hasattr(reference, "summary"):  # a path's length, curvature, re-anchorings
         summary.update(reference.summary())
     if hasattr(reference, "waypoints"):
@@ -317,15 +316,14 @@ def make_plant(name: str, robot, B: np.ndarray, *, baumgarte: float = 10.0, fric
     if name == "kkt":
         return ConstrainedPlant(robot, B, baumgarte)
     if name == "mujoco":
-        from .mujoco_plant import MujocoPlant, require_mujoco
+        from .mujoco_plant import MujocoPlant  # its constructor names the pip install when mujoco is missing
 
-        require_mujoco()
         kw = {} if contact_timeconst is None else {"contact_timeconst": contact_timeconst}
         return MujocoPlant(robot, B, friction=friction, **kw)
     raise NonholoError(f"unknown plant {name!r}; choose one of {', '.join(PLANTS)}")
 
 
-def _contact_summary(arrays, plant) -> dict:
+def _contact_summary(arrays) -> dict:
     """A friction plant's slip and the predicted vs measured contact forces."""
     from .mujoco_plant import contact_report
 
