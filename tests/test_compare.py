@@ -273,3 +273,13 @@ def test_tracking_errors_against_the_runs_own_and_a_held_law(robot):
     assert pos == pytest.approx(held["position_error"], abs=1e-12)
     lag = np.hypot(*(ref.pose(held["x_d"].T)[:, :2] - held["pose_d"][:, :2]).T)
     assert lag[::20].max() < 1e-12 and lag.max() > 9e-3  # 19 ms of a 0.5 m/s reference
+
+
+def test_an_output_directory_that_cannot_be_written_is_refused_before_the_runs(tmp_path, capsys):
+    from nonholo_pin.cli import main
+
+    blocker = tmp_path / "a_file"
+    blocker.write_text("")
+    assert main(["compare", "--duration", "0.2", "--out", str(blocker / "sub")]) == 2  # not quiet: runs would say so
+    err = capsys.readouterr().err
+    assert f"{blocker} is a file" in err and "nonholo-pin compare: paper" not in err

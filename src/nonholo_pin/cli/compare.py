@@ -57,8 +57,9 @@ def add_compare_parser(sub, add_robot_options) -> None:
 def cmd_compare(args) -> int:
     from ..control.cascade import gains_from_poles
     from ..sim.compare import markdown_table, run_comparison, write_comparison
-    from .track import build_scenario
+    from .track import build_scenario, check_writable
 
+    check_writable(args.out)  # before the runs, not after them
     robot, reference, q_joints, joint_target, poles = build_scenario(args)
     plant = plant_kwargs(args)
     plant.pop("controller")  # track's single law; compare runs --controllers
