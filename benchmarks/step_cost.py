@@ -9,11 +9,14 @@ solve (``kkt="python"``, the tests' oracle where the C++ one is used; for a stee
 the Python solve, the C++ one its rank certificate allows, ``kkt="cpp"``). Each fast path is timed against
 the implementation it replaced, kept in the library as the tests' oracle
 (``MotionForceController._step_reference``, ``ConstrainedPlant.rk4_step_reference`` and
-``ConstrainedPlant.acceleration``): "previous" columns. The rnea call on the same model is the
-baseline every ratio is taken against. The operations are interleaved batch by batch (the machine
-may be shared) and each figure is the median over the batches. ``--run`` adds the whole diffdrive circle
-(25 s, ``run_tracking`` as ``nonholo-pin track`` runs it): its real-time factor by wall clock and by the
-process's CPU time (the latter does not count the time other jobs hold the cores).
+``ConstrainedPlant.acceleration``): "previous" columns. "its Pinocchio calls only" is what an RK4 step with
+the C++ KKT cannot do without: four times ``integrate``, ``crba``, ``nonLinearEffects`` and
+``forwardDynamics(f, J, gamma)``, with nothing between them; the rest of the step's cost is Python. The
+rnea call on the same model is the baseline every ratio is taken against. The operations are
+interleaved batch by batch (the machine may be shared) and each figure is the median over the
+batches. ``--run`` adds the whole diffdrive circle (25 s, ``run_tracking`` as ``nonholo-pin track``
+runs it, three times): its real-time factor by wall clock and by the process's CPU time (the latter
+does not count the time other jobs hold the cores).
 """
 
 from __future__ import annotations
@@ -61,15 +64,21 @@ def main() -> None:
         whole_run()
 
 
-def whole_run(duration: float = 25.0) -> None:
-    """Real-time factor of the diffdrive circle run, by wall clock and by CPU time."""
+def whole_run(duration: float = 25.0, runs: int = 3) -> None:
+    """Real-time factor of the diffdrive circle run, by wall clock and by CPU time, over ``runs`` runs."""
     robot = nh.load_robot("diffdrive")
     reference = make_reference("circle", vehicle=robot.vehicle)
-    wall, cpu = time.perf_counter(), time.process_time()
-    run_tracking(robot, reference, duration=duration)
-    wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
-    print(f"whole run (diffdrive circle, {duration:g} s, run_tracking): {wall:.2f} s wall = {duration / wall:.1f}x "
-          f"real time; {cpu:.2f} s CPU = {duration / cpu:.1f}x")
+    run_tracking(robot, reference, duration=1.0)  # first-run costs
+    walls = []
+    for _ in range(runs):
+        wall, cpu = time.perf_counter(), time.process_time()
+        run_tracking(robot, reference, duration=duration)
+        wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
+        walls.append(wall)
+        print(f"whole run (diffdrive circle, {duration:g} s, run_tracking): {wall:.2f} s wall = {duration / wall:.1f}x "
+              f"real time; {cpu:.2f} s CPU = {duration / cpu:.1f}x")
+    best = min(walls)
+    print(f"median {duration / float(np.median(walls)):.1f}x real time, best {duration / best:.1f}x")
 
 
 def table(name: str, repeat: int) -> None:
@@ -96,6 +105,17 @@ def table(name: str, repeat: int) -> None:
         (f"  one KKT solve ({plant.kkt})", lambda: plant._kkt(q, v, plant.B.dot(tau)),
          lambda: plant.acceleration(q, v, tau)),
     ]
+    if plant.kkt == "cpp":  # the Pinocchio calls an RK4 step cannot do without; the rest of its cost is Python
+        J, f, gamma = robot.constraint_jacobian(q), plant.B.dot(tau), np.zeros(robot.m)
+
+        def pinocchio_calls_only():
+            for _ in range(4):
+                pin.integrate(model, q, v)
+                pin.crba(model, data, q)
+                pin.nonLinearEffects(model, data, q, v)
+                pin.forwardDynamics(model, data, f, J, gamma, 0.0)
+
+        ops.insert(3, ("  its Pinocchio calls only", pinocchio_calls_only, None))
     if plant.kkt == "python" and robot.vehicle.steering_expansion is not None:  # steered: the certified C++ KKT
         cpp_plant = ConstrainedPlant(robot, ctrl.B, kkt="cpp")
         ops += [

@@ -9,7 +9,11 @@ Timed, in this order, each into its own directory:
    by a warm-up case);
 2. sweep: ``run_sweep(workers=N)`` as ``nonholo-pin sweep --workers N`` runs it: starting the local
    cluster (worker processes, their imports) included;
-3. sweep on a running cluster: the same with the cluster already started and its workers' imports done.
+3. sweep on a running cluster: the same with the cluster already started and its workers' imports done;
+4. plain processes: the cases split over N processes without Dask, started together after their
+   imports (what the machine's cores give N independent CPU-bound processes: the bound for any sweep);
+5. serial again. This VM's speed drifts by tens of percent within a minute, so the serial time the
+   ratios use is the mean of 1 and 5, taken on both sides of the parallel runs.
 
 Target (issue 11): the sweep within 1.3x of half the serial time. The rows of 2 and 3 are checked
 equal to the serial rows (wall-time fields excluded). The machine may be shared: the three runs are measured
@@ -19,6 +23,7 @@ equal to the serial rows (wall-time fields excluded). The machine may be shared:
 from __future__ import annotations
 
 import argparse
+import multiprocessing
 import os
 import platform
 import statistics
@@ -36,11 +41,43 @@ def _rows(result) -> dict:
     return {i: {k: v for k, v in r.items() if k not in WALL_TIME_FIELDS} for i, r in result.rows.items()}
 
 
+def _plain_worker(cases, out: Path, ready, go, done) -> None:
+    """One plain process of :func:`_plain_processes`: warm up, wait for the start, run its cases serially."""
+    run_sweep(cross_product(["--duration", "0.1"], parse_grid({"offset": "0,0.5,0.3", "kz": "10"})), out / "warm-up",
+              workers=0)  # imports and first-run costs, outside the timing
+    ready.put(None)
+    go.wait()
+    t0 = time.perf_counter()
+    run_sweep(cases, out / "cases", workers=0)
+    done.put(time.perf_counter() - t0)
+
+
+def _plain_processes(cases, tmp: Path, n: int) -> float:
+    """Wall time (s) of the cases split over n plain processes (no Dask), started together once their imports
+    are done: what this machine's cores give two independent CPU-bound processes."""
+    ctx = multiprocessing.get_context("spawn")
+    ready, done, go = ctx.Queue(), ctx.Queue(), ctx.Event()
+    procs = [ctx.Process(target=_plain_worker, args=(cases[i::n], tmp / f"plain-{i}", ready, go, done))
+             for i in range(n)]
+    for proc in procs:
+        proc.start()
+    for _ in procs:
+        ready.get()
+    t0 = time.perf_counter()
+    go.set()
+    for _ in procs:
+        done.get()
+    wall = time.perf_counter() - t0
+    for proc in procs:
+        proc.join()
+    return wall
+
+
 def _measure(cases, tmp: Path, workers: int) -> dict[str, float]:
     """Wall times (s) of the three runs into ``tmp``; raises if a sweep's rows differ from the serial ones."""
     t0 = time.perf_counter()
     serial = run_sweep(cases, tmp / "serial", workers=0)
-    times = {"serial": time.perf_counter() - t0}
+    times = {"serial before": time.perf_counter() - t0}
     t0 = time.perf_counter()
     sweep = run_sweep(cases, tmp / "sweep", workers=workers)
     times["sweep"] = time.perf_counter() - t0
@@ -51,7 +88,13 @@ def _measure(cases, tmp: Path, workers: int) -> dict[str, float]:
         t0 = time.perf_counter()
         running = run_sweep(cases, tmp / "running", client=client)
         times["running"] = time.perf_counter() - t0
-    for name, result in (("sweep", sweep), ("running", running)):
+    times["plain"] = _plain_processes(cases, tmp, workers)
+    t0 = time.perf_counter()
+    again = run_sweep(cases, tmp / "serial-after", workers=0)
+    times["serial after"] = time.perf_counter() - t0
+    # the machine's speed drifts within a minute: the serial time is the mean of the runs on both sides
+    times["serial"] = 0.5 * (times["serial before"] + times["serial after"])
+    for name, result in (("sweep", sweep), ("running", running), ("serial-after", again)):
         if _rows(result) != _rows(serial):
             raise SystemExit(f"the {name} rows differ from the serial rows ({tmp})")
     return times
@@ -71,21 +114,24 @@ def main() -> None:
               tmp / "warm-up", workers=0)
     print(f"{len(cases)} cases (diffdrive circle, 4 offsets x 2 Kz, {args.duration:g} s each, dt 1 ms), "
           f"{args.workers} workers, {os.cpu_count()} cores, Python {platform.python_version()}")
-    print("| repeat | load average before | serial [s] | sweep, cluster start included [s] | ratio | "
-          "sweep on a running cluster [s] | ratio | cluster start + workers' imports [s] |")
-    print("|---|---|---|---|---|---|---|---|")
+    print("| repeat | load average before | serial: before, after, mean [s] | sweep, cluster start included [s] | "
+          "ratio | sweep on a running cluster [s] | ratio | cluster start + workers' imports [s] | "
+          "plain processes, no Dask [s] | ratio |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     ratios = []
     for k in range(args.repeat):
         load = os.getloadavg()[0]
         t = _measure(cases, tmp / str(k), args.workers)
         half = t["serial"] / args.workers
-        ratios.append((t["sweep"] / half, t["running"] / half))
-        print(f"| {k + 1} | {load:.2f} | {t['serial']:.2f} | {t['sweep']:.2f} | {ratios[-1][0]:.2f} | "
-              f"{t['running']:.2f} | {ratios[-1][1]:.2f} | {t['start']:.2f} |", flush=True)
-    median = [statistics.median(r[i] for r in ratios) for i in (0, 1)]
+        ratios.append((t["sweep"] / half, t["running"] / half, t["plain"] / half))
+        print(f"| {k + 1} | {load:.2f} | {t['serial before']:.2f}, {t['serial after']:.2f}, {t['serial']:.2f} | "
+              f"{t['sweep']:.2f} | {ratios[-1][0]:.2f} | "
+              f"{t['running']:.2f} | {ratios[-1][1]:.2f} | {t['start']:.2f} | {t['plain']:.2f} | {ratios[-1][2]:.2f} |",
+              flush=True)
+    median = [statistics.median(r[i] for r in ratios) for i in (0, 1, 2)]
     print(f"ratio = wall time / (serial / workers), target <= 1.3; median ratios {median[0]:.2f} (cluster start "
-          f"included), {median[1]:.2f} (running cluster); every sweep's rows equal the serial rows (wall-time fields "
-          f"excluded); outputs in {tmp}")
+          f"included), {median[1]:.2f} (running cluster), {median[2]:.2f} (plain processes: the machine's own); every "
+          f"sweep's rows equal the serial rows (wall-time fields excluded); outputs in {tmp}")
 
 
 if __name__ == "__main__":

@@ -32,6 +32,29 @@ def test_reference_is_consistent_with_the_chained_ode(ref):
         assert np.allclose(xa[:, 0], x) and np.allclose(ua[:, 0], u) and np.allclose(uda[:, 0], ud)
 
 
+@pytest.mark.parametrize(
+    "ref",
+    [Circle(), Circle(radius=2.0, speed=0.8, center=(0.5, -1.0), ccw=False, heading0=0.4), SinePath(),
+     SinePath(amplitude=1.0, wavenumber=0.8, speed=-0.4, x0=1.0, y0=-0.5),
+     SinePath(transform=CarXAligned(wheelbase=0.5)),
+     UserReference(XAligned(), x_d=lambda t: np.array([0.5 * t, 0.0, 0.0]), u_d=lambda t: np.array([0.5, 0.0]),
+                   u_d_dot=lambda t: np.zeros(2))],
+    ids=["circle", "circle-cw-offcentre", "sine", "sine-reverse", "sine-car-n4", "user"],
+)
+def test_scalar_floats_equal_the_vectorised_evaluation(ref):
+    """evaluate_floats (the control step's plain-float path) against the numpy evaluation of many times, a
+    separate code path (np.sin on arrays vs math.sin), to 1e-14 relative; lists of floats of the right lengths."""
+    T = np.linspace(0.0, 30.0, 61)
+    X, U, UD = ref.evaluate_many(T)
+    n = ref.transform.n
+    for i, t in enumerate(T.tolist()):
+        x, u, ud = ref.evaluate_floats(t)
+        assert [len(x), len(u), len(ud)] == [n, 2, 2]
+        assert all(type(c) is float for c in (*x, *u, *ud))
+        for got, want in ((x, X[i]), (u, U[i]), (ud, UD[i])):
+            assert np.abs(np.array(got) - want).max() <= 1e-14 * max(1.0, np.abs(want).max())
+
+
 @pytest.mark.parametrize("origin", [(0.0, 0.0, 0.0), (3.0, -4.0, 0.7)])
 def test_circle_is_a_circle(origin):
     """World poses (reference.pose) lie on the circle of radius 1.5 about the centre, which is given in the

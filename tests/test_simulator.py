@@ -87,6 +87,78 @@ def test_non_finite_state_is_named_with_its_step():
         simulate(plant, lambda t, q, v: np.full(2, np.nan) if t > 0.0025 else np.zeros(2), q0, v0, 1.0, 1e-3)
 
 
+class _PlantGoingNaN(ConstrainedPlant):
+    """The ideal plant, whose velocity turns NaN after ``after`` steps (a blow-up, without waiting for one)."""
+
+    def __init__(self, robot, B, after):
+        super().__init__(robot, B)
+        self.after, self.steps = after, 0
+
+    def step(self, tau, dt, torque_at=None, t=0.0):
+        out = super().step(tau, dt, torque_at, t)
+        self.steps += 1
+        if self.steps == self.after:
+            self._v = self._v.copy()
+            self._v[0] = np.nan
+        return out
+
+
+@pytest.mark.parametrize("after", [5, 70, 200])
+def test_a_state_gone_nan_is_named_by_its_first_step_even_if_the_controller_ignores_it(after):
+    """States are checked by blocks, not per step: a controller that never looks at the state (zeros) keeps
+    returning finite torques, and the error still names the first non-finite step, whatever block it falls in."""
+    robot = nh.load_robot("diffdrive")
+    B, _ = actuation_matrix(robot)
+    plant = _PlantGoingNaN(robot, B, after)
+    with pytest.raises(nh.SimulationError, match=rf"step {after} \(t = {after * 1e-3:.6g} s\): the state became NaN"):
+        simulate(plant, lambda t, q, v: np.zeros(2), robot.neutral(), np.zeros(robot.nv), 1.0, 1e-3)
+
+
+def test_a_state_gone_nan_under_the_paper_law_is_named_by_the_loop():
+    """The paper law refuses a non-finite state (StateError); the loop reports it as the state going NaN at
+    that step, as it does for any controller."""
+    from nonholo_pin.scenario import initial_state, make_reference
+
+    robot = nh.load_robot("diffdrive")
+    ref = make_reference("circle", vehicle=robot.vehicle)
+    ctrl = nh.MotionForceController(robot, ref)
+    q0, v0 = initial_state(robot, ref)
+    with pytest.raises(nh.SimulationError, match=r"step 9 \(t = 0\.009 s\): the state became NaN"):
+        simulate(_PlantGoingNaN(robot, ctrl.B, 9), ctrl, q0, v0, 1.0, 1e-3)
+
+
+@pytest.mark.parametrize("name", ["diffdrive", "carlike"])
+def test_constraint_velocity_of_a_whole_run_equals_the_per_state_one(name):
+    """ConstrainedPlant.constraint_velocity_many (one product for a constant J; row by row otherwise) against
+    J(q) v from the robot's own Jacobian at each logged state."""
+    from nonholo_pin.scenario import initial_state, make_reference
+
+    robot = nh.load_robot(name)
+    ref = make_reference(robot.vehicle.default_reference, vehicle=robot.vehicle)
+    ctrl = nh.MotionForceController(robot, ref)
+    q0, v0 = initial_state(robot, ref)
+    v0 = v0 + 1e-3  # off the constraint, so J v is not zero
+    plant = ConstrainedPlant(robot, ctrl.B)
+    log = simulate(plant, ctrl, q0, v0, 0.2, 1e-3)
+    Js = [robot.constraint_jacobian(q) for q in log.q]
+    expected = np.array([J @ v for J, v in zip(Js, log.v)])
+    assert np.abs(expected).max() > 1e-6
+    # round-off of a product J v is relative to |J| |v|, not to the (small) result
+    scale = max(np.abs(J).max() * np.abs(v).max() for J, v in zip(Js, log.v))
+    assert np.abs(log.jv - expected).max() <= 1e-14 * scale
+
+
+def test_progress_is_reported_a_thousand_times_at_most_and_after_the_last_step():
+    robot = nh.load_robot("diffdrive")
+    B, _ = actuation_matrix(robot)
+    calls = []
+    simulate(ConstrainedPlant(robot, B), lambda t, q, v: np.zeros(2), robot.neutral(), np.zeros(robot.nv), 2.5, 1e-3,
+             progress=lambda k, N: calls.append((k, N)))
+    ks = [k for k, _ in calls]
+    assert {N for _, N in calls} == {2500} and ks[-1] == 2500
+    assert len(ks) <= 1000 and ks == sorted(set(ks)) and max(np.diff([0] + ks)) <= 3  # ceil(2500 / 1000)
+
+
 @pytest.mark.parametrize("name,root,expected", [("diffdrive", "planar", "cpp"), ("diffdrive", "xyyaw", "cpp"),
                                                  ("tiago_no_hand", "planar", "cpp"), ("carlike", "planar", "cpp"),
                                                  ("carlike", "xyyaw", "cpp")])

@@ -190,7 +190,7 @@ def _progress_bar(enabled: bool, delay_s: float = 2.0):
         if bar is None:
             # delay: the bar appears only on runs longer than delay_s of wall time (2 s by default)
             bar = tqdm(total=N, unit="step", delay=delay_s, file=sys.stderr, leave=False)
-        bar.update(1)
+        bar.update(k - bar.n)  # simulate reports every ceil(N / 1000) steps
 
     def close():
         if bar is not None:

@@ -31,10 +31,11 @@ recomputed from the constrained dynamics under the applied tau,
 which is what the plant produces (the same KKT system, without Baumgarte's term, zero on the manifold).
 
 Hot path. :meth:`MotionForceController.step` does the 2..4-dimensional chained math in plain floats
-(the transforms' ``chained_floats`` / ``nu_dot_floats``, :func:`virtual_control_floats`), the linear
-maps as one matrix product each (constant P, R and the force split's K; for a steered vehicle their
-sums over the steering basis, :class:`SteeringExpansion` and :class:`SteeredAllocation`), and builds the
-logged x, y, u, u_c, z as views of one fresh array (so no two steps share memory). The implementation it
+(the state read once as ``q.tolist()``, the reference's ``evaluate_floats``, the transforms'
+``chained_floats`` / ``nu_dot_floats``, :func:`virtual_control_floats`), the linear maps as one matrix
+product each (constant P, R and the force split's K; for a steered vehicle their sums over the steering
+basis, :class:`SteeringExpansion` and :class:`SteeredAllocation`), and builds the logged x, y, u, u_c, z
+and x_d as views of one fresh array (so no two steps share memory). The implementation it
 replaced is kept as :meth:`MotionForceController._step_reference`, the array-by-array path through the
 generic builders; tests compare the two on recorded closed-loop states.
 """
@@ -293,7 +294,7 @@ class MotionForceController:
         # layout of the one array the logged chained quantities are views of
         k = 2 + self.nf
         self._views = (slice(0, n), slice(n, 2 * n), slice(2 * n, 2 * n + k), slice(2 * n + k, 2 * n + 2 * k),
-                       slice(2 * n + 2 * k, 2 * n + 3 * k))
+                       slice(2 * n + 2 * k, 2 * n + 3 * k), slice(2 * n + 3 * k, 3 * n + 3 * k))
         # steered vehicle: R_b, the acceleration's E and the split as sums over the steering basis, all
         # refilled by one product per step (SteeringSnapshot)
         self._steer = self._steer_alloc = None
@@ -340,14 +341,14 @@ class MotionForceController:
         SimulationError
             A solve of the force split fails at this state (steered vehicles).
         """
-        if not math.isfinite(q.dot(q) + v.dot(v)):  # one NaN/inf anywhere makes it non-finite
+        qv = q.tolist()
+        if not math.isfinite(sum(qv) + sum(v.tolist())):  # one NaN/inf anywhere makes the sum non-finite
             self._refuse_state(t, q, v)
         tr = self.transform
-        x_d, u_d, u_d_dot = self.reference.evaluate(t)
-        u1d, u2d = float(u_d[0]), float(u_d[1])
+        x_d, (u1d, u2d), ud_dot = self.reference.evaluate_floats(t)
         if not self.sigma * u1d >= U1_MIN:
             self._refuse_u1d(t, u1d)
-        s = self._state_floats(q)
+        s = self._state_floats(qv)
         if self._anchored:
             fr = self.reference.frame_at(t)
             if fr is not self._last_frame:
@@ -371,10 +372,9 @@ class MotionForceController:
             nu = robot.inputs_from_velocity(q, v_b)
         nul = nu[:2].tolist() if nf else nu.tolist()
         x, u1, u2 = tr.chained_floats(s, nul[0], nul[1])
-        y = list(map(_sub, x, x_d.tolist()))
+        y = list(map(_sub, x, x_d))
         if ac is not None:
             y[ac] = wrap_angle(y[ac])
-        ud_dot = u_d_dot.tolist()
         uc1, uc2, ucd1, ucd2 = virtual_control_floats(self._k1, self.sigma, self._cw, x, y, u1, u2, u1d, u2d,
                                                       ud_dot[0], ud_dot[1])
         z1, z2 = u1 - uc1, u2 - uc2
@@ -392,9 +392,10 @@ class MotionForceController:
                 uc_f = qd_d - Kq * (qf - q_d)
                 z_f = qfd - uc_f
                 nu_dot[2:] = (qdd_d - Kq * (qfd - qd_d)) - self.Kz[2:] * z_f
-            flat = np.concatenate((np.array(x + y + [u1, u2]), qfd, np.array((uc1, uc2)), uc_f, np.array((z1, z2)), z_f))
+            flat = np.concatenate((np.array(x + y + [u1, u2]), qfd, np.array((uc1, uc2)), uc_f, np.array((z1, z2)), z_f,
+                                   np.array(x_d)))
         else:
-            flat = np.array(x + y + [u1, u2, uc1, uc2, z1, z2])
+            flat = np.array([*x, *y, u1, u2, uc1, uc2, z1, z2, *x_d])
         if R_const is not None:
             a = R_const.dot(nu_dot)
         elif steer is not None:
@@ -430,9 +431,9 @@ class MotionForceController:
                     tau, lam = self._saturate(q, v, tau)
                     saturated = True
                     break
-        sx, sy, su, suc, sz = self._views
+        sx, sy, su, suc, sz, sxd = self._views
         return ControlOutput(tau, lam, self._no_lam_d if lam_d is None else np.asarray(lam_d, dtype=float),
-                             flat[sx], x_d, flat[sy], flat[su], flat[suc], flat[sz], saturated)
+                             flat[sx], flat[sxd], flat[sy], flat[su], flat[suc], flat[sz], saturated)
 
     def _saturate(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """tau clipped to the bounds, and the lambda the constrained dynamics make of it (module docstring)."""
@@ -443,6 +444,8 @@ class MotionForceController:
         return tau, lam
 
     def _refuse_state(self, t: float, q: np.ndarray, v: np.ndarray):
+        if np.isfinite(q).all() and np.isfinite(v).all():
+            return  # finite entries whose sum overflowed: nothing to refuse
         raise StateError(
             f"t = {t:.6g} s: the state is not finite (q has {np.count_nonzero(~np.isfinite(q))}, "
             f"v has {np.count_nonzero(~np.isfinite(v))} NaN/inf entries); check the initial state, "

@@ -1038,15 +1038,7 @@ class PathReference(Reference):
         """
         n = self.transform.n
         if isinstance(t, float | int):  # the control loop's case: plain floats
-            t = float(t)
-            if not -_TIME_TOL <= t <= self.duration + END_SLACK_S:
-                self._check_time(t, t)
-            c, s, ox, oy = self._rot[bisect_right(self.anchor_times, t)]
-            X, Y = self._curve.derivatives_at(t)
-            dx, dy = X[0] - ox, Y[0] - oy
-            Xl = [c * dx + s * dy, c * X[1] + s * Y[1], c * X[2] + s * Y[2], c * X[3] + s * Y[3], c * X[4] + s * Y[4]]
-            Yl = [c * dy - s * dx, c * Y[1] - s * X[1], c * Y[2] - s * X[2], c * Y[3] - s * X[3], c * Y[4] - s * X[4]]
-            x, u, ud = _chained_scalar(Xl, Yl, n)
+            x, u, ud = self.evaluate_floats(float(t))
             return np.array(x), np.array(u), np.array(ud)
         t = np.asarray(t, dtype=float)
         if t.size:
@@ -1059,6 +1051,16 @@ class PathReference(Reference):
         Yl = [c * (Y[0] - oy) - s * (X[0] - ox)] + [c * Y[j] - s * X[j] for j in range(1, n + 1)]
         x, u, ud = _chained_from_jets(Xl, Yl, n)
         return np.array(x), np.array(u), np.array(ud)
+
+    def evaluate_floats(self, t):
+        if not -_TIME_TOL <= t <= self.duration + END_SLACK_S:
+            self._check_time(t, t)
+        c, s, ox, oy = self._rot[bisect_right(self.anchor_times, t)]
+        X, Y = self._curve.derivatives_at(t)
+        dx, dy = X[0] - ox, Y[0] - oy
+        Xl = [c * dx + s * dy, c * X[1] + s * Y[1], c * X[2] + s * Y[2], c * X[3] + s * Y[3], c * X[4] + s * Y[4]]
+        Yl = [c * dy - s * dx, c * Y[1] - s * X[1], c * Y[2] - s * X[2], c * Y[3] - s * X[3], c * Y[4] - s * X[4]]
+        return _chained_scalar(Xl, Yl, self.transform.n)
 
     def evaluate_many(self, times):
         X, U, UD = self.evaluate(np.asarray(times, dtype=float))

@@ -62,6 +62,12 @@ class Reference(ABC):
     def evaluate(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(x_d (n,), u_d (2,), u_d' (2,)) at time t in s."""
 
+    def evaluate_floats(self, t: float) -> tuple[list, list, list]:
+        """:meth:`evaluate` at one time t (s) as lists of plain floats (the control step's hot path; scalar math in
+        subclasses that have it)."""
+        x, u, ud = self.evaluate(t)
+        return x.tolist(), u.tolist(), ud.tolist()
+
     def evaluate_many(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """x_d (N, n), u_d (N, 2), u_d' (N, 2) at the given times (one by one here; vectorised in subclasses)."""
         rows = [self.evaluate(float(t)) for t in times]
@@ -145,6 +151,10 @@ class Circle(Reference):
         zero = 0.0 * one
         return np.stack([th, zero, kappa * one]), np.stack([w * one, zero]), np.stack([zero, zero])
 
+    def evaluate_floats(self, t):
+        w = self._w
+        return [self.heading0 + w * t, 0.0, self._kappa], [w, 0.0], [0.0, 0.0]
+
     def evaluate_many(self, times):
         X, U, UD = self.evaluate(np.asarray(times, dtype=float))
         return X.T, U.T, UD.T
@@ -192,14 +202,7 @@ class SinePath(Reference):
         """(x_d, u_d, u_d') at time t (s); shapes (n,), (2,), (2,), or (n, N), (2, N), (2, N) for N times."""
         V, n = self.speed, self.transform.n
         if isinstance(t, float | int):  # the control loop's case: scalar math, no array machinery
-            A, k = self.amplitude, self.wavenumber
-            ph = k * V * t
-            d = (A * math.sin(ph), A * k * math.cos(ph))  # y - y0, y'
-            der = [d[0], d[1], -k * k * d[0], -k * k * d[1]]  # derivatives cycle with period 4
-            dk = [der[j % 4] * (k ** (j - j % 4)) for j in range(n + 1)]
-            x = [self.x0 + V * t] + [dk[n - i] for i in range(2, n + 1)]
-            x[-1] += self.y0
-            return np.array(x), np.array([V, dk[n - 1] * V]), np.array([0.0, dk[n] * V * V])
+            return tuple(np.array(part) for part in self.evaluate_floats(t))
         t = np.asarray(t, dtype=float)
         ph = self.wavenumber * V * t
         one = np.ones_like(t)
@@ -210,6 +213,17 @@ class SinePath(Reference):
             np.stack([V * one, self._derivative(n - 1, ph) * V]),
             np.stack([0.0 * one, self._derivative(n, ph) * V * V]),
         )
+
+    def evaluate_floats(self, t):
+        V, n = self.speed, self.transform.n
+        A, k = self.amplitude, self.wavenumber
+        ph = k * V * t
+        d = (A * math.sin(ph), A * k * math.cos(ph))  # y - y0, y'
+        der = [d[0], d[1], -k * k * d[0], -k * k * d[1]]  # derivatives cycle with period 4
+        dk = [der[j % 4] * (k ** (j - j % 4)) for j in range(n + 1)]
+        x = [self.x0 + V * t] + [dk[n - i] for i in range(2, n + 1)]
+        x[-1] += self.y0
+        return x, [V, dk[n - 1] * V], [0.0, dk[n] * V * V]
 
     def evaluate_many(self, times):
         X, U, UD = self.evaluate(np.asarray(times, dtype=float))

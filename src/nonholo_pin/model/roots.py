@@ -172,9 +172,9 @@ class RootCoordinates(ABC):
     def pose(self, q: np.ndarray) -> tuple[float, float, float, float, float]:
         """(x m, y m, th rad, cos th, sin th) of the root link frame."""
 
-    def pose_floats(self, q: np.ndarray) -> tuple[float, float, float, float, float]:
-        """:meth:`pose` as plain floats (the hot paths)."""
-        return tuple(float(p) for p in self.pose(q))
+    def pose_floats(self, q) -> tuple[float, float, float, float, float]:
+        """:meth:`pose` as plain floats (the hot paths); q (nq,) an array or a list of floats (``q.tolist()``)."""
+        return tuple(float(p) for p in self.pose(np.asarray(q, dtype=float)))
 
     def base_tangent_rate(self, delta, v) -> tuple[float, float, float]:
         """Jr(delta)^-1 v on the root's three velocity coordinates (plain floats in and out): the rate of an
@@ -233,7 +233,7 @@ class PlanarRoot(RootCoordinates):
         return q[0], q[1], math.atan2(s, c), c, s
 
     def pose_floats(self, q):
-        x, y, c, s = q[:4].tolist()
+        x, y, c, s = q[:4].tolist() if isinstance(q, np.ndarray) else q[:4]
         return x, y, math.atan2(s, c), c, s
 
     def base_tangent_rate(self, delta, v):
@@ -300,7 +300,7 @@ class XYYawRoot(RootCoordinates):
         return q[0], q[1], th, math.cos(th), math.sin(th)
 
     def pose_floats(self, q):
-        x, y, th = q[:3].tolist()
+        x, y, th = q[:3].tolist() if isinstance(q, np.ndarray) else q[:3]
         return x, y, th, math.cos(th), math.sin(th)
 
     def set_pose(self, q, x, y, th):

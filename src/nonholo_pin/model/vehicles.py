@@ -250,14 +250,15 @@ class Vehicle(ABC):
         """(x m, y m, th rad) of the vehicle frame in the world."""
         return np.array(self.pose_floats(q))
 
-    def pose_floats(self, q: np.ndarray) -> tuple[float, float, float]:
-        """:meth:`pose` as a tuple of plain floats (the control step's hot path)."""
+    def pose_floats(self, q) -> tuple[float, float, float]:
+        """:meth:`pose` as a tuple of plain floats (the control step's hot path); q (nq,) an array or a list of
+        floats (``q.tolist()``)."""
         x, y, th, c, s = self.root.pose_floats(q)
         ox, oy = self._ox, self._oy
         return x + c * ox - s * oy, y + s * ox + c * oy, th + self._oth
 
-    def state_floats(self, q: np.ndarray) -> tuple[float, ...]:
-        """:meth:`state` as a tuple of plain floats (the control step's hot path)."""
+    def state_floats(self, q) -> tuple[float, ...]:
+        """:meth:`state` as a tuple of plain floats (the control step's hot path); q as :meth:`pose_floats`'s."""
         return self.pose_floats(q)
 
     @functools.cached_property

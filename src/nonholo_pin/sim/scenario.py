@@ -5,7 +5,7 @@ controller to the simulator as a plain callable (recording each control step on 
 the logs into arrays and a summary with units in every name.
 
 Post-processing works on whole columns, so that it costs a small fraction of the simulation: the
-logged ControlOutput fields are stacked once per field (the paper law's x, y, u, u_c, z are views of
+logged ControlOutput fields are stacked once per field (the paper law's x, y, u, u_c, z, x_d are views of
 one array per step: that array is stacked once, by one buffer join), the poses and the free joints'
 positions are read from Q (N + 1, nq) at once, lambda_d along the reference is
 :meth:`ConstraintForceAlongReference.many` (one batched RNEA), and the normal forces are one batched
@@ -196,7 +196,8 @@ def run_tracking(
     baumgarte : float
         Simulator's k_b, 1/s.
     progress : callable, optional
-        ``progress(k, N)`` after each step.
+        ``progress(k, N)``: k of the N steps done (every ceil(N / 1000) steps and after the last:
+        :func:`simulate`).
     q0 : ndarray, optional
         Initial configuration (at rest), instead of the reference pose plus ``offset``.
     q_joints : ndarray, optional
@@ -379,7 +380,7 @@ class _Faults:
 
 #: The ControlOutput fields logged per instant, and those the paper law makes views of one array.
 _OUTPUT_FIELDS = ("lam", "x", "x_d", "y", "z", "u", "u_c")
-_VIEW_FIELDS = ("x", "y", "u", "u_c", "z")
+_VIEW_FIELDS = ("x", "y", "u", "u_c", "z", "x_d")
 
 
 def _view_layout(out, names) -> dict[str, slice] | None:
@@ -415,16 +416,16 @@ def _join_rows(rows: list) -> np.ndarray | None:
 def _stack_outputs(outputs, shared_views: bool) -> dict[str, np.ndarray]:
     """The ControlOutput fields of :data:`_OUTPUT_FIELDS` stacked over the steps, each (N + 1, .).
 
-    ``shared_views``: the outputs come from :meth:`MotionForceController.step`, whose x, y, u, u_c and z
+    ``shared_views``: the outputs come from :meth:`MotionForceController.step`, whose x, y, u, u_c, z and x_d
     are views of one float64 array per step at fixed places and whose lambda is float64: that array is then
-    stacked once (checked: the first output's layout, and every output's x and z on one array) and sliced,
+    stacked once (checked: the first output's layout, and every output's x and x_d on one array) and sliced,
     and both are stacked by :func:`_join_rows`.
     """
     cols = {}
     layout = _view_layout(outputs[0], _VIEW_FIELDS) if shared_views and outputs else None
     if layout is not None:
         bases = list(map(attrgetter("x.base"), outputs))
-        ends = map(attrgetter("z.base"), outputs)
+        ends = map(attrgetter("x_d.base"), outputs)
         if all(map(is_, bases, ends)) and all(map(isinstance, bases, repeat(np.ndarray))):
             flat = _join_rows(bases)
             if flat is not None:

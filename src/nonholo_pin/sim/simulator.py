@@ -73,6 +73,13 @@ class Plant(ABC):
         """J(q) v (m,), m/s: the contact points' velocity along the rolling rows (slip on a friction plant)."""
         return self.robot.constraint_jacobian(q) @ v
 
+    def constraint_velocity_many(self, Q: np.ndarray, V: np.ndarray) -> np.ndarray:
+        """:meth:`constraint_velocity` at N states: Q (N, nq), V (N, nv) -> (N, m), m/s (row by row here)."""
+        out = np.empty((len(Q), self.robot.m))
+        for k, (q, v) in enumerate(zip(Q, V)):
+            out[k] = self.constraint_velocity(q, v)
+        return out
+
 
 class ConstrainedPlant(Plant):
     """The robot as the simulator sees it: (q, v, tau) -> (a, lambda).
@@ -105,7 +112,9 @@ class ConstrainedPlant(Plant):
         delta = dt v + dt^2 / 6 (a_1 + a_2 + a_3)   (the root block: dt / 6 (k_1 + 2 k_2 + 2 k_3 + k_4)),
         v+ = v + dt / 6 (a_1 + 2 a_2 + 2 a_3 + a_4),
 
-    the same RK4 step, rounded differently. :meth:`rk4_step_reference` is the step as it was
+    the same RK4 step, rounded differently; with a constant J and the C++ solve the stages call Pinocchio
+    inline (:meth:`_rk4_constant`, the same operations in the same order).
+    :meth:`rk4_step_reference` is the step as it was
     (:meth:`acceleration` and ``pin.dIntegrate`` at every stage), the oracle the tests compare with.
     """
 
@@ -144,6 +153,8 @@ class ConstrainedPlant(Plant):
         self._kbJ = None if self._J_const is None else self.kb * self._J_const
         self._steer = robot.vehicle.steering_expansion if (self._body and not robot.constant) else None
         self._weights_dt = (None, None)
+        # constant J and the C++ solve (every shipped robot but the car): _rk4_constant
+        self._constant_cpp = self._kbJ is not None and self.kkt == "cpp"
 
     def _check_cpp(self, robot) -> None:
         """Refuse the C++ KKT solve (which reports no failure) unless the rows are independent everywhere."""
@@ -175,7 +186,10 @@ class ConstrainedPlant(Plant):
 
     def step(self, tau, dt, torque_at=None, t: float = 0.0):
         if torque_at is None:
-            self._q, self._v, a, lam = self._rk4_held(self._q, self._v, tau, dt)
+            if self._constant_cpp:
+                self._q, self._v, a, lam = self._rk4_constant(self._q, self._v, tau, dt)
+            else:
+                self._q, self._v, a, lam = self._rk4_held(self._q, self._v, tau, dt)
             return a, lam
         a, lam = self.acceleration(self._q, self._v, tau)
         self._q, self._v = self.rk4_step(self._q, self._v, tau, dt, a1=a, torque_at=torque_at, t=t)
@@ -186,6 +200,11 @@ class ConstrainedPlant(Plant):
         if self._J_const is not None:
             return self._J_const.dot(v)
         return self.robot.constraint_jacobian(q) @ v
+
+    def constraint_velocity_many(self, Q: np.ndarray, V: np.ndarray) -> np.ndarray:
+        if self._J_const is not None:  # constant J: one product for the whole run
+            return V @ self._J_const.T
+        return super().constraint_velocity_many(Q, V)
 
     def acceleration(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(a, lambda) at (q, v) under torque tau (r,)."""
@@ -239,20 +258,14 @@ class ConstrainedPlant(Plant):
         return constrained_forward_dynamics(self.model, self.data, q, v, f, J, gamma)
 
     def _rk4_held(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, dt: float, a1: np.ndarray | None = None):
-        """One RK4 step under a held tau (module docstring): (q+, v+, a_1, lambda_1)."""
+        """One RK4 step under a held tau (module docstring): (q+, v+, a_1, lambda_1); a constant J with the C++
+        solve takes :meth:`_rk4_constant` instead."""
         model = self.model
         f = self.B.dot(tau)
-        # constant J and the C++ solve (every shipped robot but the car): no dispatch per stage
-        kbJ = self._kbJ if self.kkt == "cpp" else None
-        J, data = self._J_const, self.data
         lam = None
         if a1 is None:
-            if kbJ is not None:
-                a1 = constrained_acceleration_cpp(model, data, q, v, f, J, kbJ.dot(v))
-                lam = np.array(data.lambda_c)
-            else:
-                a1, lam = self._kkt(q, v, f)
-                lam = np.array(lam)
+            a1, lam = self._kkt(q, v, f)
+            lam = np.array(lam)
         lie = self._lie
         h = 0.5 * dt
         rate = self._rc.base_tangent_rate
@@ -265,10 +278,7 @@ class ConstrainedPlant(Plant):
             if lie:
                 d[0], d[1], d[2] = c * k[0], c * k[1], c * k[2]
             v_i = v + c * a
-            if kbJ is not None:
-                a = constrained_acceleration_cpp(model, data, pin.integrate(model, q, d), v_i, f, J, kbJ.dot(v_i))
-            else:
-                a = self._kkt(pin.integrate(model, q, d), v_i, f)[0]
+            a = self._kkt(pin.integrate(model, q, d), v_i, f)[0]
             acc.append(a)
             if lie:
                 k = rate((c * k[0], c * k[1], c * k[2]), v_i[:3].tolist())
@@ -282,6 +292,47 @@ class ConstrainedPlant(Plant):
             w6 = dt / 6.0
             delta[0], delta[1], delta[2] = w6 * k_sum[0], w6 * k_sum[1], w6 * k_sum[2]
         return pin.integrate(model, q, delta), v_new, a1, lam
+
+    def _rk4_constant(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, dt: float):
+        """:meth:`_rk4_held` for a constant J and the C++ solve: the same operations in the same order, with the
+        stage solves' ``crba``, ``nonLinearEffects`` and ``forwardDynamics(f, J, gamma)`` called inline
+        (:func:`~nonholo_pin.model.dynamics.constrained_acceleration_cpp`'s body) and stage 2's root offset
+        h k_1 = h v taken as it is."""
+        model, data, J, kbJ, lie = self.model, self.data, self._J_const, self._kbJ, self._lie
+        crba, nle, fd, integrate = pin.crba, pin.nonLinearEffects, pin.forwardDynamics, pin.integrate
+        f = self.B.dot(tau)
+        crba(model, data, q)
+        nle(model, data, q, v)
+        a = fd(model, data, f, J, kbJ.dot(v), 0.0)
+        lam = data.lambda_c.copy()
+        acc = [v, a]
+        h = 0.5 * dt
+        rate = self._rc.base_tangent_rate
+        k0, k1, k2 = v[:3].tolist()  # the root block of k_1 = v
+        s0, s1, s2 = k0, k1, k2
+        v_prev = v
+        for c, weight in ((h, 2.0), (h, 2.0), (dt, 1.0)):
+            d = c * v_prev
+            if lie and v_prev is not v:  # the root block moves at k = Jr(delta)^-1 v (class notes)
+                d[0], d[1], d[2] = c * k0, c * k1, c * k2
+            v_i = v + c * a
+            q_i = integrate(model, q, d)
+            crba(model, data, q_i)
+            nle(model, data, q_i, v_i)
+            a = fd(model, data, f, J, kbJ.dot(v_i), 0.0)
+            acc.append(a)
+            if lie:
+                k0, k1, k2 = rate((c * k0, c * k1, c * k2), v_i[:3].tolist())
+                s0 += weight * k0
+                s1 += weight * k1
+                s2 += weight * k2
+            v_prev = v_i
+        W = self._weights_dt[1] if self._weights_dt[0] == dt else self._rk4_weights(dt)
+        delta, v_new = W.dot(np.array(acc))
+        if lie:
+            w6 = dt / 6.0
+            delta[0], delta[1], delta[2] = w6 * s0, w6 * s1, w6 * s2
+        return integrate(model, q, delta), v_new, acc[1], lam
 
     def _rk4_weights(self, dt: float) -> np.ndarray:
         """Rows: delta and v+ as combinations of (v, a_1, a_2, a_3, a_4) (class notes); cached per dt."""
@@ -307,6 +358,8 @@ class ConstrainedPlant(Plant):
         every stage, c = 1/2, 1/2, 1). a1 = acceleration at (q, v) under tau, if known.
         """
         if torque_at is None:
+            if self._constant_cpp and a1 is None:
+                return self._rk4_constant(q, v, tau, dt)[:2]
             return self._rk4_held(q, v, tau, dt, a1)[:2]
         return self.rk4_step_reference(q, v, tau, dt, a1, torque_at, t)
 
@@ -375,6 +428,23 @@ def check_timing(duration: float, dt: float) -> int:
 
 SAMPLINGS = ("zoh", "stage")
 
+#: states are checked finite by blocks of this many steps: a NaN is still named by its first step
+_CHECK_BLOCK = 64
+
+
+def _check_states(Q: np.ndarray, V: np.ndarray, lo: int, hi: int, dt: float, q=None, v=None) -> int:
+    """Raise, naming the first step in [lo, hi) whose logged state is not finite (then the live (q, v), if
+    given, as step ``hi``); return ``hi`` when every one is finite."""
+    bad = ~(np.isfinite(Q[lo:hi]).all(axis=1) & np.isfinite(V[lo:hi]).all(axis=1))
+    k = lo + int(np.argmax(bad)) if bad.any() else None
+    if k is None and q is not None and not (np.isfinite(q).all() and np.isfinite(v).all()):
+        k = hi
+    if k is not None:
+        t = k * dt
+        raise SimulationError(f"step {k} (t = {t:.6g} s): the state became NaN/inf; reduce dt or the gains",
+                              step=k, t=float(t))
+    return hi
+
 
 def simulate(plant: Plant, controller, q0, v0, duration: float, dt: float, progress=None,
              sampling: str = "zoh", stage_controller=None) -> SimulationLog:
@@ -387,7 +457,7 @@ def simulate(plant: Plant, controller, q0, v0, duration: float, dt: float, progr
     controller : callable
         ``tau = controller(t, q, v)``, called at every step start t_k.
     progress : callable, optional
-        ``progress(k, N)`` called after every step.
+        ``progress(k, N)``: k of the N steps are done; called every ceil(N / 1000) steps and after the last.
     sampling : {"zoh", "stage"}
         ``"zoh"``: tau held over each step (a digital controller at 1/dt). ``"stage"``: the
         controller is also evaluated at the RK4 stages (a continuous-time controller; plants that
@@ -412,22 +482,30 @@ def simulate(plant: Plant, controller, q0, v0, duration: float, dt: float, progr
     r = plant.B.shape[1]
     T = np.arange(N + 1) * dt
     Q, V = np.empty((N + 1, nq)), np.empty((N + 1, nv))
-    TAU, LAM, JV = np.empty((N + 1, r)), np.empty((N + 1, m)), np.empty((N + 1, m))
+    TAU, LAM = np.empty((N + 1, r)), np.empty((N + 1, m))
     ACC = np.empty((N + 1, nv))
-    extra = {name: [] for name in plant.extra_fields}
+    fields = plant.extra_fields
+    extra = {name: [] for name in fields}
+    # progress every `stride` steps and after the last: a bar needs no more, and a call per step costs
+    stride = -(-N // 1000)  # ceil(N / 1000): at most 1000 reports
+    checked = 0  # Q[:checked], V[:checked] are known finite (checked by blocks, see _check_states)
     start = time.perf_counter()
     plant.reset(q, v)
     for k, t in enumerate(T.tolist()):
         q, v = plant.state()
-        if k and not math.isfinite(q.dot(q) + v.dot(v)):  # (the controller names a bad initial state)
-            raise SimulationError(
-                f"step {k} (t = {t:.6g} s): the state became NaN/inf; reduce dt or the gains", step=k, t=float(t))
-        tau = np.asarray(controller(t, q, v), dtype=float)
+        try:
+            tau = controller(t, q, v)
+        except Exception:
+            if k:  # a state gone NaN is the cause to report (the controller names a bad initial state)
+                _check_states(Q, V, checked, k, dt, q, v)
+            raise
+        tau = np.asarray(tau, dtype=float)
         if tau.shape != (r,) or not math.isfinite(tau.dot(tau)):
+            if k:
+                _check_states(Q, V, checked, k, dt, q, v)
             raise SimulationError(f"step {k} (t = {t:.6g} s): controller returned tau = {tau} (need {r} finite values)",
                                   step=k, t=float(t))
         Q[k], V[k], TAU[k] = q, v, tau
-        JV[k] = plant.constraint_velocity(q, v)
         try:
             # the last step is taken too: it gives (a, lambda) at the final state
             ACC[k], LAM[k] = plant.step(tau, dt, torque_at=torque_at, t=t)
@@ -436,9 +514,14 @@ def simulate(plant: Plant, controller, q0, v0, duration: float, dt: float, progr
                 raise
             raise SimulationError(f"step {k} (t = {t:.6g} s): {exc}", step=k, t=float(t),
                                   info=getattr(exc, "info", None)) from None
-        for name, value in zip(plant.extra_fields, plant.extra()):
-            extra[name].append(value)
-        if progress is not None and k < N:
+        if fields:
+            for name, value in zip(fields, plant.extra()):
+                extra[name].append(value)
+        if k - checked >= _CHECK_BLOCK:
+            checked = _check_states(Q, V, checked, k + 1, dt)
+        if progress is not None and k < N and ((k + 1) % stride == 0 or k + 1 == N):
             progress(k + 1, N)
+    _check_states(Q, V, checked, N + 1, dt)
+    JV = plant.constraint_velocity_many(Q, V)
     extra = {name: np.array(values) for name, values in extra.items()}
     return SimulationLog(T, Q, V, TAU, LAM, JV, time.perf_counter() - start, ACC, extra, plant.name)

@@ -495,8 +495,8 @@ def dask_client(workers: int | None = None, scheduler: str | None = None, *, con
     """A ``distributed.Client``: on an existing cluster (``scheduler`` address), or on a local cluster.
 
     The local cluster: ``workers`` processes (default: the machine's cores), one thread each, started
-    with :data:`THREAD_ENV`. On an existing cluster the workers' environment is theirs (``dask worker``'s
-    nanny sets the same thread counts by default).
+    with :data:`THREAD_ENV`, without dashboard or worker profiler. On an existing cluster the workers'
+    environment is theirs (``dask worker``'s nanny sets the same thread counts by default).
 
     Raises
     ------
@@ -530,7 +530,9 @@ def dask_client(workers: int | None = None, scheduler: str | None = None, *, con
     if n < 1:
         raise SweepError(f"a local cluster needs at least one worker, got {n}")
     env = {**dask.config.get("distributed.nanny.pre-spawn-environ", {}), **THREAD_ENV}
-    with dask.config.set({"distributed.nanny.pre-spawn-environ": env}):
+    # no dashboard, so no use for the workers' statistical profiler, which samples the running case's stack
+    # every 10 ms (its thread takes the GIL from the case)
+    with dask.config.set({"distributed.nanny.pre-spawn-environ": env, "distributed.worker.profile.enabled": False}):
         cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
                                silence_logs=logging.ERROR)
     with cluster, Client(cluster) as client:
