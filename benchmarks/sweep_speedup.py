@@ -1,6 +1,6 @@
 """Speed-up of a sweep on 2 local Dask workers over the same cases run one after another, in one process run.
 
-    python benchmarks/sweep_speedup.py [--duration 25] [--workers 2]
+    python benchmarks/sweep_speedup.py [--duration 25] [--workers 2] [--repeat 3]
 
 The 8 cases: diffdrive, circle, 4 start offsets x 2 Kz, ``--duration`` s of simulated time each.
 Timed, in this order, each into its own directory:
@@ -10,28 +10,32 @@ Timed, in this order, each into its own directory:
 2. sweep: ``run_sweep(workers=N)`` as ``nonholo-pin sweep --workers N`` runs it: starting the local
    cluster (worker processes, their imports) included;
 3. sweep on a running cluster: the same with the cluster already started and its workers' imports done;
-4. plain processes: the cases split over N processes without Dask, started together after their
-   imports (what the machine's cores give N independent CPU-bound processes: the bound for any sweep);
+4. plain processes: the cases split over N processes without Dask (with the workers' THREAD_ENV),
+   started together after their imports: what the machine's cores give N independent CPU-bound
+   processes, the bound for any sweep;
 5. serial again. This VM's speed drifts by tens of percent within a minute, so the serial time the
    ratios use is the mean of 1 and 5, taken on both sides of the parallel runs.
 
-Target (issue 11): the sweep within 1.3x of half the serial time. The rows of 2 and 3 are checked
-equal to the serial rows (wall-time fields excluded). The machine may be shared: the three runs are measured
-``--repeat`` times, one line each with the load average before it.
+Target (issue 11): the sweep within 1.3x of half the serial time. The rows of 2, 3 and 5 are checked
+equal to the serial rows of 1, and so are those of 4 (wall-time fields excluded). The machine may be shared: the five runs are
+measured ``--repeat`` times, one line each with the load average before it.
 """
 
 from __future__ import annotations
 
 import argparse
+import csv
 import multiprocessing
 import os
 import platform
+import queue
 import statistics
 import tempfile
 import time
 from pathlib import Path
 
-from nonholo_pin.sim.sweep import WALL_TIME_FIELDS, cross_product, dask_client, parse_grid, run_sweep
+from nonholo_pin.sim.sweep import (RESULTS_FILE, THREAD_ENV, WALL_TIME_FIELDS, cross_product, dask_client, parse_grid,
+                                   run_sweep)
 
 OFFSETS = "0,0.5,0.3;0,-0.5,-0.3;0.3,0.3,0;-0.3,0,0.5"
 KZ = "10,5"
@@ -54,22 +58,39 @@ def _plain_worker(cases, out: Path, ready, go, done) -> None:
 
 def _plain_processes(cases, tmp: Path, n: int) -> float:
     """Wall time (s) of the cases split over n plain processes (no Dask), started together once their imports
-    are done: what this machine's cores give two independent CPU-bound processes."""
+    are done: what this machine's cores give n independent CPU-bound processes."""
     ctx = multiprocessing.get_context("spawn")
     ready, done, go = ctx.Queue(), ctx.Queue(), ctx.Event()
     procs = [ctx.Process(target=_plain_worker, args=(cases[i::n], tmp / f"plain-{i}", ready, go, done))
              for i in range(n)]
-    for proc in procs:
-        proc.start()
-    for _ in procs:
-        ready.get()
-    t0 = time.perf_counter()
-    go.set()
-    for _ in procs:
-        done.get()
-    wall = time.perf_counter() - t0
-    for proc in procs:
-        proc.join()
+    saved = {name: os.environ.get(name) for name in THREAD_ENV}
+    os.environ.update(THREAD_ENV)  # what the Dask workers get (a spawned process copies this environment)
+    try:
+        for proc in procs:
+            proc.start()
+    finally:
+        for name, value in saved.items():
+            if value is None:
+                os.environ.pop(name, None)
+            else:
+                os.environ[name] = value
+    try:
+        for _ in procs:
+            ready.get(timeout=600)
+        t0 = time.perf_counter()
+        go.set()
+        for _ in procs:
+            done.get(timeout=3600)
+        wall = time.perf_counter() - t0
+    except queue.Empty:
+        raise SystemExit(f"a plain process did not report (exit codes {[p.exitcode for p in procs]})") from None
+    finally:
+        for proc in procs:
+            proc.join(timeout=60)
+            if proc.is_alive():
+                proc.terminate()
+    if any(p.exitcode != 0 for p in procs):
+        raise SystemExit(f"a plain process failed (exit codes {[p.exitcode for p in procs]})")
     return wall
 
 
@@ -97,6 +118,14 @@ def _measure(cases, tmp: Path, workers: int) -> dict[str, float]:
     for name, result in (("sweep", sweep), ("running", running), ("serial-after", again)):
         if _rows(result) != _rows(serial):
             raise SystemExit(f"the {name} rows differ from the serial rows ({tmp})")
+    expected = _rows(serial)
+    plain = {}
+    for i in range(workers):
+        with open(tmp / f"plain-{i}" / "cases" / RESULTS_FILE, newline="") as fh:
+            plain.update({int(r["case"]): {k: v for k, v in r.items() if k not in WALL_TIME_FIELDS}
+                          for r in csv.DictReader(fh)})
+    if plain != expected:
+        raise SystemExit(f"the plain processes' rows differ from the serial rows ({tmp})")
     return times
 
 

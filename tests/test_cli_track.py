@@ -168,7 +168,7 @@ def test_track_a_users_urdf_with_nothing_named(tmp_path, name, vehicle, n):
     assert set(summary["actuators"]) >= {"rl_spin_joint", "rr_spin_joint"}
     info = run_cli("info", str(path))
     assert info.returncode == 0, info.stderr
-    assert f"vehicle    {vehicle}" in info.stdout and f"class      " in info.stdout
+    assert f"vehicle    {vehicle}" in info.stdout and "class      " in info.stdout
     assert "fixed    rl_spin_joint" in info.stdout
     if vehicle == "carlike":
         assert "steered  fork_spin_joint" in info.stdout and "fork_yaw_joint" in info.stdout

@@ -133,6 +133,18 @@ def test_fast_rk4_step_equals_the_reference_step_on_recorded_states(recorded):
             _close(plant.state()[1], v2)
 
 
+def test_constant_structure_rk4_is_bit_for_bit_the_held_rk4(recorded):
+    """ConstrainedPlant._rk4_constant (constant J, C++ solve: Pinocchio called inline) against _rk4_held, the
+    general held-torque step: the same operations in the same order, so the same bits."""
+    _, robot, ctrl, states = recorded
+    plant = ConstrainedPlant(robot, ctrl.B)
+    if not plant._constant_cpp:
+        pytest.skip("not a constant-J robot on the C++ solve")
+    for t, q, v, tau in states[::25]:
+        for a, b in zip(plant._rk4_constant(q, v, tau, DT), plant._rk4_held(q, v, tau, DT)):
+            assert np.array_equal(a, b)
+
+
 def test_outputs_of_successive_steps_do_not_share_memory():
     robot, ctrl, q0, v0 = _scenario("tiago_no_hand", "circle", preset=True)
     first = ctrl.step(0.0, q0, v0)

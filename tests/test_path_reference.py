@@ -163,7 +163,6 @@ def test_scalar_and_vector_evaluation_agree(ref):
     X, U, UD = ref.evaluate_many(T)
     for i, t in enumerate(T):
         x, u, ud = ref.evaluate(float(t))
-        assert [x.tolist(), u.tolist(), ud.tolist()] == [list(part) for part in ref.evaluate_floats(float(t))]
         assert np.abs(x - X[i]).max() <= 1e-12 * max(1, np.abs(X[i]).max())
         assert np.abs(u - U[i]).max() + np.abs(ud - UD[i]).max() <= 1e-12 * max(1, np.abs(UD[i]).max())
 

@@ -55,6 +55,28 @@ def test_scalar_floats_equal_the_vectorised_evaluation(ref):
             assert np.abs(np.array(got) - want).max() <= 1e-14 * max(1.0, np.abs(want).max())
 
 
+@pytest.mark.parametrize("base", [Circle, SinePath])
+def test_a_subclass_that_redefines_evaluate_is_evaluated_through_it_by_the_control_step(base):
+    """A user's offset on a shipped reference, written as an evaluate override calling the parent's: the
+    control step's evaluate_floats follows the override (not the parent's scalar math), without recursion."""
+    from dataclasses import dataclass
+
+    @dataclass(frozen=True)
+    class Shifted(base):
+        def evaluate(self, t):
+            x, u, ud = super().evaluate(t)
+            return x + 0.01, u, ud
+
+    ref, parent = Shifted(), base()
+    for t in (0.0, 0.7, 3.1):
+        x, u, ud = ref.evaluate_floats(t)
+        assert np.array_equal(x, ref.evaluate(t)[0]) and np.array_equal(u, ref.evaluate(t)[1])
+        assert np.allclose(np.array(x) - np.array(parent.evaluate_floats(t)[0]), 0.01, rtol=0, atol=1e-12)
+    ctrl = nh.MotionForceController(nh.load_robot("diffdrive"), ref)
+    q = ctrl.robot.neutral()
+    assert np.array_equal(ctrl.step(0.7, q, np.zeros(ctrl.robot.nv)).x_d, ref.evaluate(0.7)[0])
+
+
 @pytest.mark.parametrize("origin", [(0.0, 0.0, 0.0), (3.0, -4.0, 0.7)])
 def test_circle_is_a_circle(origin):
     """World poses (reference.pose) lie on the circle of radius 1.5 about the centre, which is given in the

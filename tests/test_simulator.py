@@ -90,8 +90,8 @@ def test_non_finite_state_is_named_with_its_step():
 class _PlantGoingNaN(ConstrainedPlant):
     """The ideal plant, whose velocity turns NaN after ``after`` steps (a blow-up, without waiting for one)."""
 
-    def __init__(self, robot, B, after):
-        super().__init__(robot, B)
+    def __init__(self, robot, B, after, kkt="auto"):
+        super().__init__(robot, B, kkt=kkt)
         self.after, self.steps = after, 0
 
     def step(self, tau, dt, torque_at=None, t=0.0):
@@ -103,15 +103,32 @@ class _PlantGoingNaN(ConstrainedPlant):
         return out
 
 
-@pytest.mark.parametrize("after", [5, 70, 200])
-def test_a_state_gone_nan_is_named_by_its_first_step_even_if_the_controller_ignores_it(after):
+@pytest.mark.parametrize("kkt", ["cpp", "python"])
+@pytest.mark.parametrize("after", [5, 70, 200, 1000])
+def test_a_state_gone_nan_is_named_by_its_first_step_even_if_the_controller_ignores_it(after, kkt):
     """States are checked by blocks, not per step: a controller that never looks at the state (zeros) keeps
-    returning finite torques, and the error still names the first non-finite step, whatever block it falls in."""
+    returning finite torques, and the error still names the first non-finite step, whatever block it falls in
+    (1000: the last state of the run, in the last partial block), whether the plant's KKT solve fails on it
+    (the checked Python one may) or not (the C++ one reports nothing)."""
     robot = nh.load_robot("diffdrive")
     B, _ = actuation_matrix(robot)
-    plant = _PlantGoingNaN(robot, B, after)
-    with pytest.raises(nh.SimulationError, match=rf"step {after} \(t = {after * 1e-3:.6g} s\): the state became NaN"):
+    plant = _PlantGoingNaN(robot, B, after, kkt)
+    with pytest.raises(nh.SimulationError, match=rf"step {after} \(t = {after * 1e-3:.6g} s\): the state became NaN") as err:
         simulate(plant, lambda t, q, v: np.zeros(2), robot.neutral(), np.zeros(robot.nv), 1.0, 1e-3)
+    assert err.value.__context__ is None or err.value.__suppress_context__  # no "during handling of" chain
+
+
+def test_a_controller_error_on_a_finite_state_is_raised_as_it_is():
+    robot = nh.load_robot("diffdrive")
+    B, _ = actuation_matrix(robot)
+
+    def controller(t, q, v):
+        if t > 0.0035:
+            raise ValueError("the law's own failure")
+        return np.zeros(2)
+
+    with pytest.raises(ValueError, match="the law's own failure"):
+        simulate(ConstrainedPlant(robot, B), controller, robot.neutral(), np.zeros(robot.nv), 1.0, 1e-3)
 
 
 def test_a_state_gone_nan_under_the_paper_law_is_named_by_the_loop():

@@ -471,11 +471,7 @@ class MotionForceController:
             A solve of the force split fails at this state (steered vehicles).
         """
         if not math.isfinite(q.dot(q) + v.dot(v)):  # one NaN/inf anywhere makes it non-finite
-            raise StateError(
-                f"t = {t:.6g} s: the state is not finite (q has {np.count_nonzero(~np.isfinite(q))}, "
-                f"v has {np.count_nonzero(~np.isfinite(v))} NaN/inf entries); check the initial state, "
-                "the time step and the gains"
-            )
+            self._refuse_state(t, q, v)  # (the same rule as step's: finite entries pass)
         robot, tr = self.robot, self.transform
         x_d, u_d, u_d_dot = self.reference.evaluate(t)
         if not self.sigma * float(u_d[0]) >= U1_MIN:

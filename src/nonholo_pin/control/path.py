@@ -1038,7 +1038,7 @@ class PathReference(Reference):
         """
         n = self.transform.n
         if isinstance(t, float | int):  # the control loop's case: plain floats
-            x, u, ud = self.evaluate_floats(float(t))
+            x, u, ud = self._evaluate_scalar(float(t))
             return np.array(x), np.array(u), np.array(ud)
         t = np.asarray(t, dtype=float)
         if t.size:
@@ -1053,6 +1053,9 @@ class PathReference(Reference):
         return np.array(x), np.array(u), np.array(ud)
 
     def evaluate_floats(self, t):
+        return self._evaluate_scalar(t)
+
+    def _evaluate_scalar(self, t):
         if not -_TIME_TOL <= t <= self.duration + END_SLACK_S:
             self._check_time(t, t)
         c, s, ox, oy = self._rot[bisect_right(self.anchor_times, t)]

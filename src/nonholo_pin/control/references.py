@@ -62,11 +62,17 @@ class Reference(ABC):
     def evaluate(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(x_d (n,), u_d (2,), u_d' (2,)) at time t in s."""
 
+    def __init_subclass__(cls, **kwargs):
+        super().__init_subclass__(**kwargs)
+        # a subclass that redefines evaluate but not evaluate_floats (a user's offset on a shipped
+        # reference, say) must be evaluated through its own evaluate, also by the control step
+        if "evaluate" in cls.__dict__ and "evaluate_floats" not in cls.__dict__:
+            cls.evaluate_floats = Reference.evaluate_floats
+
     def evaluate_floats(self, t: float) -> tuple[list, list, list]:
         """:meth:`evaluate` at one time t (s) as lists of plain floats (the control step's hot path; scalar math in
-        subclasses that have it)."""
-        x, u, ud = self.evaluate(t)
-        return x.tolist(), u.tolist(), ud.tolist()
+        the shipped references)."""
+        return tuple(np.asarray(part, dtype=float).tolist() for part in self.evaluate(t))
 
     def evaluate_many(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """x_d (N, n), u_d (N, 2), u_d' (N, 2) at the given times (one by one here; vectorised in subclasses)."""
@@ -202,7 +208,7 @@ class SinePath(Reference):
         """(x_d, u_d, u_d') at time t (s); shapes (n,), (2,), (2,), or (n, N), (2, N), (2, N) for N times."""
         V, n = self.speed, self.transform.n
         if isinstance(t, float | int):  # the control loop's case: scalar math, no array machinery
-            return tuple(np.array(part) for part in self.evaluate_floats(t))
+            return tuple(np.array(part) for part in self._evaluate_scalar(t))
         t = np.asarray(t, dtype=float)
         ph = self.wavenumber * V * t
         one = np.ones_like(t)
@@ -215,6 +221,9 @@ class SinePath(Reference):
         )
 
     def evaluate_floats(self, t):
+        return self._evaluate_scalar(t)
+
+    def _evaluate_scalar(self, t):
         V, n = self.speed, self.transform.n
         A, k = self.amplitude, self.wavenumber
         ph = k * V * t

@@ -202,7 +202,9 @@ class ConstrainedPlant(Plant):
         return self.robot.constraint_jacobian(q) @ v
 
     def constraint_velocity_many(self, Q: np.ndarray, V: np.ndarray) -> np.ndarray:
-        if self._J_const is not None:  # constant J: one product for the whole run
+        """J(q) v at N states (N, m), m/s: for a constant J one product for the whole run (equal to the
+        per-state J.dot(v) to rounding, not always bit for bit)."""
+        if self._J_const is not None:
             return V @ self._J_const.T
         return super().constraint_velocity_many(Q, V)
 
@@ -258,8 +260,9 @@ class ConstrainedPlant(Plant):
         return constrained_forward_dynamics(self.model, self.data, q, v, f, J, gamma)
 
     def _rk4_held(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray, dt: float, a1: np.ndarray | None = None):
-        """One RK4 step under a held tau (module docstring): (q+, v+, a_1, lambda_1); a constant J with the C++
-        solve takes :meth:`_rk4_constant` instead."""
+        """One RK4 step under a held tau (module docstring): (q+, v+, a_1, lambda_1). :meth:`step` and
+        :meth:`rk4_step` without a given a_1 take :meth:`_rk4_constant` instead for a constant J with the C++
+        solve (the same arithmetic)."""
         model = self.model
         f = self.B.dot(tau)
         lam = None
@@ -432,18 +435,21 @@ SAMPLINGS = ("zoh", "stage")
 _CHECK_BLOCK = 64
 
 
-def _check_states(Q: np.ndarray, V: np.ndarray, lo: int, hi: int, dt: float, q=None, v=None) -> int:
-    """Raise, naming the first step in [lo, hi) whose logged state is not finite (then the live (q, v), if
-    given, as step ``hi``); return ``hi`` when every one is finite."""
+def _first_nonfinite(Q: np.ndarray, V: np.ndarray, lo: int, hi: int, q=None, v=None) -> int | None:
+    """The first step in [lo, hi) whose logged state is not finite, else ``hi`` if the live (q, v) (when given)
+    is not, else None."""
     bad = ~(np.isfinite(Q[lo:hi]).all(axis=1) & np.isfinite(V[lo:hi]).all(axis=1))
-    k = lo + int(np.argmax(bad)) if bad.any() else None
-    if k is None and q is not None and not (np.isfinite(q).all() and np.isfinite(v).all()):
-        k = hi
-    if k is not None:
-        t = k * dt
-        raise SimulationError(f"step {k} (t = {t:.6g} s): the state became NaN/inf; reduce dt or the gains",
-                              step=k, t=float(t))
-    return hi
+    if bad.any():
+        return lo + int(np.argmax(bad))
+    if q is not None and not (np.isfinite(q).all() and np.isfinite(v).all()):
+        return hi
+    return None
+
+
+def _state_error(k: int, dt: float) -> SimulationError:
+    t = k * dt
+    return SimulationError(f"step {k} (t = {t:.6g} s): the state became NaN/inf; reduce dt or the gains",
+                           step=k, t=float(t))
 
 
 def simulate(plant: Plant, controller, q0, v0, duration: float, dt: float, progress=None,
@@ -488,7 +494,7 @@ def simulate(plant: Plant, controller, q0, v0, duration: float, dt: float, progr
     extra = {name: [] for name in fields}
     # progress every `stride` steps and after the last: a bar needs no more, and a call per step costs
     stride = -(-N // 1000)  # ceil(N / 1000): at most 1000 reports
-    checked = 0  # Q[:checked], V[:checked] are known finite (checked by blocks, see _check_states)
+    checked = 0  # Q[:checked], V[:checked] are known finite (checked by blocks of _CHECK_BLOCK steps)
     start = time.perf_counter()
     plant.reset(q, v)
     for k, t in enumerate(T.tolist()):
@@ -496,13 +502,14 @@ def simulate(plant: Plant, controller, q0, v0, duration: float, dt: float, progr
         try:
             tau = controller(t, q, v)
         except Exception:
-            if k:  # a state gone NaN is the cause to report (the controller names a bad initial state)
-                _check_states(Q, V, checked, k, dt, q, v)
+            # a state gone NaN is the cause to report (the controller names a bad initial state)
+            if k and (bad := _first_nonfinite(Q, V, checked, k, q, v)) is not None:
+                raise _state_error(bad, dt) from None
             raise
         tau = np.asarray(tau, dtype=float)
         if tau.shape != (r,) or not math.isfinite(tau.dot(tau)):
-            if k:
-                _check_states(Q, V, checked, k, dt, q, v)
+            if k and (bad := _first_nonfinite(Q, V, checked, k, q, v)) is not None:
+                raise _state_error(bad, dt)
             raise SimulationError(f"step {k} (t = {t:.6g} s): controller returned tau = {tau} (need {r} finite values)",
                                   step=k, t=float(t))
         Q[k], V[k], TAU[k] = q, v, tau
@@ -510,6 +517,8 @@ def simulate(plant: Plant, controller, q0, v0, duration: float, dt: float, progr
             # the last step is taken too: it gives (a, lambda) at the final state
             ACC[k], LAM[k] = plant.step(tau, dt, torque_at=torque_at, t=t)
         except SimulationError as exc:
+            if (bad := _first_nonfinite(Q, V, checked, k + 1)) is not None:  # the plant failed on a NaN state
+                raise _state_error(bad, dt) from None
             if getattr(exc, "step", None) is not None:
                 raise
             raise SimulationError(f"step {k} (t = {t:.6g} s): {exc}", step=k, t=float(t),
@@ -518,10 +527,13 @@ def simulate(plant: Plant, controller, q0, v0, duration: float, dt: float, progr
             for name, value in zip(fields, plant.extra()):
                 extra[name].append(value)
         if k - checked >= _CHECK_BLOCK:
-            checked = _check_states(Q, V, checked, k + 1, dt)
+            if (bad := _first_nonfinite(Q, V, checked, k + 1)) is not None:
+                raise _state_error(bad, dt)
+            checked = k + 1
         if progress is not None and k < N and ((k + 1) % stride == 0 or k + 1 == N):
             progress(k + 1, N)
-    _check_states(Q, V, checked, N + 1, dt)
+    if (bad := _first_nonfinite(Q, V, checked, N + 1)) is not None:
+        raise _state_error(bad, dt)
     JV = plant.constraint_velocity_many(Q, V)
     extra = {name: np.array(values) for name, values in extra.items()}
     return SimulationLog(T, Q, V, TAU, LAM, JV, time.perf_counter() - start, ACC, extra, plant.name)
