@@ -3,9 +3,10 @@
     python benchmarks/step_cost.py [--robot diffdrive carlike tiago] [--repeat 100] [--run]
 
 The controller step is MotionForceController.step (chained transform, virtual law, one RNEA, force
-split); the simulation step is one RK4 step of the constrained plant (four KKT solves) with the
-plant's own KKT solver (``kkt="auto"``) and, side by side, with the checked Python Schur-complement
-solve (``kkt="python"``, the tests' oracle where the C++ one is used; for a steered robot, whose default is
+split); the simulation step is one RK4 step of the constrained plant (four KKT solves) as the plant takes
+it by default (``rk4="auto"``: the compiled step of nonholo_pin.sim.compiled_step where it is installed and
+J is constant), its Python step (``rk4="python"``) with the plant's own KKT solver (``kkt="auto"``) and,
+side by side, with the checked Python Schur-complement solve (``kkt="python"``, the tests' oracle where the C++ one is used; for a steered robot, whose default is
 the Python solve, the C++ one its rank certificate allows, ``kkt="cpp"``). Each fast path is timed against
 the implementation it replaced, kept in the library as the tests' oracle
 (``MotionForceController._step_reference``, ``ConstrainedPlant.rk4_step_reference`` and
@@ -15,8 +16,8 @@ the C++ KKT cannot do without: four times ``integrate``, ``crba``, ``nonLinearEf
 rnea call on the same model is the baseline every ratio is taken against. The operations are
 interleaved batch by batch (the machine may be shared) and each figure is the median over the
 batches. ``--run`` adds the whole diffdrive circle (25 s, ``run_tracking`` as ``nonholo-pin track``
-runs it, three times): its real-time factor by wall clock and by the process's CPU time (the latter
-does not count the time other jobs hold the cores).
+runs it, three times, interleaved with the same run on the Python RK4 step): its real-time factor by wall
+clock and by the process's CPU time (the latter does not count the time other jobs hold the cores).
 """
 
 from __future__ import annotations
@@ -65,20 +66,29 @@ def main() -> None:
 
 
 def whole_run(duration: float = 25.0, runs: int = 3) -> None:
-    """Real-time factor of the diffdrive circle run, by wall clock and by CPU time, over ``runs`` runs."""
+    """Real-time factor of the diffdrive circle run, by wall clock and by CPU time, over ``runs`` runs of each
+    RK4 step (the default, compiled where installed, and the Python one), interleaved."""
     robot = nh.load_robot("diffdrive")
     reference = make_reference("circle", vehicle=robot.vehicle)
-    run_tracking(robot, reference, duration=1.0)  # first-run costs
-    walls = []
+    steps = ("auto", "python")
+    for rk4 in steps:
+        run_tracking(robot, reference, duration=1.0, rk4=rk4)  # first-run costs
+    walls = {rk4: [] for rk4 in steps}
+    finals = {}
     for _ in range(runs):
-        wall, cpu = time.perf_counter(), time.process_time()
-        run_tracking(robot, reference, duration=duration)
-        wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
-        walls.append(wall)
-        print(f"whole run (diffdrive circle, {duration:g} s, run_tracking): {wall:.2f} s wall = {duration / wall:.1f}x "
-              f"real time; {cpu:.2f} s CPU = {duration / cpu:.1f}x")
-    best = min(walls)
-    print(f"median {duration / float(np.median(walls)):.1f}x real time, best {duration / best:.1f}x")
+        for rk4 in steps:
+            wall, cpu = time.perf_counter(), time.process_time()
+            run = run_tracking(robot, reference, duration=duration, rk4=rk4)
+            wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
+            walls[rk4].append(wall)
+            finals[rk4] = run.arrays["q"][-1]
+            print(f"whole run (diffdrive circle, {duration:g} s, run_tracking, rk4={rk4}): {wall:.2f} s wall = "
+                  f"{duration / wall:.1f}x real time; {cpu:.2f} s CPU = {duration / cpu:.1f}x")
+    for rk4 in steps:
+        w = walls[rk4]
+        print(f"rk4={rk4}: median {duration / float(np.median(w)):.1f}x real time, best {duration / min(w):.1f}x")
+    gap = np.abs(pin.difference(robot.model, finals["auto"], finals["python"])).max()
+    print(f"final configurations of the two steps differ by {gap:.1e} (m, rad)")
 
 
 def table(name: str, repeat: int) -> None:
@@ -86,6 +96,7 @@ def table(name: str, repeat: int) -> None:
     reference = make_reference(robot.vehicle.default_reference, vehicle=robot.vehicle)
     ctrl = MotionForceController(robot, reference)
     plant = ConstrainedPlant(robot, ctrl.B)
+    python_step = ConstrainedPlant(robot, ctrl.B, rk4="python")
     python_plant = ConstrainedPlant(robot, ctrl.B, kkt="python")
     q, _ = initial_state(robot, reference)
     rng = np.random.default_rng(0)
@@ -100,8 +111,8 @@ def table(name: str, repeat: int) -> None:
     ops = [
         ("pin.rnea (baseline)", lambda: pin.rnea(model, data, q, v, a), None),
         ("controller step", lambda: ctrl.step(1.0, q, v), lambda: ctrl._step_reference(1.0, q, v)),
-        (f"simulation step (RK4, {plant.kkt} KKT)", lambda: plant.rk4_step(q, v, tau, 1e-3),
-         lambda: plant.rk4_step_reference(q, v, tau, 1e-3)),
+        (f"simulation step (RK4, {plant.kkt} KKT)" if plant.rk4 == "python" else "simulation step (RK4, compiled)",
+         lambda: plant.rk4_step(q, v, tau, 1e-3), lambda: plant.rk4_step_reference(q, v, tau, 1e-3)),
         (f"  one KKT solve ({plant.kkt})", lambda: plant._kkt(q, v, plant.B.dot(tau)),
          lambda: plant.acceleration(q, v, tau)),
     ]
@@ -116,6 +127,9 @@ def table(name: str, repeat: int) -> None:
                 pin.forwardDynamics(model, data, f, J, gamma, 0.0)
 
         ops.insert(3, ("  its Pinocchio calls only", pinocchio_calls_only, None))
+    if plant.rk4 == "compiled":  # the Python step it replaces, on the same C++ KKT
+        ops.insert(3, (f"simulation step (RK4, Python, {plant.kkt} KKT)", lambda: python_step.rk4_step(q, v, tau, 1e-3),
+                       lambda: python_step.rk4_step_reference(q, v, tau, 1e-3)))
     if plant.kkt == "python" and robot.vehicle.steering_expansion is not None:  # steered: the certified C++ KKT
         cpp_plant = ConstrainedPlant(robot, ctrl.B, kkt="cpp")
         ops += [
@@ -139,12 +153,12 @@ def table(name: str, repeat: int) -> None:
     us = interleaved_median_us(fns, repeat)
     base = us[(0, "new")]
     print(f"robot {name} (nv = {robot.nv})\n")
-    print(f"| {'operation':<34} | {'median [us]':>11} | {'x rnea':>7} | {'previous [us]':>13} | {'x rnea':>7} "
+    print(f"| {'operation':<40} | {'median [us]':>11} | {'x rnea':>7} | {'previous [us]':>13} | {'x rnea':>7} "
           f"| {'speed-up':>8} |")
-    print(f"|{'-' * 36}|{'-' * 12}:|{'-' * 8}:|{'-' * 14}:|{'-' * 8}:|{'-' * 9}:|")
+    print(f"|{'-' * 42}|{'-' * 12}:|{'-' * 8}:|{'-' * 14}:|{'-' * 8}:|{'-' * 9}:|")
     for i, (label, _, old) in enumerate(ops):
         new_us = us[(i, "new")]
-        row = f"| {label:<34} | {new_us:>11.1f} | {new_us / base:>7.1f} |"
+        row = f"| {label:<40} | {new_us:>11.1f} | {new_us / base:>7.1f} |"
         if old is None:
             row += f" {'':>13} | {'':>7} | {'':>8} |"
         else:

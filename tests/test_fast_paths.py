@@ -5,7 +5,7 @@ Recorded states: closed-loop runs driven by the kept reference implementation
 sine (both roots), carlike sine, tiago_no_hand circle with its arm preset, one run with tight torque limits
 (the URDF's torque limits: saturated steps) and one with a reference that re-anchors. On every recorded
 state the fast ``MotionForceController.step`` must give the same ControlOutput, and the fast
-``ConstrainedPlant.rk4_step`` the same next state, to 1e-12 relative (|a - b| <= 1e-12 max(1, |b|), per
+``ConstrainedPlant.rk4_step`` (Python and compiled) the same next state, to 1e-12 relative (|a - b| <= 1e-12 max(1, |b|), per
 output; measured when written: the constant-structure robots bit for bit, tiago's arm 2e-15, the car 5e-14;
 the RK4 steps 2e-14). The error paths raise the same exception with the same message and fields. The pieces have independent sources:
 ``pin.dIntegrate`` for the planar root's Jr^-1, the frame-Jacobian builder for the steered J, the checked
@@ -30,6 +30,7 @@ from nonholo_pin.model.dynamics import constrained_acceleration_cpp, constrained
 from nonholo_pin.model.frames import Frame
 from nonholo_pin.model.vehicles import steering_basis
 from nonholo_pin.scenario import initial_state, joint_preset, make_reference
+from nonholo_pin.sim import compiled_step
 from nonholo_pin.simulator import ConstrainedPlant
 
 TOL = 1e-12
@@ -118,8 +119,11 @@ def test_fast_control_step_equals_the_reference_step_on_recorded_states(recorded
 
 def test_fast_rk4_step_equals_the_reference_step_on_recorded_states(recorded):
     _, robot, ctrl, states = recorded
-    for kkt in ("auto", "python", "cpp"):
-        plant = ConstrainedPlant(robot, ctrl.B, kkt=kkt)
+    # rk4 "auto": the compiled step where it is installed (constant J); "python": _rk4_constant / _rk4_held
+    for kkt, rk4 in (("auto", "auto"), ("auto", "python"), ("python", "auto"), ("cpp", "auto")):
+        plant = ConstrainedPlant(robot, ctrl.B, kkt=kkt, rk4=rk4)
+        if rk4 == "auto" and plant._constant_cpp and compiled_step.unavailable_reason() is None:
+            assert plant.rk4 == "compiled"  # the compiled step is the one compared here
         for t, q, v, tau in states[::25]:
             q1, v1 = plant.rk4_step(q, v, tau, DT)
             q2, v2 = plant.rk4_step_reference(q, v, tau, DT)

@@ -36,7 +36,6 @@ from .model.robot import DEFAULT_WHEELS
 from .model.sources import known_robot_names
 from .sim import (
     ConstrainedPlant,
-    MujocoPlant,
     Plant,
     TrackingRun,
     initial_state,
@@ -46,6 +45,14 @@ from .sim import (
 )
 
 __version__ = "0.1.0"
+
+
+def __getattr__(name: str):
+    if name == "MujocoPlant":  # resolved on first use: importing mujoco costs about 0.2 s (nonholo_pin.sim)
+        from .sim import MujocoPlant
+
+        return MujocoPlant
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 __all__ = [
     "load_robot",

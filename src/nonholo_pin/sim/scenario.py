@@ -178,6 +178,7 @@ def run_tracking(
     control_rate_hz: float | None = None,
     sensor_noise=(0.0, 0.0, 0.0),
     seed: int = 0,
+    rk4: str = "auto",
 ) -> TrackingRun:
     """Run a tracking controller (the paper's by default) on a simulated plant.
 
@@ -227,6 +228,9 @@ def run_tracking(
     sensor_noise : (float, float, float)
         Standard deviations of Gaussian noise on the measured position (m), heading (rad) and
         velocities (m/s, rad/s), drawn from ``seed``.
+    rk4 : {"auto", "compiled", "python"}
+        The ideal plant's RK4 step (:class:`ConstrainedPlant`): the compiled one where installed and
+        applicable (``"auto"``), required, or the Python one; the same step to rounding.
 
     Returns
     -------
@@ -266,7 +270,7 @@ def run_tracking(
     faults = _Faults(robot, paper, controller, plant_mass_scale, plant_com_shift, control_rate_hz, sensor_noise,
                      seed, dt, sampling)
     sim_plant = make_plant(plant, faults.plant_robot, paper.B, baumgarte=baumgarte, friction=friction,
-                           contact_timeconst=contact_timeconst)
+                           contact_timeconst=contact_timeconst, rk4=rk4)
     outputs = []
     step, measure = faults.step, faults.measure
 
@@ -305,8 +309,10 @@ PLANTS = ("kkt", "mujoco")
 
 
 def make_plant(name: str, robot, B: np.ndarray, *, baumgarte: float = 10.0, friction: float = DEFAULT_FRICTION,
-               contact_timeconst: float | None = None):
+               contact_timeconst: float | None = None, rk4: str = "auto"):
     """The simulated plant by name: ``"kkt"`` (ideal rolling constraints) or ``"mujoco"`` (friction contacts).
+
+    ``rk4`` chooses the ideal plant's RK4 step (:class:`ConstrainedPlant`); the MuJoCo plant has its own.
 
     Raises
     ------
@@ -315,8 +321,10 @@ def make_plant(name: str, robot, B: np.ndarray, *, baumgarte: float = 10.0, fric
         ``pip install`` that fixes it).
     """
     if name == "kkt":
-        return ConstrainedPlant(robot, B, baumgarte)
+        return ConstrainedPlant(robot, B, baumgarte, rk4=rk4)
     if name == "mujoco":
+        if rk4 != "auto":
+            raise NonholoError(f"rk4={rk4!r} chooses the ideal plant's step; the MuJoCo plant steps with MuJoCo")
         from .mujoco_plant import MujocoPlant  # its constructor names the pip install when mujoco is missing
 
         kw = {} if contact_timeconst is None else {"contact_timeconst": contact_timeconst}

@@ -24,6 +24,7 @@ import pinocchio as pin
 
 from ..errors import SimulationError
 from ..linalg import solve_general
+from .compiled_step import constant_jacobian_rk4
 from ..model.dynamics import (HAS_CPP_KKT, constrained_acceleration_cpp, constrained_forward_dynamics,
                               constrained_forward_dynamics_cpp)
 
@@ -98,6 +99,13 @@ class ConstrainedPlant(Plant):
         its rank checked here; one steering joint: over the whole steering range), the checked Python
         solve otherwise and where the installed Pinocchio lacks the overload. ``"cpp"`` on steered wheels (one steering
         joint) first proves the rows independent over the whole steering range (:meth:`steering_rank_bound`).
+    rk4 : {"auto", "compiled", "python"}
+        The held-torque RK4 step of a constant J with the C++ solve: the compiled one
+        (:mod:`~nonholo_pin.sim.compiled_step`, about 4x faster a step on the diffdrive, the same step to
+        rounding) or :meth:`_rk4_constant`. ``"auto"``: compiled where it is installed and rebuilds the model's
+        joints; ``"compiled"`` raises where it cannot be used (the message says why). :attr:`rk4` tells which
+        is used. The compiled step copies the model when the plant is made: make a new plant after changing
+        ``robot.model``.
 
     Notes
     -----
@@ -113,16 +121,19 @@ class ConstrainedPlant(Plant):
         v+ = v + dt / 6 (a_1 + 2 a_2 + 2 a_3 + a_4),
 
     the same RK4 step, rounded differently; with a constant J and the C++ solve the stages call Pinocchio
-    inline (:meth:`_rk4_constant`, the same operations in the same order).
+    inline (:meth:`_rk4_constant`, the same operations in the same order), or, where it is installed, all of
+    :meth:`_rk4_constant` is one compiled call (``rk4``; the same step to rounding, about 1e-14).
     :meth:`rk4_step_reference` is the step as it was
     (:meth:`acceleration` and ``pin.dIntegrate`` at every stage), the oracle the tests compare with.
     """
 
-    def __init__(self, robot, B: np.ndarray, baumgarte: float = 10.0, kkt: str = "auto"):
+    def __init__(self, robot, B: np.ndarray, baumgarte: float = 10.0, kkt: str = "auto", rk4: str = "auto"):
         if not np.isfinite(baumgarte) or baumgarte < 0:
             raise SimulationError(f"baumgarte gain must be >= 0 (1/s), got {baumgarte}")
         if kkt not in ("auto", "cpp", "python"):
             raise SimulationError(f"kkt must be 'auto', 'cpp' or 'python', got {kkt!r}")
+        if rk4 not in ("auto", "compiled", "python"):
+            raise SimulationError(f"rk4 must be 'auto', 'compiled' or 'python', got {rk4!r}")
         self.robot = robot
         self.model = robot.model
         self.data = robot.model.createData()
@@ -155,6 +166,19 @@ class ConstrainedPlant(Plant):
         self._weights_dt = (None, None)
         # constant J and the C++ solve (every shipped robot but the car): _rk4_constant
         self._constant_cpp = self._kbJ is not None and self.kkt == "cpp"
+        self._kernel = None
+        if rk4 != "python" and self._constant_cpp:
+            try:
+                self._kernel = constant_jacobian_rk4(self.model, self.B, self._J_const, self.kb, self._lie)
+            except SimulationError:
+                if rk4 == "compiled":
+                    raise
+        elif rk4 == "compiled":
+            raise SimulationError(f"{robot.source.path}: the compiled RK4 step needs a constant constraint Jacobian and the "
+                                  f"C++ KKT solve (this plant: constant J {self._kbJ is not None}, kkt "
+                                  f"{self.kkt!r}); use rk4='auto' or 'python'")
+        #: the held-torque RK4 step in use: "compiled" or "python"
+        self.rk4 = "python" if self._kernel is None else "compiled"
 
     def _check_cpp(self, robot) -> None:
         """Refuse the C++ KKT solve (which reports no failure) unless the rows are independent everywhere."""
@@ -181,12 +205,33 @@ class ConstrainedPlant(Plant):
     def reset(self, q: np.ndarray, v: np.ndarray) -> None:
         self._q, self._v = np.array(q, dtype=float), np.array(v, dtype=float)
 
+    def _compiled_step(self, q, v, tau, dt):
+        try:
+            return self._kernel.step(q, v, tau, dt)
+        except RuntimeError as exc:  # the kernel's own check of the Schur complement
+            raise SimulationError(str(exc)) from None
+
+    def __getstate__(self) -> dict:
+        # the compiled kernel does not pickle: it is rebuilt from the (pickled) model
+        state = self.__dict__.copy()
+        state["_kernel"] = self._kernel is not None
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        if self._kernel:
+            self._kernel = constant_jacobian_rk4(self.model, self.B, self._J_const, self.kb, self._lie)
+        else:
+            self._kernel = None
+
     def state(self) -> tuple[np.ndarray, np.ndarray]:
         return self._q, self._v
 
     def step(self, tau, dt, torque_at=None, t: float = 0.0):
         if torque_at is None:
-            if self._constant_cpp:
+            if self._kernel is not None:
+                self._q, self._v, a, lam = self._compiled_step(self._q, self._v, tau, dt)
+            elif self._constant_cpp:
                 self._q, self._v, a, lam = self._rk4_constant(self._q, self._v, tau, dt)
             else:
                 self._q, self._v, a, lam = self._rk4_held(self._q, self._v, tau, dt)
@@ -361,6 +406,8 @@ class ConstrainedPlant(Plant):
         every stage, c = 1/2, 1/2, 1). a1 = acceleration at (q, v) under tau, if known.
         """
         if torque_at is None:
+            if self._kernel is not None and a1 is None:
+                return self._compiled_step(q, v, tau, dt)[:2]
             if self._constant_cpp and a1 is None:
                 return self._rk4_constant(q, v, tau, dt)[:2]
             return self._rk4_held(q, v, tau, dt, a1)[:2]
