@@ -12,14 +12,15 @@ otherwise, and the plant then takes its Python step (the same RK4 step, rounded 
 from __future__ import annotations
 
 import hashlib
+import importlib
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import SimulationError
 
-try:
-    from . import _rk4_kernel
+try:  # import_module: a missing module says "No module named ...", not a circular-import guess
+    _rk4_kernel = importlib.import_module(f"{__package__}._rk4_kernel")
 except ImportError as exc:  # a pure wheel (no compiler at install time, or NONHOLO_PIN_COMPILE=0)
     _rk4_kernel = None
     _IMPORT_ERROR = str(exc)
