@@ -45,8 +45,8 @@ def compile_kernel(root: Path, out_dir: Path) -> Path:
     cxx = shlex.split(os.environ.get("CXX", "c++"))
     if shutil.which(cxx[0]) is None:
         raise RuntimeError(f"no C++ compiler {cxx[0]!r} on PATH (set CXX)")
-    cmd = [*cxx, "-O2", "-DNDEBUG", "-std=c++17", "-shared", "-fPIC", "-fvisibility=hidden", str(source), "-o", str(out),
-           f'-DNONHOLO_PIN_KERNEL_SOURCE="{digest}"', *(f"-D{d}" for d in DEFINES),
+    cmd = [*cxx, "-O2", "-DNDEBUG", "-std=c++17", "-shared", "-fPIC", "-fvisibility=hidden", str(source),
+           "-o", str(out), f'-DNONHOLO_PIN_KERNEL_SOURCE="{digest}"', *(f"-D{d}" for d in DEFINES),
            *(f"-I{d}" for d in _include_dirs())]
     if sys.platform == "darwin":  # Python's symbols are resolved when the interpreter loads the module
         cmd += ["-undefined", "dynamic_lookup"]

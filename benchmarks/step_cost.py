@@ -6,8 +6,9 @@ The controller step is MotionForceController.step (chained transform, virtual la
 split); the simulation step is one RK4 step of the constrained plant (four KKT solves) as the plant takes
 it by default (``rk4="auto"``: the compiled step of nonholo_pin.sim.compiled_step where it is installed and
 J is constant), its Python step (``rk4="python"``) with the plant's own KKT solver (``kkt="auto"``) and,
-side by side, with the checked Python Schur-complement solve (``kkt="python"``, the tests' oracle where the C++ one is used; for a steered robot, whose default is
-the Python solve, the C++ one its rank certificate allows, ``kkt="cpp"``). Each fast path is timed against
+side by side, with the checked Python Schur-complement solve (``kkt="python"``, the tests' oracle where the
+C++ one is used; for a steered robot, whose default is the Python solve, the C++ one its rank certificate
+allows, ``kkt="cpp"``). Each fast path is timed against
 the implementation it replaced, kept in the library as the tests' oracle
 (``MotionForceController._step_reference``, ``ConstrainedPlant.rk4_step_reference`` and
 ``ConstrainedPlant.acceleration``): "previous" columns. "its Pinocchio calls only" is what an RK4 step with

@@ -11,6 +11,7 @@ otherwise, and the plant then takes its Python step (the same RK4 step, rounded 
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import importlib
 from pathlib import Path
@@ -37,14 +38,24 @@ JOINT_TYPES = {
 }
 
 
+_SOURCE = Path(__file__).with_name("_rk4_kernel.cpp")
+
+
+@functools.cache
+def _source_sha256() -> str | None:
+    """The sha256 of the kernel's source beside this module (None where it is not shipped); read once, not per
+    plant."""
+    return hashlib.sha256(_SOURCE.read_bytes()).hexdigest() if _SOURCE.is_file() else None
+
+
 def unavailable_reason() -> str | None:
     """None if the compiled step can be used, else why not (and what to do)."""
     if _rk4_kernel is None:
         return (f"the compiled RK4 step is not installed ({_IMPORT_ERROR}); reinstall with a C++ compiler on PATH "
                 "(pip install . builds it unless NONHOLO_PIN_COMPILE=0)")
-    source = Path(__file__).with_name("_rk4_kernel.cpp")
-    if source.is_file() and hashlib.sha256(source.read_bytes()).hexdigest() != _rk4_kernel.source_sha256:
-        return f"the compiled RK4 step is older than {source}; reinstall the package to rebuild it"
+    digest = _source_sha256()
+    if digest is not None and digest != _rk4_kernel.source_sha256:
+        return f"the compiled RK4 step is older than {_SOURCE}; reinstall the package to rebuild it"
     return None
 
 

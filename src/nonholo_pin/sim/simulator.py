@@ -24,9 +24,9 @@ import pinocchio as pin
 
 from ..errors import SimulationError
 from ..linalg import solve_general
-from .compiled_step import constant_jacobian_rk4
 from ..model.dynamics import (HAS_CPP_KKT, constrained_acceleration_cpp, constrained_forward_dynamics,
                               constrained_forward_dynamics_cpp)
+from .compiled_step import constant_jacobian_rk4
 
 __all__ = ["constrained_forward_dynamics", "Plant", "ConstrainedPlant", "SimulationLog", "simulate", "check_timing"]
 
@@ -174,11 +174,14 @@ class ConstrainedPlant(Plant):
                 if rk4 == "compiled":
                     raise
         elif rk4 == "compiled":
-            raise SimulationError(f"{robot.source.path}: the compiled RK4 step needs a constant constraint Jacobian and the "
-                                  f"C++ KKT solve (this plant: constant J {self._kbJ is not None}, kkt "
+            raise SimulationError(f"{robot.source.path}: the compiled RK4 step needs a constant constraint Jacobian "
+                                  f"and the C++ KKT solve (this plant: constant J {self._kbJ is not None}, kkt "
                                   f"{self.kkt!r}); use rk4='auto' or 'python'")
-        #: the held-torque RK4 step in use: "compiled" or "python"
-        self.rk4 = "python" if self._kernel is None else "compiled"
+
+    @property
+    def rk4(self) -> str:
+        """The held-torque RK4 step in use: ``"compiled"`` or ``"python"``."""
+        return "python" if self._kernel is None else "compiled"
 
     def _check_cpp(self, robot) -> None:
         """Refuse the C++ KKT solve (which reports no failure) unless the rows are independent everywhere."""
