@@ -1,10 +1,13 @@
-"""Build hook: compile the constant-J RK4 step (src/nonholo_pin/sim/_rk4_kernel.cpp) into the wheel.
+"""Build hook: compile the kernels into the wheel: the constant-J RK4 step (src/nonholo_pin/sim/_rk4_kernel.cpp)
+and the constant-structure control step (src/nonholo_pin/control/_control_kernel.cpp).
 
 Header-only against the build environment's Pinocchio (libpinocchio), Eigen (cmeel-eigen) and pybind11, so the
-module links no Pinocchio library. About two and a half minutes with g++ -O2. Where it does not compile (no C++
-compiler, no Python headers, ...) or with ``NONHOLO_PIN_COMPILE=0``, the wheel is pure Python and the plant takes
-its Python step (the same step to rounding, about 4x slower a step on the diffdrive);
-``nonholo_pin.sim.compiled_step.unavailable_reason()`` says why. The build requirements are installed either way.
+modules link no Pinocchio library. Both compile at once (one process each), about two and a half minutes with
+g++ -O2. Where one does not compile (no C++ compiler, no Python headers, ...) or with ``NONHOLO_PIN_COMPILE=0``,
+the wheel goes without it: the plant takes its Python step, the controller its Python step (the same steps to
+rounding, a few times slower); ``nonholo_pin.sim.compiled_step.unavailable_reason()`` and
+``nonholo_pin.control.compiled_control.unavailable_reason()`` say why. The build requirements are installed either
+way.
 """
 
 from __future__ import annotations
@@ -20,7 +23,9 @@ from pathlib import Path
 
 from hatchling.builders.hooks.plugin.interface import BuildHookInterface
 
-SOURCE = Path("src/nonholo_pin/sim/_rk4_kernel.cpp")
+# each kernel's source; both include the shared model rebuild, which is part of each one's digest
+SOURCES = (Path("src/nonholo_pin/sim/_rk4_kernel.cpp"), Path("src/nonholo_pin/control/_control_kernel.cpp"))
+HEADER = Path("src/nonholo_pin/model/_rebuilt_model.hpp")
 # the compile definitions Pinocchio's CMake config gives its users (lib/cmake/pinocchio/pinocchioTargets.cmake),
 # less PINOCCHIO_ENABLE_TEMPLATE_INSTANTIATION: header-only, nothing to link
 DEFINES = ["BOOST_MPL_LIMIT_LIST_SIZE=30", "BOOST_MPL_LIMIT_VECTOR_SIZE=30", "BOOST_MPL_CFG_NO_PREPROCESSED_HEADERS",
@@ -37,24 +42,41 @@ def _include_dirs() -> list[str]:
     return [str(prefix), str(prefix / "eigen3"), pybind11.get_include(), sysconfig.get_paths()["include"]]
 
 
-def compile_kernel(root: Path, out_dir: Path) -> Path:
-    """Compile the kernel into out_dir; returns the module's path. Raises on failure."""
-    source = root / SOURCE
-    digest = hashlib.sha256(source.read_bytes()).hexdigest()
-    out = out_dir / ("_rk4_kernel" + sysconfig.get_config_var("EXT_SUFFIX"))
+def source_digest(root: Path, source: Path) -> str:
+    """sha256 of a kernel's source followed by the shared header (nonholo_pin.model.kernels.source_digest)."""
+    return hashlib.sha256((root / source).read_bytes() + (root / HEADER).read_bytes()).hexdigest()
+
+
+def compile_command(root: Path, source: Path, out_dir: Path) -> tuple[list[str], Path]:
+    """The compiler's command for one kernel, and the module it writes into out_dir."""
+    out = out_dir / (source.stem + sysconfig.get_config_var("EXT_SUFFIX"))
     cxx = shlex.split(os.environ.get("CXX", "c++"))
     if shutil.which(cxx[0]) is None:
         raise RuntimeError(f"no C++ compiler {cxx[0]!r} on PATH (set CXX)")
-    cmd = [*cxx, "-O2", "-DNDEBUG", "-std=c++17", "-shared", "-fPIC", "-fvisibility=hidden", str(source),
-           "-o", str(out), f'-DNONHOLO_PIN_KERNEL_SOURCE="{digest}"', *(f"-D{d}" for d in DEFINES),
-           *(f"-I{d}" for d in _include_dirs())]
+    cmd = [*cxx, "-O2", "-DNDEBUG", "-std=c++17", "-shared", "-fPIC", "-fvisibility=hidden", str(root / source),
+           "-o", str(out), f'-DNONHOLO_PIN_KERNEL_SOURCE="{source_digest(root, source)}"', *(f"-D{d}" for d in DEFINES),
+           f"-I{root / HEADER.parent.parent}", *(f"-I{d}" for d in _include_dirs())]
     if sys.platform == "darwin":  # Python's symbols are resolved when the interpreter loads the module
         cmd += ["-undefined", "dynamic_lookup"]
-    out_dir.mkdir(parents=True, exist_ok=True)
-    proc = subprocess.run(cmd, capture_output=True, text=True)
-    if proc.returncode != 0:
-        raise RuntimeError(f"{shlex.join(cmd)} failed:\n{proc.stderr[-4000:]}")
-    return out
+    return cmd, out
+
+
+def compile_kernels(root: Path, out_dirs: dict[Path, Path]) -> dict[Path, Path | str]:
+    """Compile each source (key) into its directory (value), all at once; source -> module path, or why it failed."""
+    procs = {}
+    result: dict[Path, Path | str] = {}
+    for source, out_dir in out_dirs.items():
+        try:
+            cmd, out = compile_command(root, source, out_dir)
+        except Exception as exc:
+            result[source] = str(exc)
+            continue
+        out_dir.mkdir(parents=True, exist_ok=True)
+        procs[source] = (cmd, out, subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True))
+    for source, (cmd, out, proc) in procs.items():
+        _, err = proc.communicate()
+        result[source] = out if proc.returncode == 0 else f"{shlex.join(cmd)} failed:\n{err[-4000:]}"
+    return result
 
 
 class CompiledStepHook(BuildHookInterface):
@@ -65,20 +87,24 @@ class CompiledStepHook(BuildHookInterface):
             return
         root = Path(self.root)
         if version == "editable":  # a module left by an earlier editable build would outlive this one's choice
-            for old in (root / SOURCE.parent).glob("_rk4_kernel*.so"):
-                old.unlink()
+            for source in SOURCES:
+                for old in (root / source.parent).glob(f"{source.stem}*.so"):
+                    old.unlink()
         if os.environ.get("NONHOLO_PIN_COMPILE", "1") == "0":
-            self.app.display_warning("NONHOLO_PIN_COMPILE=0: the compiled RK4 step is not built (Python step)")
+            self.app.display_warning("NONHOLO_PIN_COMPILE=0: the compiled steps are not built (Python steps)")
             return
-        # an editable install imports the package from src/: the module goes beside its source
-        out_dir = root / SOURCE.parent if version == "editable" else root / "build" / "kernel"
-        self.app.display_info(f"compiling the RK4 step ({SOURCE}), about two and a half minutes")
-        try:
-            out = compile_kernel(root, out_dir)
-        except Exception as exc:  # a pure wheel still works: the plant falls back to its Python step
-            self.app.display_warning(f"the compiled RK4 step was not built, the plant will use its Python step: {exc}")
-            return
-        build_data["pure_python"] = False
-        build_data["infer_tag"] = True
-        if version != "editable":
-            build_data["force_include"][str(out)] = f"nonholo_pin/sim/{out.name}"
+        # an editable install imports the package from src/: each module goes beside its source
+        out_dirs = {s: (root / s.parent if version == "editable" else root / "build" / "kernel" / s.parent.name)
+                    for s in SOURCES}
+        self.app.display_info(f"compiling {', '.join(map(str, SOURCES))}, about two and a half minutes")
+        built = False
+        for source, out in compile_kernels(root, out_dirs).items():
+            if isinstance(out, str):  # the wheel still works: that step falls back to Python
+                self.app.display_warning(f"{source} was not compiled, its Python step will be used: {out}")
+                continue
+            built = True
+            if version != "editable":
+                build_data["force_include"][str(out)] = f"nonholo_pin/{source.parent.name}/{out.name}"
+        if built:
+            build_data["pure_python"] = False
+            build_data["infer_tag"] = True

@@ -3,7 +3,9 @@
     python benchmarks/step_cost.py [--robot diffdrive carlike tiago] [--repeat 100] [--run]
 
 The controller step is MotionForceController.step (chained transform, virtual law, one RNEA, force
-split); the simulation step is one RK4 step of the constrained plant (four KKT solves) as the plant takes
+split) as the controller takes it by default (``kernel="auto"``: the compiled step of
+nonholo_pin.control.compiled_control where it is installed and fits the robot), and its Python step
+(``_step_python``) beside it; the simulation step is one RK4 step of the constrained plant (four KKT solves) as the plant takes
 it by default (``rk4="auto"``: the compiled step of nonholo_pin.sim.compiled_step where it is installed and
 J is constant), its Python step (``rk4="python"``) with the plant's own KKT solver (``kkt="auto"``) and,
 side by side, with the checked Python Schur-complement solve (``kkt="python"``, the tests' oracle where the
@@ -17,7 +19,7 @@ the C++ KKT cannot do without: four times ``integrate``, ``crba``, ``nonLinearEf
 rnea call on the same model is the baseline every ratio is taken against. The operations are
 interleaved batch by batch (the machine may be shared) and each figure is the median over the
 batches. ``--run`` adds the whole diffdrive circle (25 s, ``run_tracking`` as ``nonholo-pin track``
-runs it, three times, interleaved with the same run on the Python RK4 step): its real-time factor by wall
+runs it, three times, interleaved with the same run on the Python controller step and on both Python steps): its real-time factor by wall
 clock and by the process's CPU time (the latter does not count the time other jobs hold the cores).
 """
 
@@ -68,28 +70,30 @@ def main() -> None:
 
 def whole_run(duration: float = 25.0, runs: int = 3) -> None:
     """Real-time factor of the diffdrive circle run, by wall clock and by CPU time, over ``runs`` runs of each
-    RK4 step (the default, compiled where installed, and the Python one), interleaved."""
+    configuration, interleaved: the defaults (the compiled controller and RK4 steps where installed), the compiled
+    RK4 step under the Python controller step, and both Python steps."""
     robot = nh.load_robot("diffdrive")
     reference = make_reference("circle", vehicle=robot.vehicle)
-    steps = ("auto", "python")
-    for rk4 in steps:
-        run_tracking(robot, reference, duration=1.0, rk4=rk4)  # first-run costs
-    walls = {rk4: [] for rk4 in steps}
+    configs = {"defaults": dict(), "Python controller": dict(kernel="python"),
+               "both Python": dict(kernel="python", rk4="python")}
+    for kw in configs.values():
+        run_tracking(robot, reference, duration=1.0, **kw)  # first-run costs
+    walls = {name: [] for name in configs}
     finals = {}
     for _ in range(runs):
-        for rk4 in steps:
+        for name, kw in configs.items():
             wall, cpu = time.perf_counter(), time.process_time()
-            run = run_tracking(robot, reference, duration=duration, rk4=rk4)
+            run = run_tracking(robot, reference, duration=duration, **kw)
             wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
-            walls[rk4].append(wall)
-            finals[rk4] = run.arrays["q"][-1]
-            print(f"whole run (diffdrive circle, {duration:g} s, run_tracking, rk4={rk4}): {wall:.2f} s wall = "
+            walls[name].append(wall)
+            finals[name] = run.arrays["q"][-1]
+            print(f"whole run (diffdrive circle, {duration:g} s, run_tracking, {name}): {wall:.2f} s wall = "
                   f"{duration / wall:.1f}x real time; {cpu:.2f} s CPU = {duration / cpu:.1f}x")
-    for rk4 in steps:
-        w = walls[rk4]
-        print(f"rk4={rk4}: median {duration / float(np.median(w)):.1f}x real time, best {duration / min(w):.1f}x")
-    gap = np.abs(pin.difference(robot.model, finals["auto"], finals["python"])).max()
-    print(f"final configurations of the two steps differ by {gap:.1e} (m, rad)")
+    for name in configs:
+        w = walls[name]
+        print(f"{name}: median {duration / float(np.median(w)):.1f}x real time, best {duration / min(w):.1f}x")
+    gap = max(np.abs(pin.difference(robot.model, finals["defaults"], q)).max() for q in finals.values())
+    print(f"final configurations of the configurations differ by at most {gap:.1e} (m, rad)")
 
 
 def table(name: str, repeat: int) -> None:
@@ -111,12 +115,15 @@ def table(name: str, repeat: int) -> None:
     # (label, new, previous or None)
     ops = [
         ("pin.rnea (baseline)", lambda: pin.rnea(model, data, q, v, a), None),
-        ("controller step", lambda: ctrl.step(1.0, q, v), lambda: ctrl._step_reference(1.0, q, v)),
+        (f"controller step ({ctrl.kernel})", lambda: ctrl.step(1.0, q, v), lambda: ctrl._step_reference(1.0, q, v)),
         (f"simulation step (RK4, {plant.kkt} KKT)" if plant.rk4 == "python" else "simulation step (RK4, compiled)",
          lambda: plant.rk4_step(q, v, tau, 1e-3), lambda: plant.rk4_step_reference(q, v, tau, 1e-3)),
         (f"  one KKT solve ({plant.kkt})", lambda: plant._kkt(q, v, plant.B.dot(tau)),
          lambda: plant.acceleration(q, v, tau)),
     ]
+    if ctrl.kernel == "compiled":  # the Python step it replaces
+        ops.insert(2, ("controller step (Python)", lambda: ctrl._step_python(1.0, q, v),
+                       lambda: ctrl._step_reference(1.0, q, v)))
     if plant.kkt == "cpp":  # the Pinocchio calls an RK4 step cannot do without; the rest of its cost is Python
         J, f, gamma = robot.constraint_jacobian(q), plant.B.dot(tau), np.zeros(robot.m)
 

@@ -8,7 +8,9 @@ Timed, in this order, each into its own directory:
 1. serial: ``run_sweep(workers=0)``, the cases one after another in this process (its imports done
    by a warm-up case);
 2. sweep: ``run_sweep(workers=N)`` as ``nonholo-pin sweep --workers N`` runs it: starting the local
-   cluster (worker processes, their imports) included;
+   cluster (worker processes, their imports) included; its workers forked on Linux (the default), and
+   beside it the same with spawned workers (``--worker-start spawn``, fresh interpreters: the previous
+   default);
 3. sweep on a running cluster: the same with the cluster already started and its workers' imports done;
 4. plain processes: the cases split over N processes without Dask (with the workers' THREAD_ENV),
    started together after their imports: what the machine's cores give N independent CPU-bound
@@ -34,8 +36,8 @@ import tempfile
 import time
 from pathlib import Path
 
-from nonholo_pin.sim.sweep import (RESULTS_FILE, THREAD_ENV, WALL_TIME_FIELDS, cross_product, dask_client, parse_grid,
-                                   run_sweep)
+from nonholo_pin.sim.sweep import (RESULTS_FILE, THREAD_ENV, WALL_TIME_FIELDS, cross_product, dask_client,
+                                   default_start_method, parse_grid, run_sweep)
 
 OFFSETS = "0,0.5,0.3;0,-0.5,-0.3;0.3,0.3,0;-0.3,0,0.5"
 KZ = "10,5"
@@ -103,6 +105,9 @@ def _measure(cases, tmp: Path, workers: int) -> dict[str, float]:
     sweep = run_sweep(cases, tmp / "sweep", workers=workers)
     times["sweep"] = time.perf_counter() - t0
     t0 = time.perf_counter()
+    spawned = run_sweep(cases, tmp / "spawned", workers=workers, start_method="spawn")
+    times["spawned"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
     with dask_client(workers=workers) as client:
         client.run(lambda: __import__("nonholo_pin.cli.track"))  # the workers' imports, outside the timing
         times["start"] = time.perf_counter() - t0
@@ -115,7 +120,7 @@ def _measure(cases, tmp: Path, workers: int) -> dict[str, float]:
     times["serial after"] = time.perf_counter() - t0
     # the machine's speed drifts within a minute: the serial time is the mean of the runs on both sides
     times["serial"] = 0.5 * (times["serial before"] + times["serial after"])
-    for name, result in (("sweep", sweep), ("running", running), ("serial-after", again)):
+    for name, result in (("sweep", sweep), ("spawned", spawned), ("running", running), ("serial-after", again)):
         if _rows(result) != _rows(serial):
             raise SystemExit(f"the {name} rows differ from the serial rows ({tmp})")
     expected = _rows(serial)
@@ -143,23 +148,23 @@ def main() -> None:
               tmp / "warm-up", workers=0)
     print(f"{len(cases)} cases (diffdrive circle, 4 offsets x 2 Kz, {args.duration:g} s each, dt 1 ms), "
           f"{args.workers} workers, {os.cpu_count()} cores, Python {platform.python_version()}")
-    print("| repeat | load average before | serial: before, after, mean [s] | sweep, cluster start included [s] | "
-          "ratio | sweep on a running cluster [s] | ratio | cluster start + workers' imports [s] | "
-          "plain processes, no Dask [s] | ratio |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
+    print(f"| repeat | load average before | serial: before, after, mean [s] | sweep, cluster start included "
+          f"({default_start_method()}) [s] | ratio | the same, spawned workers [s] | ratio | sweep on a running cluster "
+          "[s] | ratio | cluster start + workers' imports [s] | plain processes, no Dask [s] | ratio |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     ratios = []
     for k in range(args.repeat):
         load = os.getloadavg()[0]
         t = _measure(cases, tmp / str(k), args.workers)
         half = t["serial"] / args.workers
-        ratios.append((t["sweep"] / half, t["running"] / half, t["plain"] / half))
+        ratios.append((t["sweep"] / half, t["running"] / half, t["plain"] / half, t["spawned"] / half))
         print(f"| {k + 1} | {load:.2f} | {t['serial before']:.2f}, {t['serial after']:.2f}, {t['serial']:.2f} | "
-              f"{t['sweep']:.2f} | {ratios[-1][0]:.2f} | "
+              f"{t['sweep']:.2f} | {ratios[-1][0]:.2f} | {t['spawned']:.2f} | {ratios[-1][3]:.2f} | "
               f"{t['running']:.2f} | {ratios[-1][1]:.2f} | {t['start']:.2f} | {t['plain']:.2f} | {ratios[-1][2]:.2f} |",
               flush=True)
-    median = [statistics.median(r[i] for r in ratios) for i in (0, 1, 2)]
+    median = [statistics.median(r[i] for r in ratios) for i in (0, 1, 2, 3)]
     print(f"ratio = wall time / (serial / workers), target <= 1.3; median ratios {median[0]:.2f} (cluster start "
-          f"included), {median[1]:.2f} (running cluster), {median[2]:.2f} (plain processes: the machine's own); every "
+          f"included, {default_start_method()}), {median[3]:.2f} (spawned workers), {median[1]:.2f} (running cluster), {median[2]:.2f} (plain processes: the machine's own); every "
           f"sweep's rows equal the serial rows (wall-time fields excluded); outputs in {tmp}")
 
 

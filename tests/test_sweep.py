@@ -291,10 +291,33 @@ def test_local_cluster_of_two_workers_gives_the_serial_rows(serial, tmp_path):
     assert data["position_error"][-1] == saved["final_position_error_m"]
 
 
-def test_local_cluster_workers_have_one_blas_thread():
-    with sw.dask_client(workers=1) as client:
+def _blas_threads():
+    from threadpoolctl import threadpool_info
+
+    return sorted({(i["internal_api"], i["num_threads"]) for i in threadpool_info()})
+
+
+@pytest.mark.parametrize("method", ["fork", "spawn"])
+def test_local_cluster_workers_have_one_blas_thread(method):
+    """Spawned workers by their environment, forked ones (their parent's BLAS already loaded) by threadpoolctl:
+    every BLAS/OpenMP pool a worker has loaded runs one thread."""
+    with sw.dask_client(workers=1, start_method=method) as client:
         envs = list(client.run(lambda: {k: os.environ.get(k) for k in sw.THREAD_ENV}).values())
+        client.run(lambda: __import__("scipy.linalg"))
+        pools = list(client.run(_blas_threads).values())
     assert envs == [sw.THREAD_ENV]
+    assert pools and all(n == 1 for _, n in pools[0]), pools
+
+
+def test_forked_and_spawned_workers_give_the_same_rows(serial, circle_cases, tmp_path):
+    """The default local cluster forks its workers on Linux; spawned ones (fresh interpreters) give the same rows."""
+    cases, (_, out) = circle_cases, serial
+    assert sw.default_start_method() == ("fork" if sys.platform.startswith("linux") else "spawn")
+    for method in ("fork", "spawn"):
+        res = sw.run_sweep(cases, tmp_path / method, workers=2, settle_tol_m=SETTLE, start_method=method)
+        assert without_wall(csv_rows(res.paths["results"])) == without_wall(csv_rows(out / "results.csv"))
+    with pytest.raises(sw.SweepError, match="unknown worker start method 'thread'"):
+        sw.run_sweep(cases, tmp_path / "bad", workers=2, start_method="thread")
 
 
 @pytest.fixture

@@ -14,7 +14,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from ..sim.sweep import PARAMETERS, RESULTS_FILE, cross_product, parse_grid, run_sweep
+from ..sim.sweep import PARAMETERS, RESULTS_FILE, WORKER_START_METHODS, cross_product, parse_grid, run_sweep
 from .track import add_plant_options, add_run_options, add_scenario_options
 
 __all__ = ["add_sweep_parser", "cmd_sweep", "base_argv"]
@@ -98,6 +98,9 @@ def add_sweep_parser(sub, add_robot_options) -> None:
                        "case); 0: no cluster, the cases run one after another in this process")
     where.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",
                        help="run on an existing Dask cluster (started with `dask scheduler` and `dask worker`)")
+    p.add_argument("--worker-start", choices=WORKER_START_METHODS, default=None,
+                   help="how the local cluster's workers start (default: fork on Linux, where they inherit this "
+                   "process's imports and start in about 0.1 s; spawn elsewhere: fresh interpreters)")
     p.add_argument("--connect-timeout", type=float, default=5.0, metavar="S",
                    help="how long to try reaching --scheduler, s (default 5)")
     p.add_argument("--out", required=True, metavar="DIR", help="output directory")
@@ -129,7 +132,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     try:
         result = run_sweep(cases, args.out, workers=args.workers, scheduler=args.scheduler, resume=args.resume,
                            settle_tol_m=args.settle_tol, save_runs=args.save_runs,
-                           connect_timeout_s=args.connect_timeout, progress=progress)
+                           connect_timeout_s=args.connect_timeout, progress=progress,
+                           start_method=args.worker_start)
     finally:
         if bar is not None:
             bar.close()

@@ -30,14 +30,17 @@ recomputed from the constrained dynamics under the applied tau,
     lambda = (J D^-1 J^T)^-1 (J D^-1 (h - B tau) - J' v),
 which is what the plant produces (the same KKT system, without Baumgarte's term, zero on the manifold).
 
-Hot path. :meth:`MotionForceController.step` does the 2..4-dimensional chained math in plain floats
+Hot path. The Python step does the 2..4-dimensional chained math in plain floats
 (the state read once as ``q.tolist()``, the reference's ``evaluate_floats``, the transforms'
 ``chained_floats`` / ``nu_dot_floats``, :func:`virtual_control_floats`), the linear maps as one matrix
 product each (constant P, R and the force split's K; for a steered vehicle their sums over the steering
 basis, :class:`SteeringExpansion` and :class:`SteeredAllocation`), and builds the logged x, y, u, u_c, z
-and x_d as views of one fresh array (so no two steps share memory). The implementation it
-replaced is kept as :meth:`MotionForceController._step_reference`, the array-by-array path through the
-generic builders; tests compare the two on recorded closed-loop states.
+and x_d as views of one fresh array (so no two steps share memory). That is
+:meth:`MotionForceController._step_python`; where it is installed and fits, :meth:`~MotionForceController.step`
+is the same arithmetic in one C++ call (:mod:`nonholo_pin.control.compiled_control`), which hands every state
+it does not decide (a refusal, a saturated torque) to the Python step. The implementation both replaced is
+kept as :meth:`MotionForceController._step_reference`, the array-by-array path through the generic builders;
+tests compare the three on recorded closed-loop states and at random states.
 """
 
 from __future__ import annotations
@@ -50,6 +53,7 @@ import numpy as np
 import pinocchio as pin
 
 from .actuation import ForceAllocation, SteeredAllocation, actuation_matrix, allocate
+from . import compiled_control
 from .cascade import CascadeGains, gains_from_poles, virtual_control, virtual_control_floats
 from ..errors import GainError, SimulationError, StateError, TrajectoryError, VehicleError
 from ..linalg import PIVOT_RATIO
@@ -199,6 +203,13 @@ class MotionForceController:
         Bounds |tau_i| <= bound_i (N m, or N for a prismatic joint) kept at every step; ``"urdf"``:
         the URDF's effort limits; None (default) or ``"none"``: the ideal law, unbounded. See the
         module docstring for what saturation does to the guarantees.
+    kernel : {"auto", "compiled", "python"}
+        Which implementation :meth:`step` takes: the compiled step (:mod:`~nonholo_pin.control.compiled_control`,
+        the same step to rounding, about 1e-15) or :meth:`_step_python`. ``"auto"``: compiled where it is installed
+        and fits the controller (a planar root, no force reference, the model's joints ones it rebuilds, and
+        constant maps with the heading or x-aligned chained form, or the car's steering expansion and chained
+        form); ``"compiled"`` raises where it cannot be used (the message says why). :attr:`kernel` tells which
+        one is used.
 
     Raises
     ------
@@ -206,7 +217,7 @@ class MotionForceController:
         The reference's chained transform does not fit the robot's vehicle (the message lists those
         that do).
     GainError
-        Bad gains.
+        Bad gains, or ``kernel="compiled"`` where the compiled step cannot be used.
     TrajectoryError
         u1d(0) is within U1_MIN of zero.
     """
@@ -223,7 +234,10 @@ class MotionForceController:
         Kq: float = DEFAULT_KQ,
         q_hold: np.ndarray | None = None,
         torque_limits=None,
+        kernel: str = "auto",
     ):
+        if kernel not in ("auto", "compiled", "python"):
+            raise GainError(f"kernel must be 'auto', 'compiled' or 'python', got {kernel!r}")
         robot.vehicle.check_transform(reference.transform)
         self.robot = robot
         self.reference = reference
@@ -276,6 +290,45 @@ class MotionForceController:
         self._no_lam_d = np.full(robot.m, np.nan)
         self._no_lam_d.flags.writeable = False
         self._init_fast_path()
+        self._kernel_choice = kernel
+        self._init_kernel()
+
+    def _init_kernel(self) -> None:
+        """The compiled step where ``kernel`` asks for it and it fits (:mod:`compiled_control`), else None."""
+        self._kernel = self._kernel_frame = self._kernel_hold = None
+        choice = self._kernel_choice
+        if choice == "python" or (choice == "auto" and (compiled_control.unavailable_reason() is not None
+                                                         or compiled_control.unfit_reason(self) is not None)):
+            return
+        try:
+            self._kernel = compiled_control.control_kernel(self)
+        except GainError:  # a joint the kernel does not rebuild, ...: "compiled" says why, "auto" takes Python
+            if choice == "compiled":
+                raise
+            return
+        if self._frame_cs is not None:
+            self._kernel.set_frame(*self._frame_cs)
+        # the kernel's output [tau, lambda, x, y, u, u_c, z, x_d] as slices, in ControlOutput's order
+        r, m = self._r, self._m
+        self._kernel_views = (slice(0, r), slice(r, r + m)) + tuple(
+            slice(r + m + v.start, r + m + v.stop) for v in self._views)
+        self._target_fn = self.joint_target.fn
+
+    @property
+    def kernel(self) -> str:
+        """"compiled" where :meth:`step` takes the compiled step, else "python"."""
+        return "python" if self._kernel is None else "compiled"
+
+    def __getstate__(self):
+        state = self.__dict__.copy()
+        state["_kernel"] = None  # a C++ object: rebuilt from the rest
+        return state
+
+    def __setstate__(self, state):
+        self.__dict__.update(state)
+        self.__dict__.setdefault("_kernel", None)  # a controller pickled before the compiled step existed
+        if state.get("_kernel_choice", "python") != "python":
+            self._init_kernel()
 
     def _init_fast_path(self) -> None:
         """What :meth:`step` precomputes: plain-float gains, the frame, the structure of R, P and the split."""
@@ -332,6 +385,9 @@ class MotionForceController:
     def step(self, t: float, q: np.ndarray, v: np.ndarray) -> ControlOutput:
         """One control step at time t (s) and state (q, v) in the model's coordinates.
 
+        The compiled step where :attr:`kernel` is "compiled" (it hands the states it does not decide, a refusal
+        or a saturated torque, to :meth:`_step_python`), else :meth:`_step_python`.
+
         Raises
         ------
         StateError
@@ -341,6 +397,42 @@ class MotionForceController:
         SimulationError
             A solve of the force split fails at this state (steered vehicles).
         """
+        k = self._kernel
+        if k is None:
+            return self._step_python(t, q, v)
+        x_d, (u1d, u2d), ud_dot = self.reference.evaluate_floats(t)
+        if self._anchored:
+            fr = self.reference.frame_at(t)
+            if fr is not self._kernel_frame:
+                self._kernel_frame = fr
+                if fr.identity:
+                    k.clear_frame()
+                else:
+                    k.set_frame(*_frame_floats(fr))
+        if self.nf:
+            if self.hold_position is None:
+                self.hold_position = self.robot.free_positions(q).copy()
+            if self._target_fn is not None:
+                q_d, qd_d, qdd_d = self._target_fn(t)
+                out = k.step_target(q, v, u1d, u2d, *ud_dot, q_d, qd_d, qdd_d, *x_d)
+            else:
+                if self._kernel_hold is not self.hold_position:
+                    hold = self.joint_target.hold
+                    k.set_hold(self.hold_position if hold is None else hold)
+                    self._kernel_hold = self.hold_position
+                out = k.step(q, v, u1d, u2d, *ud_dot, *x_d)
+        else:
+            out = k.step(q, v, u1d, u2d, *ud_dot, *x_d)
+        if out is None:  # a state the Python step decides: it raises, or saturates
+            return self._step_python(t, q, v)
+        if not self.sigma * u1d >= U1_MIN:  # after the state's checks, as in the Python step
+            self._refuse_u1d(t, u1d)
+        st, sl, sx, sy, su, suc, sz, sxd = self._kernel_views
+        return ControlOutput(out[st], out[sl], self._no_lam_d, out[sx], out[sxd], out[sy], out[su], out[suc], out[sz])
+
+    def _step_python(self, t: float, q: np.ndarray, v: np.ndarray) -> ControlOutput:
+        """:meth:`step` in Python: its fast path on plain floats and constant maps (module docstring); raises as
+        :meth:`step` does."""
         qv = q.tolist()
         if not math.isfinite(sum(qv) + sum(v.tolist())):  # one NaN/inf anywhere makes the sum non-finite
             self._refuse_state(t, q, v)

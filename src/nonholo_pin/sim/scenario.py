@@ -179,6 +179,7 @@ def run_tracking(
     sensor_noise=(0.0, 0.0, 0.0),
     seed: int = 0,
     rk4: str = "auto",
+    kernel: str = "auto",
 ) -> TrackingRun:
     """Run a tracking controller (the paper's by default) on a simulated plant.
 
@@ -231,6 +232,9 @@ def run_tracking(
     rk4 : {"auto", "compiled", "python"}
         The ideal plant's RK4 step (:class:`ConstrainedPlant`): the compiled one where installed and
         applicable (``"auto"``), required, or the Python one; the same step to rounding.
+    kernel : {"auto", "compiled", "python"}
+        The paper controller's step (:class:`MotionForceController`), likewise: compiled where installed and
+        fitting the robot, required, or the Python one; the same step to rounding.
 
     Returns
     -------
@@ -264,7 +268,7 @@ def run_tracking(
         v0 = np.zeros(robot.nv)
     paper = MotionForceController(
         robot, reference, gains=gains, Kz=Kz, actuated=actuated, force_reference=force_reference,
-        joint_target=joint_target, q_hold=q0, torque_limits=torque_limits,
+        joint_target=joint_target, q_hold=q0, torque_limits=torque_limits, kernel=kernel,
     )
     lam_d_of_t = force_reference or ConstraintForceAlongReference(paper, q0)
     faults = _Faults(robot, paper, controller, plant_mass_scale, plant_com_shift, control_rate_hz, sensor_noise,

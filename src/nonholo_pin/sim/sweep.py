@@ -23,7 +23,8 @@ A row equals the serial ``nonholo-pin track`` of the same argv to the last bit, 
   sizes where OpenBLAS splits work among threads (a split could reorder a reduction and change the
   last bits). The workers are pinned to one BLAS/OpenMP thread anyway (``OMP_NUM_THREADS``,
   ``OPENBLAS_NUM_THREADS``, ``MKL_NUM_THREADS`` = 1 set before a worker process starts, Dask's
-  ``distributed.nanny.pre-spawn-environ``), and each worker runs one case at a time
+  ``distributed.nanny.pre-spawn-environ``; a forked worker, whose BLAS was loaded by its parent, is
+  limited by threadpoolctl when it starts), and each worker runs one case at a time
   (``threads_per_worker=1``), so cases never compete for a BLAS pool;
 * randomness is the case's own: sensor noise is drawn from the case's ``--seed``;
 * Dask moves only the argv and the results (pickled floats are exact).
@@ -51,6 +52,16 @@ summary (numbers, booleans, strings; None as an empty cell), ``settling_time_s``
 position error exceeds the tolerance, :func:`nonholo_pin.sim.tuning.settling_time`; empty if it ends
 above it), ``status`` (``ok`` or ``error``) and ``error`` (the message).
 
+Local cluster: forked workers
+-----------------------------
+On Linux the local cluster's workers are forked from the sweeping process (Dask's
+``distributed.worker.multiprocessing-method``) once it has imported what a case needs: a worker then
+starts in about 0.1 s instead of about 1.3 s for a fresh interpreter that imports pinocchio, yourdfpy,
+scipy and Dask again, and the cluster closes in a few hundredths of a second instead of half of one. On a
+sweep of a few seconds per worker that is most of the difference to two plain processes. Elsewhere (fork
+is unsafe on macOS), and with ``start_method="spawn"`` (``--worker-start spawn``), workers are fresh
+interpreters. Forked or not, a case runs the same operations: the rows are the same.
+
 Summary figure
 --------------
 ``DIR/summary.png``: final position error and settling time over the grid of the parameters that take
@@ -69,6 +80,7 @@ import itertools
 import json
 import logging
 import os
+import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import SimpleNamespace
@@ -85,7 +97,7 @@ __all__ = [
     "parse_values", "parse_grid", "cross_product", "case_argv", "track_parser", "parse_case", "check_cases",
     "run_case", "case_row", "csv_columns", "write_results", "read_results", "sweep_manifest",
     "check_directory", "dask_client", "run_sweep", "sweep_grid", "summary_figure", "write_summary_png",
-    "THREAD_ENV", "RESULTS_FILE", "MANIFEST_FILE", "SUMMARY_FILE", "WALL_TIME_FIELDS",
+    "THREAD_ENV", "WORKER_START_METHODS", "default_start_method", "RESULTS_FILE", "MANIFEST_FILE", "SUMMARY_FILE", "WALL_TIME_FIELDS",
 ]
 
 RESULTS_FILE = "results.csv"
@@ -95,6 +107,8 @@ SUMMARY_FILE = "summary.png"
 WALL_TIME_FIELDS = ("wall_time_s", "realtime_factor")
 #: Environment of the worker processes, set before they start (see the module docstring).
 THREAD_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+#: How a local cluster's worker processes start (multiprocessing's start methods; see the module docstring).
+WORKER_START_METHODS = ("fork", "spawn", "forkserver")
 _STATUS_COLUMNS = ("settling_time_s", "status", "error")
 
 
@@ -489,20 +503,50 @@ def check_directory(out: Path, manifest: dict, resume: bool) -> dict[int, dict[s
     return done
 
 
+def default_start_method() -> str:
+    """"fork" on Linux (workers inherit the imports: module docstring), else "spawn"."""
+    return "fork" if sys.platform.startswith("linux") else "spawn"
+
+
+def _one_blas_thread() -> None:
+    """Limit this process's BLAS/OpenMP pools to one thread (a forked worker: its libraries are loaded)."""
+    from threadpoolctl import threadpool_limits
+
+    threadpool_limits(limits=1)
+
+
+def _prepare_fork() -> bool:
+    """Import what a case needs, so that forked workers have it; False if threadpoolctl (which pins a forked
+    worker's BLAS to one thread) is missing, and the workers must be spawned instead."""
+    try:
+        import threadpoolctl  # noqa: F401
+    except ImportError:
+        return False
+    import scipy.linalg  # noqa: F401  (its own BLAS, loaded before the fork so that the limit reaches it)
+    import yourdfpy  # noqa: F401
+
+    from ..cli.track import run_from_args  # noqa: F401
+    return True
+
+
 @contextlib.contextmanager
 def dask_client(workers: int | None = None, scheduler: str | None = None, *, connect_timeout_s: float = 5.0,
-                worker_timeout_s: float = 60.0) -> Iterator:
+                worker_timeout_s: float = 60.0, start_method: str | None = None) -> Iterator:
     """A ``distributed.Client``: on an existing cluster (``scheduler`` address), or on a local cluster.
 
     The local cluster: ``workers`` processes (default: the machine's cores), one thread each, started
-    with :data:`THREAD_ENV`, without dashboard or worker profiler. On an existing cluster the workers'
-    environment is theirs (``dask worker``'s nanny sets the same thread counts by default).
+    with :data:`THREAD_ENV` (forked workers: pinned to one BLAS thread when they start), without dashboard
+    or worker profiler, started by ``start_method`` (one of :data:`WORKER_START_METHODS`; default
+    :func:`default_start_method`; "fork" falls back to "spawn" without threadpoolctl). On an existing
+    cluster the workers' environment is theirs (``dask worker``'s nanny sets the same thread counts by
+    default).
 
     Raises
     ------
     SweepError
         The scheduler cannot be reached within ``connect_timeout_s`` (the message names it), or has no
-        worker after ``worker_timeout_s``; or Dask is not installed (the message names the ``pip install``).
+        worker after ``worker_timeout_s``; an unknown ``start_method``; or Dask is not installed (the
+        message names the ``pip install``).
     """
     try:
         import dask
@@ -529,13 +573,22 @@ def dask_client(workers: int | None = None, scheduler: str | None = None, *, con
     n = (os.cpu_count() or 1) if workers is None else int(workers)
     if n < 1:
         raise SweepError(f"a local cluster needs at least one worker, got {n}")
+    method = default_start_method() if start_method is None else start_method
+    if method not in WORKER_START_METHODS:
+        raise SweepError(f"unknown worker start method {method!r}; use one of {', '.join(WORKER_START_METHODS)}")
+    if method == "fork" and not _prepare_fork():
+        method = "spawn"
     env = {**dask.config.get("distributed.nanny.pre-spawn-environ", {}), **THREAD_ENV}
     # no dashboard, so no use for the workers' statistical profiler, which samples the running case's stack
     # every 10 ms (its thread takes the GIL from the case)
-    with dask.config.set({"distributed.nanny.pre-spawn-environ": env, "distributed.worker.profile.enabled": False}):
+    config = {"distributed.nanny.pre-spawn-environ": env, "distributed.worker.profile.enabled": False,
+              "distributed.worker.multiprocessing-method": method}
+    with dask.config.set(config):
         cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
                                silence_logs=logging.ERROR)
     with cluster, Client(cluster) as client:
+        if method != "spawn":  # the parent's BLAS pools came with the fork: one thread each
+            client.run(_one_blas_thread)
         yield client
 
 
@@ -571,7 +624,7 @@ class SweepResult:
 def run_sweep(cases: Sequence[Case], out: str | os.PathLike, *, workers: int | None = None,
               scheduler: str | None = None, client=None, resume: bool = False, settle_tol_m: float = 1e-3,
               save_runs: bool = False, connect_timeout_s: float = 5.0,
-              progress: Callable[[int, int], None] | None = None) -> SweepResult:
+              progress: Callable[[int, int], None] | None = None, start_method: str | None = None) -> SweepResult:
     """Run the cases and write ``out/results.csv`` (a row per finished case, atomically), ``out/sweep.json``
     and ``out/summary.png``.
 
@@ -599,6 +652,8 @@ def run_sweep(cases: Sequence[Case], out: str | os.PathLike, *, workers: int | N
         How long to try reaching ``scheduler``, s.
     progress : callable, optional
         ``progress(done, total)`` after each finished case (done counts the resumed ones).
+    start_method : {"fork", "spawn", "forkserver"}, optional
+        How the local cluster's workers start (:func:`dask_client`); default :func:`default_start_method`.
 
     Raises
     ------
@@ -623,7 +678,8 @@ def run_sweep(cases: Sequence[Case], out: str | os.PathLike, *, workers: int | N
             completed = ((c, run_case(c.argv, settle_tol_m, save_runs)) for c in todo)
         else:
             n = None if scheduler else min(workers or os.cpu_count() or 1, len(todo))
-            dask = stack.enter_context(dask_client(n, scheduler, connect_timeout_s=connect_timeout_s))
+            dask = stack.enter_context(dask_client(n, scheduler, connect_timeout_s=connect_timeout_s,
+                                                   start_method=start_method))
             completed = _run_dask(dask, todo, settle_tol_m, save_runs)
         text = json.dumps(manifest, indent=2).encode("utf-8")
         atomic_write(out / MANIFEST_FILE, lambda fh: fh.write(text))

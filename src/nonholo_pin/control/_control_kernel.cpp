@@ -1,0 +1,321 @@
+// The compiled control step of MotionForceController for constant structure (control/compiled_control.py
+// loads it; hatch_build.py compiles it at install time, header-only against Pinocchio, Eigen and pybind11).
+//
+// Why compiled: MotionForceController._step_python spends most of its time in Python's small calls around
+// its one RNEA (DESIGN.md section 8); this is its arithmetic in one call, on a planar root (body-frame
+// velocity) without a force objective, for two structures:
+//   constant: nu = P v, v' = R nu', [tau; lambda] = K w, with the unicycle's heading or x-aligned chained
+//     form (n = 3) and any free joints;
+//   steered: one steering joint, R_b, E and the force split's square matrices as sums over the steering
+//     basis b(phi) (SteeringSnapshot: one product b @ stack refills them), the projection
+//     nu = (R^T W R)^-1 R^T W v, and the car's chained form (n = 4).
+// The reference and the free joints' target stay Python callables: their values at t come in as arguments.
+//
+// The step returns None, and the caller takes its Python step, wherever the Python step would refuse or
+// branch (a non-finite state, a state beyond a chained form's bounds, a torque beyond its bound, a solve near
+// its refusal threshold): the Python step then raises its own error or computes the saturated step. So the
+// compiled step never decides anything the Python one does not.
+#include "model/_rebuilt_model.hpp"
+#include <pinocchio/algorithm/rnea.hpp>
+#include <Eigen/Cholesky>
+#include <Eigen/LU>
+#include <cmath>
+
+namespace {
+
+constexpr double kPi = 3.141592653589793;
+
+// Python's (a + pi) % (2 pi) - pi (nonholo_pin.model.chained.wrap_angle on a float), to the bit: Python's
+// float % takes the sign of the divisor
+double wrap_angle(double a) {
+  const double w = 2.0 * kPi;
+  double r = std::fmod(a + kPi, w);
+  if (r != 0.0) {
+    if (r < 0.0) r += w;
+  } else {
+    r = std::copysign(0.0, w);
+  }
+  return r - kPi;
+}
+
+}  // namespace
+
+using RowMap = Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>;
+
+struct ControlKernel {
+  enum Transform { kHeading = 0, kXAligned = 1, kCar = 2 };
+
+  pinocchio::Model model;
+  pinocchio::Data data;
+  MatrixXd P, R, K;  // (k, nv), (nv, k), (r + m, nv)
+  int transform;
+  double max_heading;
+  double ox, oy, oth;                  // the vehicle frame in the root link's frame (Vehicle.pose_floats)
+  double k1, sigma;                    // virtual law (cascade.virtual_control_floats)
+  std::vector<double> cw;              // CascadeGains.weights(sigma), n - 1 entries
+  VectorXd kz;                         // (k,) backstepping gains, 1/s
+  double kq;                           // free joints' position gain, 1/s
+  std::vector<int> free_idx;           // each free joint's first q index
+  std::vector<char> free_angle;        // whether it is a continuous joint (cos, sin in q)
+  VectorXd bounds;                     // (r,) |tau_i| <= bounds_i (inf: none)
+  bool has_bounds;
+  bool framed = false;
+  double fx0 = 0.0, fy0 = 0.0, fth0 = 0.0, fc = 1.0, fs = 0.0;  // the reference frame (Frame.to_local)
+  VectorXd hold, zeros;                // the free joints' held target, (nf,)
+  VectorXd nu, nu_dot, a;
+  int r, m, k, nf, n;
+  // steered structure (empty stack: constant): SteeringSnapshot's stack (5, total) and its layout, the
+  // projection's weights, the steering joint, the car's wheelbase and the yaw-rate column of its base map
+  bool steered = false;
+  MatrixXd stack;
+  VectorXd buf, ybuf;
+  int a_cols = 0, off_rtw = 0, off_ft = 0, off_t = 0, steer_q = 0, steer_v = 0;
+  double steer_sign = 1.0, wheelbase = 1.0, max_steering = 0.0;
+  Eigen::Vector3d m1 = Eigen::Vector3d::Zero();
+  Eigen::PartialPivLU<MatrixXd> lu;
+  MatrixXd GR;
+
+  ControlKernel(const nonholo_pin::ModelDescription& desc, const MatrixXd& P_, const MatrixXd& R_,
+                     const MatrixXd& K_, int r_, int transform_, double max_heading_, double ox_, double oy_,
+                     double oth_, double k1_, double sigma_, const std::vector<double>& cw_, const VectorXd& kz_,
+                     double kq_, const std::vector<int>& free_idx_, const std::vector<bool>& free_angle_,
+                     const VectorXd& bounds_)
+      : model(nonholo_pin::build_model(desc)), P(P_), R(R_), K(K_), transform(transform_),
+        max_heading(max_heading_), ox(ox_), oy(oy_), oth(oth_), k1(k1_), sigma(sigma_), cw(cw_), kz(kz_),
+        kq(kq_), free_idx(free_idx_), free_angle(free_angle_.begin(), free_angle_.end()), bounds(bounds_),
+        has_bounds(bounds_.size() > 0), r(r_) {
+    if (desc.types.empty() || desc.types[0] != "planar")
+      throw std::invalid_argument("the compiled control step needs the planar root as joint 1");
+    if (transform != kHeading && transform != kXAligned && transform != kCar)
+      throw std::invalid_argument("transform must be 0 (heading), 1 (x-aligned) or 2 (car)");
+    n = transform == kCar ? 4 : 3;
+    if (static_cast<int>(cw.size()) != n - 1)
+      throw std::invalid_argument("the chained form has n = " + std::to_string(n) + ": n - 1 weights");
+    k = static_cast<int>(kz.size());
+    nf = static_cast<int>(free_idx.size());
+    m = static_cast<int>(K.rows()) - r;
+    const int nv = model.nv;
+    if (transform != kCar &&
+        (P.rows() != k || P.cols() != nv || R.rows() != nv || R.cols() != k || K.cols() != nv || m < 0))
+      throw std::invalid_argument("P (k, nv), R (nv, k), K (r + m, nv) with nv = " + std::to_string(nv));
+    if (k != 2 + nf || free_angle.size() != free_idx.size() || (has_bounds && bounds.size() != r))
+      throw std::invalid_argument("kz (k,), bounds (r,) with k = 2 + nf");
+    for (int i = 0; i < nf; ++i)
+      if (free_idx[i] < 0 || free_idx[i] + (free_angle[i] ? 2 : 1) > model.nq)
+        throw std::invalid_argument("a free joint's q index is outside q");
+    data = pinocchio::Data(model);
+    hold = zeros = VectorXd::Zero(nf);
+    nu.resize(k);
+    nu_dot.resize(k);
+    a.resize(nv);
+  }
+
+  // the steered structure (transform kCar): SteeringSnapshot._stack (5, total) whose product with b(phi) is
+  // [A (nv, k + 4 + nv) | R^T W (k, nv) | F^T (nv, nv) | B^T R_b (r, k)], each row-major; m constraint rows
+  void set_steered(const MatrixXd& stack_, int m_, int steer_q_, int steer_v_, double sign, double L,
+                   double max_steering_, const Eigen::Vector3d& m1_) {
+    const int nv = model.nv;
+    if (transform != kCar) throw std::invalid_argument("the steered structure goes with the car's chained form");
+    a_cols = k + 4 + nv;
+    off_rtw = nv * a_cols, off_ft = off_rtw + k * nv, off_t = off_ft + nv * nv;
+    if (stack_.rows() != 5 || stack_.cols() != off_t + r * k || k + m_ != nv || steer_v_ < 0 || steer_v_ >= nv ||
+        steer_q_ < 0 || steer_q_ >= model.nq)
+      throw std::invalid_argument("the steering stack must be (5, " + std::to_string(off_t + r * k) +
+                                  ") with k + m = nv and the steering joint inside q, v");
+    steered = true;
+    stack = stack_.transpose();  // (total, 5): buf = stack b, one product as SteeringSnapshot.update
+    m = m_, steer_q = steer_q_, steer_v = steer_v_, steer_sign = sign, wheelbase = L, max_steering = max_steering_;
+    m1 = m1_;
+    buf.resize(stack.rows());
+    ybuf = VectorXd::Zero(a_cols);
+    GR.resize(k, k + 1);
+    lu = Eigen::PartialPivLU<MatrixXd>(nv);
+  }
+
+  void set_frame(double x0, double y0, double th0, double c, double s) {
+    framed = true;
+    fx0 = x0, fy0 = y0, fth0 = th0, fc = c, fs = s;
+  }
+
+  void clear_frame() { framed = false; }
+
+  void set_hold(VecRef q_d) {
+    if (q_d.size() != nf) throw std::invalid_argument("the hold target needs nf = " + std::to_string(nf) + " entries");
+    hold = q_d;
+  }
+
+  // [tau (r), lambda (m), x, y (n), u, u_c, z (k), x_d (n)] or None (module comment)
+  py::object step(VecRef q, VecRef v, double u1d, double u2d, double u1d_dot, double u2d_dot, const double* xd,
+                  const VectorXd* q_d, const VectorXd* qd_d, const VectorXd* qdd_d) {
+    if (q.size() != model.nq || v.size() != model.nv)
+      throw std::invalid_argument("q, v must have sizes nq = " + std::to_string(model.nq) + ", nv = " +
+                                  std::to_string(model.nv));
+    if (!q.allFinite() || !v.allFinite()) return py::none();
+    // the vehicle state s in the reference's frame (PlanarRoot.pose_floats, Vehicle.pose_floats, _to_local)
+    const double c0 = q[2], s0 = q[3];
+    double sx = q[0] + c0 * ox - s0 * oy, sy = q[1] + s0 * ox + c0 * oy, th = std::atan2(s0, c0) + oth;
+    if (framed) {
+      const double dx = sx - fx0, dy = sy - fy0;
+      sx = fc * dx + fs * dy;
+      sy = -fs * dx + fc * dy;
+      th -= fth0;
+    }
+    const double phi = steered ? steer_sign * q[steer_q] : 0.0;
+    if (transform != kHeading && std::abs(wrap_angle(th)) > max_heading) return py::none();
+    if (transform == kCar && std::abs(phi) > max_steering) return py::none();
+    if (steered) {  // SteeringSnapshot.update and .inputs
+      const double cp = std::cos(phi), sp = std::sin(phi);
+      const double b[5] = {1.0, cp, sp, sp / cp, 1.0 / cp};
+      buf.noalias() = stack * Eigen::Map<const Eigen::Matrix<double, 5, 1>>(b);
+      const RowMap A(buf.data(), model.nv, a_cols), RtW(buf.data() + off_rtw, k, model.nv);
+      GR.leftCols(k).noalias() = RtW * A.leftCols(k);
+      GR.col(k).noalias() = RtW * v;
+      if (k == 2) {  // Cramer's rule, as SteeringExpansion._solve_projection; near singular: the Python step
+        const double g00 = GR(0, 0), g01 = GR(0, 1), g11 = GR(1, 1), r0 = GR(0, 2), r1 = GR(1, 2);
+        const double det = g00 * g11 - g01 * g01;
+        if (!(det > 1e-10 * g00 * g11)) return py::none();
+        nu[0] = (g11 * r0 - g01 * r1) / det, nu[1] = (g00 * r1 - g01 * r0) / det;
+      } else {
+        Eigen::LLT<MatrixXd> llt(GR.leftCols(k));
+        if (llt.info() != Eigen::Success) return py::none();
+        const VectorXd d = MatrixXd(llt.matrixL()).diagonal();
+        if (d.minCoeff() < 1e-5 * d.maxCoeff()) return py::none();  // solve_spd refuses below 1e-6
+        nu = llt.solve(GR.col(k));
+      }
+    } else {
+      nu.noalias() = P * v;
+    }
+    const double c = std::cos(th), sn = std::sin(th);
+    double x[4], u1, u2;
+    if (transform == kHeading) {
+      const double x3 = sx * sn - sy * c;
+      x[0] = th, x[1] = sx * c + sy * sn, x[2] = x3;
+      u1 = nu[1], u2 = nu[0] - x3 * nu[1];
+    } else if (transform == kXAligned) {
+      x[0] = sx, x[1] = std::tan(th), x[2] = sy;
+      u1 = nu[0] * c, u2 = nu[1] / (c * c);
+    } else {  // CarXAligned.chained_floats (Python's c**3 is pow)
+      const double L = wheelbase, tp = std::tan(phi), cp = std::cos(phi), c3 = std::pow(c, 3.0);
+      x[0] = sx, x[1] = tp / (L * c3), x[2] = std::tan(th), x[3] = sy;
+      u1 = nu[0] * c;
+      u2 = nu[1] / (L * cp * cp * c3) + 3.0 * nu[0] * tp * tp * sn / (L * L * std::pow(c, 4.0));
+    }
+    double y[4];
+    for (int i = 0; i < n; ++i) y[i] = x[i] - xd[i];
+    if (transform == kHeading) y[0] = wrap_angle(y[0]);
+    // the cascaded virtual law (virtual_control_floats)
+    const double du1 = u1 - u1d;
+    double S = 0.0, S_dot = cw[0] * (u2 - u2d);
+    for (size_t j = 0; j < cw.size(); ++j) {
+      S += cw[j] * y[j + 1];
+      if (j) S_dot += cw[j] * (u1d * y[j] + du1 * x[j]);
+    }
+    const double ad = std::abs(u1d);
+    const double uc1 = u1d - k1 * y[0], uc2 = u2d - ad * S;
+    const double ucd1 = u1d_dot - k1 * du1, ucd2 = u2d_dot - sigma * u1d_dot * S - ad * S_dot;
+    const double z1 = u1 - uc1, z2 = u2 - uc2;
+    const double e1 = ucd1 - kz[0] * z1, e2 = ucd2 - kz[1] * z2;
+    // nu' = Omega1 u' + Omega1' u (the transforms' nu_dot_floats)
+    if (transform == kHeading) {
+      const double x2 = sx * c + sy * sn, x3 = sx * sn - sy * c;
+      nu_dot[0] = x3 * e1 + e2 + x2 * u1 * u1, nu_dot[1] = e1;
+    } else if (transform == kXAligned) {
+      const double c2 = c * c, omega = u2 * c2;
+      nu_dot[0] = e1 / c + sn / c2 * omega * u1, nu_dot[1] = e2 * c2 - 2.0 * c * sn * omega * u2;
+    } else {
+      const double L = wheelbase, sp = std::sin(phi), cp = std::cos(phi), c2 = c * c, c3 = std::pow(c, 3.0);
+      const double o21 = -3.0 * sp * sp * sn / (L * c2), o22 = L * cp * cp * c3;
+      const double phi_dot = o21 * u1 + o22 * u2, th_dot = u1 / c * sp / (cp * L);
+      const double d21 = (-3.0 * sp * sp / L * (c2 + 2.0 * sn * sn) / c3 * th_dot -
+                          6.0 * sp * cp * sn / (L * c2) * phi_dot);
+      const double d22 = -3.0 * L * cp * cp * c2 * sn * th_dot - 2.0 * L * c3 * cp * sp * phi_dot;
+      nu_dot[0] = e1 / c + sn / c2 * th_dot * u1, nu_dot[1] = o21 * e1 + o22 * e2 + d21 * u1 + d22 * u2;
+    }
+    const int rm = r + m;
+    py::array_t<double> out(rm + 3 * n + 3 * k);
+    double* o = out.mutable_data();
+    double* ox_ = o + rm;  // x, y, u, u_c, z, x_d
+    double *oy_ = ox_ + n, *ou = oy_ + n, *ouc = ou + k, *oz = ouc + k, *oxd = oz + k;
+    // the free joints' law: u_c,f = q_d' - Kq (q_f - q_d), z_f = q_f' - u_c,f, nu'_f = q_d'' - Kq (q_f' - q_d') - Kz z_f
+    const VectorXd& qd = q_d ? *q_d : hold;
+    const VectorXd& qdd = qd_d ? *qd_d : zeros;
+    const VectorXd& qddd = qdd_d ? *qdd_d : zeros;
+    for (int f = 0; f < nf; ++f) {
+      const int i = free_idx[f];
+      const double qf = free_angle[f] ? std::atan2(q[i + 1], q[i]) : q[i], qfd = nu[2 + f];
+      const double ucf = qdd[f] - kq * (qf - qd[f]), zf = qfd - ucf;
+      nu_dot[2 + f] = (qddd[f] - kq * (qfd - qdd[f])) - kz[2 + f] * zf;
+      ou[2 + f] = qfd, ouc[2 + f] = ucf, oz[2 + f] = zf;
+    }
+    if (steered) {  // SteeringSnapshot.body_acceleration: A (nu', 0, base_map_dot, phi' v)
+      const RowMap A(buf.data(), model.nv, a_cols);
+      const double cp = std::cos(phi);
+      ybuf.head(k) = nu_dot;
+      ybuf.segment<3>(k + 1) = m1 * (nu[0] * nu[1] / (wheelbase * cp * cp));
+      ybuf.tail(model.nv) = (steer_sign * v[steer_v]) * v;
+      a.noalias() = A * ybuf;
+    } else {
+      a.noalias() = R * nu_dot;
+    }
+    pinocchio::rnea(model, data, q, v, a);
+    if (steered) {  // SteeredAllocation.solve_with: F x = w with F = (F^T)^T, tau = B^T R_b x[:k], lambda = x[k:]
+      const int nv = model.nv;
+      lu.compute(RowMap(buf.data() + off_ft, nv, nv).transpose());
+      const Eigen::ArrayXd piv = lu.matrixLU().diagonal().array().abs();
+      if (!(piv.minCoeff() >= 1e-10 * piv.maxCoeff())) return py::none();  // solve_general refuses below 1e-12
+      const VectorXd xs = lu.solve(data.tau);
+      Eigen::Map<VectorXd>(o, r).noalias() = RowMap(buf.data() + off_t, r, k) * xs.head(k);
+      Eigen::Map<VectorXd>(o + r, m) = xs.tail(m);
+    } else {
+      Eigen::Map<VectorXd>(o, rm).noalias() = K * data.tau;
+    }
+    if (has_bounds)
+      for (int i = 0; i < r; ++i)
+        if (std::abs(o[i]) > bounds[i]) return py::none();
+    for (int i = 0; i < n; ++i) ox_[i] = x[i], oy_[i] = y[i], oxd[i] = xd[i];
+    ou[0] = u1, ou[1] = u2, ouc[0] = uc1, ouc[1] = uc2, oz[0] = z1, oz[1] = z2;
+    return std::move(out);
+  }
+};
+
+PYBIND11_MODULE(_control_kernel, m) {
+  m.doc() = "The compiled control step of MotionForceController "
+            "(nonholo_pin.control.compiled_control).";
+  m.attr("source_sha256") = NONHOLO_PIN_KERNEL_SOURCE;
+  py::class_<ControlKernel>(m, "ControlKernel")
+      .def(py::init([](const py::tuple& description, const MatrixXd& P, const MatrixXd& R, const MatrixXd& K, int r,
+                       int transform, double max_heading, double ox, double oy, double oth, double k1, double sigma,
+                       const std::vector<double>& cw, const VectorXd& kz, double kq, const std::vector<int>& free_idx,
+                       const std::vector<bool>& free_angle, const VectorXd& bounds) {
+             return ControlKernel(nonholo_pin::from_tuple(description), P, R, K, r, transform, max_heading, ox,
+                                       oy, oth, k1, sigma, cw, kz, kq, free_idx, free_angle, bounds);
+           }))
+      .def_property_readonly("nq", [](const ControlKernel& s) { return s.model.nq; })
+      .def_property_readonly("nv", [](const ControlKernel& s) { return s.model.nv; })
+      .def("set_frame", &ControlKernel::set_frame)
+      .def("clear_frame", &ControlKernel::clear_frame)
+      .def("set_hold", &ControlKernel::set_hold)
+      .def("set_steered", &ControlKernel::set_steered)
+      // x_d last: 3 or 4 of them (the fourth defaults to 0 for n = 3)
+      .def("step",
+           [](ControlKernel& s, VecRef q, VecRef v, double u1d, double u2d, double u1d_dot, double u2d_dot,
+              double xd1, double xd2, double xd3, double xd4) {
+             const double xd[4] = {xd1, xd2, xd3, xd4};
+             return s.step(q, v, u1d, u2d, u1d_dot, u2d_dot, xd, nullptr, nullptr, nullptr);
+           },
+           py::arg("q"), py::arg("v"), py::arg("u1d"), py::arg("u2d"), py::arg("u1d_dot"), py::arg("u2d_dot"),
+           py::arg("xd1"), py::arg("xd2"), py::arg("xd3"), py::arg("xd4") = 0.0)
+      .def("step_target",
+           [](ControlKernel& s, VecRef q, VecRef v, double u1d, double u2d, double u1d_dot, double u2d_dot,
+              const VectorXd& q_d, const VectorXd& qd_d, const VectorXd& qdd_d, double xd1, double xd2, double xd3,
+              double xd4) {
+             if (q_d.size() != s.nf || qd_d.size() != s.nf || qdd_d.size() != s.nf)
+               throw std::invalid_argument("the joint target's q_d, q_d', q_d'' need nf = " + std::to_string(s.nf) +
+                                           " entries each");
+             const double xd[4] = {xd1, xd2, xd3, xd4};
+             return s.step(q, v, u1d, u2d, u1d_dot, u2d_dot, xd, &q_d, &qd_d, &qdd_d);
+           },
+           py::arg("q"), py::arg("v"), py::arg("u1d"), py::arg("u2d"), py::arg("u1d_dot"), py::arg("u2d_dot"),
+           py::arg("q_d"), py::arg("qd_d"), py::arg("qdd_d"), py::arg("xd1"), py::arg("xd2"), py::arg("xd3"),
+           py::arg("xd4") = 0.0);
+}

@@ -1,0 +1,98 @@
+"""What the compiled kernels share: loading one, knowing whether it is current, and the model they rebuild.
+
+Two kernels are compiled at install time by hatch_build.py, header-only against Pinocchio: the plant's RK4 step
+(:mod:`nonholo_pin.sim.compiled_step`) and the controller's step (:mod:`nonholo_pin.control.compiled_control`).
+Each owns a copy of the robot's model, rebuilt in C++ (``_rebuilt_model.hpp``, beside this module) from the
+description :func:`model_arguments` extracts: nothing of the Python model's C++ objects crosses the module
+boundary, so a model changed after a kernel was made is not seen by it.
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import importlib
+from pathlib import Path
+from types import ModuleType
+
+import numpy as np
+
+__all__ = ["JOINT_TYPES", "import_kernel", "source_digest", "unavailable_reason", "model_arguments", "rebuilt_mismatch"]
+
+#: Pinocchio's joint models (JointModel.shortname()) the kernels rebuild, by their names for them
+JOINT_TYPES = {
+    "JointModelPlanar": "planar",
+    "JointModelRX": "rx", "JointModelRY": "ry", "JointModelRZ": "rz",
+    "JointModelRUBX": "rubx", "JointModelRUBY": "ruby", "JointModelRUBZ": "rubz",
+    "JointModelPX": "px", "JointModelPY": "py", "JointModelPZ": "pz",
+    "JointModelRevoluteUnaligned": "revolute_unaligned", "JointModelPrismaticUnaligned": "prismatic_unaligned",
+}
+
+_HEADER = Path(__file__).with_name("_rebuilt_model.hpp")
+
+
+def import_kernel(module: str) -> tuple[ModuleType | None, str | None]:
+    """(the compiled module, None), or (None, the import error) where the wheel was built without it."""
+    try:  # import_module: a missing module says "No module named ...", not a circular-import guess
+        return importlib.import_module(module), None
+    except ImportError as exc:  # a pure wheel (no compiler at install time, or NONHOLO_PIN_COMPILE=0)
+        return None, str(exc)
+
+
+@functools.cache
+def source_digest(source: Path) -> str | None:
+    """sha256 of a kernel's source followed by the shared header, as hatch_build.py stamps it into the module
+    (None where the sources are not shipped); read once per process."""
+    if not (source.is_file() and _HEADER.is_file()):
+        return None
+    return hashlib.sha256(source.read_bytes() + _HEADER.read_bytes()).hexdigest()
+
+
+def unavailable_reason(kernel: ModuleType | None, import_error: str | None, source: Path, what: str) -> str | None:
+    """None if the kernel can be used, else why not and what to do; ``what`` names it ("the compiled RK4 step")."""
+    if kernel is None:
+        return (f"{what} is not installed ({import_error}); reinstall with a C++ compiler on PATH "
+                "(pip install . builds it unless NONHOLO_PIN_COMPILE=0)")
+    digest = source_digest(source)
+    if digest is not None and digest != kernel.source_sha256:
+        return f"{what} is older than {source}; reinstall the package to rebuild it"
+    return None
+
+
+def model_arguments(model) -> tuple[tuple | None, str | None]:
+    """The description a kernel rebuilds ``model`` from, or (None, why not).
+
+    Parameters
+    ----------
+    model : pinocchio.Model
+        Joints of the types in :data:`JOINT_TYPES`.
+
+    Returns
+    -------
+    description : tuple or None
+        (types, parents, placements (4, 4), axes (3,), masses kg, levers (3,) m, inertias (3, 3) kg m^2 about the
+        COM, armature (nv,), gravity (3,) m/s^2), one list entry per joint after the universe.
+    why : str or None
+        The first joint the kernels do not rebuild, named, with its type.
+    """
+    joints = range(1, model.njoints)
+    types, axes = [], []
+    for j in joints:
+        jm = model.joints[j]
+        kind = JOINT_TYPES.get(jm.shortname())
+        if kind is None:
+            return None, (f"joint {model.names[j]!r} is a {jm.shortname()}, which the compiled kernels do not "
+                          f"rebuild (they have {', '.join(sorted(JOINT_TYPES))})")
+        types.append(kind)
+        axes.append(np.asarray(jm.extract().axis, dtype=float) if kind.endswith("_unaligned") else np.zeros(3))
+    inertias = [model.inertias[j] for j in joints]
+    return (types, [int(model.parents[j]) for j in joints], [model.jointPlacements[j].homogeneous for j in joints],
+            axes, [I.mass for I in inertias], [I.lever for I in inertias], [I.inertia for I in inertias],
+            np.asarray(model.armature, dtype=float), np.asarray(model.gravity.linear, dtype=float)), None
+
+
+def rebuilt_mismatch(kernel, model) -> str | None:
+    """None if the kernel's rebuilt model has the model's nq and nv, else what differs."""
+    if (kernel.nq, kernel.nv) == (model.nq, model.nv):
+        return None
+    return f"it rebuilt nq, nv = {kernel.nq}, {kernel.nv}, not the model's {model.nq}, {model.nv}"

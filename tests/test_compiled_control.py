@@ -1,0 +1,265 @@
+"""The compiled control step (nonholo_pin.control.compiled_control) against the Python step it replaces and the
+reference implementation kept as the oracle, at states drawn at random and on closed-loop runs.
+
+Independent source: ``MotionForceController._step_reference`` (arrays through the generic builders: the
+transforms' array methods, ``Frame.to_local``, ``virtual_control``, the ForceAllocation's solve) and, for the
+Python fast path, ``_step_python``. Tolerance 1e-12 relative per output (|a - b| <= 1e-12 max(1, |b|)); measured
+when written: 4e-16 and below. The recorded closed-loop states of test_fast_paths go through the same
+comparison there (``step`` is the compiled step on the robots it fits).
+"""
+
+from __future__ import annotations
+
+import os
+import pickle
+from dataclasses import fields
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import nonholo_pin as nh
+from nonholo_pin.control import compiled_control
+from nonholo_pin.controller import ControlOutput, JointTarget, MotionForceController
+from nonholo_pin.errors import GainError
+from nonholo_pin.model.frames import Frame
+from nonholo_pin.scenario import initial_state, joint_preset, make_reference
+
+TOL = 1e-12
+DATA = Path(__file__).parent / "data"
+# CI sets NONHOLO_PIN_REQUIRE_COMPILED=1 (.ci/run): a missing kernel fails there instead of skipping
+_REQUIRED = os.environ.get("NONHOLO_PIN_REQUIRE_COMPILED") == "1"
+needs_kernel = pytest.mark.skipif(compiled_control.unavailable_reason() is not None and not _REQUIRED,
+                                  reason=f"{compiled_control.unavailable_reason()}")
+
+
+def _err(a, b) -> float:
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    assert a.shape == b.shape
+    nan = np.isnan(b)
+    assert np.array_equal(np.isnan(a), nan)
+    a, b = a[~nan], b[~nan]
+    return float(np.abs(a - b).max() / max(1.0, np.abs(b).max())) if b.size else 0.0
+
+
+def _same_output(fast: ControlOutput, ref: ControlOutput, tol=TOL) -> float:
+    assert fast.saturated == ref.saturated
+    worst = 0.0
+    for f in fields(ControlOutput):
+        if f.name != "saturated":
+            err = _err(getattr(fast, f.name), getattr(ref, f.name))
+            assert err <= tol, (f.name, err)
+            worst = max(worst, err)
+    return worst
+
+
+def _random_states(robot, rng, count, spread=1.0):
+    """(q, v) with the base anywhere (heading over several turns), joints and velocities at random."""
+    for _ in range(count):
+        q = robot.random_configuration(rng)
+        x, y, th = rng.uniform(-3, 3), rng.uniform(-3, 3), rng.uniform(-7, 7)
+        robot.root_coordinates.set_pose(q, x, y, th)
+        yield q, spread * rng.normal(size=robot.nv)
+
+
+def test_the_kernel_is_installed_where_it_is_required():
+    if not _REQUIRED:
+        pytest.skip("NONHOLO_PIN_REQUIRE_COMPILED is not 1: the Python step is an accepted install")
+    assert compiled_control.unavailable_reason() is None, compiled_control.unavailable_reason()
+
+
+@needs_kernel
+def test_a_build_older_than_its_source_is_not_used(monkeypatch):
+    class Stale:
+        source_sha256 = "0" * 64
+
+    monkeypatch.setattr(compiled_control, "_control_kernel", Stale)
+    assert "is older than" in compiled_control.unavailable_reason()
+    robot = nh.load_robot("diffdrive")
+    ref = make_reference("circle", vehicle=robot.vehicle)
+    assert MotionForceController(robot, ref).kernel == "python"  # auto: the Python step
+    with pytest.raises(GainError, match="reinstall the package"):
+        MotionForceController(robot, ref, kernel="compiled")
+
+
+def _controllers(robot, ref, **kw):
+    return (MotionForceController(robot, ref, kernel="compiled", **kw),
+            MotionForceController(robot, ref, kernel="python", **kw))
+
+
+@needs_kernel
+@pytest.mark.parametrize("reference", ["circle", "sine"])
+def test_random_states_diffdrive(reference):
+    """Heading (wrapped angle error) and x-aligned forms, a reference frame away from the world's, gains off
+    their defaults (two Kz, other poles), states off the reference and off the rolling manifold."""
+    robot = nh.load_robot("diffdrive")
+    rng = np.random.default_rng(11)
+    kw = dict(Kz=(7.0, 13.0), gains=nh.gains_from_poles([-1.1, -2.3], 0.8))
+    for origin in ((0.0, 0.0, 0.0), (0.3, -0.7, 2.9)):
+        ref = make_reference(reference, vehicle=robot.vehicle, origin=origin)
+        fast, slow = _controllers(robot, ref, **kw)
+        assert fast.kernel == "compiled" and slow.kernel == "python"
+        compared = 0
+        for q, v in _random_states(robot, rng, 200):
+            t = float(rng.uniform(0, 20))
+            try:
+                ref_out = slow._step_reference(t, q, v)
+            except nh.StateError:  # beyond the x-aligned form's heading bound: test_fallbacks
+                continue
+            _same_output(fast.step(t, q, v), ref_out)
+            _same_output(slow.step(t, q, v), ref_out)
+            compared += 1
+        assert compared >= 50
+
+
+@needs_kernel
+def test_random_states_carlike():
+    """The steered structure: the steering snapshot's sums, the projection, the square force split, the car's
+    n = 4 chained form; steering angles across the joint's range, a reference frame away from the world's."""
+    robot = nh.load_robot("carlike")
+    rng = np.random.default_rng(13)
+    steer = robot.vehicle.steering_idx_q
+    for origin in ((0.0, 0.0, 0.0), (-0.4, 0.9, 0.3)):
+        ref = make_reference("sine", vehicle=robot.vehicle, origin=origin)
+        fast, slow = _controllers(robot, ref, Kz=(6.0, 11.0))
+        assert fast.kernel == "compiled"
+        compared = 0
+        for q, v in _random_states(robot, rng, 300):
+            robot.root_coordinates.set_pose(q, q[0], q[1], origin[2] + rng.uniform(-1.2, 1.2))
+            q[steer] = rng.uniform(-1.1, 1.1)
+            t = float(rng.uniform(0, 20))
+            try:
+                ref_out = slow._step_reference(t, q, v)
+            except nh.StateError:  # beyond the car form's heading or steering bound: the Python step raises
+                with pytest.raises(nh.StateError):
+                    fast.step(t, q, v)
+                continue
+            _same_output(fast.step(t, q, v), ref_out)
+            _same_output(slow.step(t, q, v), ref_out)
+            compared += 1
+        assert compared >= 100
+
+
+@needs_kernel
+@pytest.mark.parametrize("target", ["preset", "hold", "hold-given", "two-kz"])
+def test_random_states_tiago_with_its_arm(target):
+    """The free joints' law: a moving target (the preset's sinusoids), held where the first state has them,
+    held at a given q_d, and with a Kz per joint (the Python step's general branch)."""
+    robot = nh.load_robot("tiago_no_hand")
+    ref = make_reference("circle", vehicle=robot.vehicle)
+    q_joints, moving = joint_preset(robot)
+    nf = len(robot.free_indices)
+    kw = {"preset": dict(joint_target=moving, q_hold=q_joints),
+          "hold": {},
+          "hold-given": dict(joint_target=JointTarget(hold=robot.free_positions(q_joints))),
+          "two-kz": dict(joint_target=moving, Kz=[10.0, 10.0] + list(np.linspace(4.0, 9.0, nf)))}[target]
+    fast, slow = _controllers(robot, ref, **kw)
+    assert fast.kernel == "compiled"
+    rng = np.random.default_rng(12)
+    worst = 0.0
+    for q, v in _random_states(robot, rng, 30, spread=0.3):
+        t = float(rng.uniform(0, 10))
+        worst = max(worst, _same_output(fast.step(t, q, v), slow._step_reference(t, q, v)))
+        _same_output(slow.step(t, q, v), slow._step_reference(t, q, v))
+    if target == "hold":  # both held the free joints where their own first state had them
+        np.testing.assert_array_equal(fast.hold_position, slow.hold_position)
+
+
+@needs_kernel
+def test_fallbacks_raise_and_saturate_as_the_python_step():
+    """A state the kernel does not decide goes to the Python step: the same exception, the same saturated
+    output."""
+    robot = nh.load_robot("diffdrive")
+    ref = make_reference("sine", vehicle=robot.vehicle)
+    fast, slow = _controllers(robot, ref)
+    q0, v0 = initial_state(robot, ref)
+    bad = v0.copy()
+    bad[2] = np.inf
+    beyond = robot.configuration(0.0, 0.0, 1.5)  # heading past the x-aligned form's 80 degrees
+    for q, v, kind in ((q0, bad, nh.StateError), (beyond, v0, nh.StateError)):
+        with pytest.raises(kind) as a:
+            fast.step(0.0, q, v)
+        with pytest.raises(kind) as b:
+            slow.step(0.0, q, v)
+        assert str(a.value) == str(b.value)
+    rev = nh.UserReference(nh.XAligned(), x_d=lambda t: np.array([0.5 * t, 0.0, 0.0]),
+                           u_d=lambda t: np.array([0.5 if t < 1.0 else -0.5, 0.0]),
+                           u_d_dot=lambda t: np.zeros(2), name="reversing")
+    with pytest.raises(nh.TrajectoryError) as err:
+        MotionForceController(robot, rev, kernel="compiled").step(1.0, q0, v0)
+    assert err.value.u1d == -0.5
+    # limits that clip: the kernel hands the step over, which clips and recomputes lambda
+    fast, slow = _controllers(robot, ref, torque_limits=0.05)
+    out = fast.step(0.0, q0 + 0.0, v0 + 0.5)
+    assert out.saturated
+    _same_output(out, slow._step_reference(0.0, q0 + 0.0, v0 + 0.5))
+    assert np.abs(out.tau).max() <= 0.05
+
+
+@needs_kernel
+def test_anchored_reference_moves_the_kernels_frame():
+    """A reference whose frame changes at t = 0.4 s: the kernel's frame follows frame_at(t), both ways."""
+    robot = nh.load_robot("diffdrive")
+    second = Frame((0.05, -0.02, 0.04))
+
+    class Reanchored(nh.SinePath):
+        anchor_times = (0.4,)
+
+        def frame_at(self, t):
+            return self.frame if t < 0.4 else second
+
+    ref = Reanchored(origin=(0.1, 0.0, 0.05))
+    fast, slow = _controllers(robot, ref)
+    assert fast.kernel == "compiled"
+    q, v = initial_state(robot, ref)
+    for t in (0.0, 0.5, 0.1, 0.9):
+        _same_output(fast.step(t, q, v), slow._step_reference(t, q, v))
+
+
+@needs_kernel
+def test_what_the_kernel_does_not_fit_takes_the_python_step_or_is_refused():
+    car = nh.load_robot("carlike", root="xyyaw")
+    sine = make_reference("sine", vehicle=car.vehicle)
+    assert MotionForceController(car, sine).kernel == "python"
+    xy = nh.load_robot("diffdrive", root="xyyaw")
+    circle = make_reference("circle", vehicle=xy.vehicle)
+    assert MotionForceController(xy, circle).kernel == "python"
+    with pytest.raises(GainError, match="XYYawRoot, not the planar root"):
+        MotionForceController(xy, circle, kernel="compiled")
+    robot = nh.load_robot("diffdrive")
+    circle = make_reference("circle", vehicle=robot.vehicle)
+    with pytest.raises(GainError, match="force reference"):
+        MotionForceController(robot, circle, force_reference=lambda t: np.zeros(robot.m), kernel="compiled")
+    with pytest.raises(GainError, match="kernel must be"):
+        MotionForceController(robot, circle, kernel="fast")
+    # a joint model the kernel does not rebuild (a continuous wheel about an unaligned axis)
+    three = nh.load_robot(str(DATA / "three_support.urdf"))
+    circle = make_reference("circle", vehicle=three.vehicle)
+    assert MotionForceController(three, circle).kernel == "python"
+    with pytest.raises(GainError, match="is a JointModelRevoluteUnboundedUnaligned"):
+        MotionForceController(three, circle, kernel="compiled")
+
+
+@needs_kernel
+def test_kernel_refuses_wrong_sizes():
+    robot = nh.load_robot("diffdrive")
+    ctrl = MotionForceController(robot, make_reference("circle", vehicle=robot.vehicle))
+    q, v = initial_state(robot, ctrl.reference)
+    with pytest.raises(ValueError, match="sizes nq"):
+        ctrl._kernel.step(q, np.zeros(robot.nv + 1), 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0)
+    with pytest.raises(ValueError, match="nf = 0"):
+        ctrl._kernel.set_hold(np.zeros(2))
+
+
+@needs_kernel
+def test_a_pickled_controller_rebuilds_its_kernel_and_steps_the_same():
+    robot = nh.load_robot("tiago_no_hand")
+    ref = make_reference("circle", vehicle=robot.vehicle)
+    ctrl = MotionForceController(robot, ref)  # the arm held where the first state has it
+    q, v = initial_state(robot, ref)
+    ctrl.step(0.0, q, v)
+    copy = pickle.loads(pickle.dumps(ctrl))
+    assert copy.kernel == "compiled"
+    a, b = ctrl.step(0.3, q, v + 0.1), copy.step(0.3, q, v + 0.1)
+    for f in fields(ControlOutput):
+        np.testing.assert_array_equal(getattr(a, f.name), getattr(b, f.name))
