@@ -107,6 +107,10 @@ SUMMARY_FILE = "summary.png"
 WALL_TIME_FIELDS = ("wall_time_s", "realtime_factor")
 #: Environment of the worker processes, set before they start (see the module docstring).
 THREAD_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+# Dask settings of the local cluster (dask_client): the periodic work a sweep's cases do not need, less often
+_QUIET_CLUSTER = {"admin.tick.interval": "1s", "admin.system-monitor.interval": "5s",
+                  "worker.memory.monitor-interval": "1s", "scheduler.work-stealing": False,
+                  "scheduler.active-memory-manager.start": False}
 #: How a local cluster's worker processes start (multiprocessing's start methods; see the module docstring).
 WORKER_START_METHODS = ("fork", "spawn", "forkserver")
 _STATUS_COLUMNS = ("settling_time_s", "status", "error")
@@ -580,9 +584,14 @@ def dask_client(workers: int | None = None, scheduler: str | None = None, *, con
         method = "spawn"
     env = {**dask.config.get("distributed.nanny.pre-spawn-environ", {}), **THREAD_ENV}
     # no dashboard, so no use for the workers' statistical profiler, which samples the running case's stack
-    # every 10 ms (its thread takes the GIL from the case)
+    # every 10 ms (its thread takes the GIL from the case); and the periodic callbacks a dashboard and a
+    # memory-bound workload need, at their defaults every 20 ms (event-loop tick), 100 ms (memory monitor,
+    # psutil) and 500 ms (system monitor), cost a worker's other threads 6-8 % of the case's CPU time (0.3-0.4 s
+    # over 8 cases of 0.6 s, against 0.02 s at these intervals): a case is small and CPU-bound. Work stealing
+    # and the active memory manager have nothing to do here (queued tasks, results of a few kB).
     config = {"distributed.nanny.pre-spawn-environ": env, "distributed.worker.profile.enabled": False,
-              "distributed.worker.multiprocessing-method": method}
+              "distributed.worker.multiprocessing-method": method,
+              **{f"distributed.{k}": v for k, v in _QUIET_CLUSTER.items()}}
     with dask.config.set(config):
         cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
                                silence_logs=logging.ERROR)
