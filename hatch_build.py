@@ -19,6 +19,7 @@ import shutil
 import subprocess
 import sys
 import sysconfig
+import tempfile
 from pathlib import Path
 
 from hatchling.builders.hooks.plugin.interface import BuildHookInterface
@@ -72,10 +73,14 @@ def compile_kernels(root: Path, out_dirs: dict[Path, Path]) -> dict[Path, Path |
             result[source] = str(exc)
             continue
         out_dir.mkdir(parents=True, exist_ok=True)
-        procs[source] = (cmd, out, subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True))
-    for source, (cmd, out, proc) in procs.items():
-        _, err = proc.communicate()
-        result[source] = out if proc.returncode == 0 else f"{shlex.join(cmd)} failed:\n{err[-4000:]}"
+        # the compiler's messages go to a file each: a pipe read after the other process's could fill and stall it
+        log = tempfile.TemporaryFile(mode="w+")
+        procs[source] = (cmd, out, log, subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, text=True))
+    for source, (cmd, out, log, proc) in procs.items():
+        proc.wait()
+        log.seek(0)
+        result[source] = out if proc.returncode == 0 else f"{shlex.join(cmd)} failed:\n{log.read()[-4000:]}"
+        log.close()
     return result
 
 

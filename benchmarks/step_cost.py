@@ -93,7 +93,7 @@ def whole_run(duration: float = 25.0, runs: int = 3) -> None:
         w = walls[name]
         print(f"{name}: median {duration / float(np.median(w)):.1f}x real time, best {duration / min(w):.1f}x")
     gap = max(np.abs(pin.difference(robot.model, finals["defaults"], q)).max() for q in finals.values())
-    print(f"final configurations of the configurations differ by at most {gap:.1e} (m, rad)")
+    print(f"final configurations of the three runs differ by at most {gap:.1e} (m, rad)")
 
 
 def table(name: str, repeat: int) -> None:
@@ -112,18 +112,19 @@ def table(name: str, repeat: int) -> None:
     data = robot.model.createData()
     model = robot.model
 
-    # (label, new, previous or None)
+    # (label, new, previous or None), in the table's order
     ops = [
         ("pin.rnea (baseline)", lambda: pin.rnea(model, data, q, v, a), None),
         (f"controller step ({ctrl.kernel})", lambda: ctrl.step(1.0, q, v), lambda: ctrl._step_reference(1.0, q, v)),
-        (f"simulation step (RK4, {plant.kkt} KKT)" if plant.rk4 == "python" else "simulation step (RK4, compiled)",
-         lambda: plant.rk4_step(q, v, tau, 1e-3), lambda: plant.rk4_step_reference(q, v, tau, 1e-3)),
-        (f"  one KKT solve ({plant.kkt})", lambda: plant._kkt(q, v, plant.B.dot(tau)),
-         lambda: plant.acceleration(q, v, tau)),
     ]
     if ctrl.kernel == "compiled":  # the Python step it replaces
-        ops.insert(2, ("controller step (Python)", lambda: ctrl._step_python(1.0, q, v),
-                       lambda: ctrl._step_reference(1.0, q, v)))
+        ops.append(("controller step (Python)", lambda: ctrl._step_python(1.0, q, v),
+                    lambda: ctrl._step_reference(1.0, q, v)))
+    ops.append((f"simulation step (RK4, {plant.kkt} KKT)" if plant.rk4 == "python" else "simulation step (RK4, compiled)",
+                lambda: plant.rk4_step(q, v, tau, 1e-3), lambda: plant.rk4_step_reference(q, v, tau, 1e-3)))
+    if plant.rk4 == "compiled":  # the Python step it replaces, on the same C++ KKT
+        ops.append((f"simulation step (RK4, Python, {plant.kkt} KKT)", lambda: python_step.rk4_step(q, v, tau, 1e-3),
+                    lambda: python_step.rk4_step_reference(q, v, tau, 1e-3)))
     if plant.kkt == "cpp":  # the Pinocchio calls an RK4 step cannot do without; the rest of its cost is Python
         J, f, gamma = robot.constraint_jacobian(q), plant.B.dot(tau), np.zeros(robot.m)
 
@@ -134,10 +135,9 @@ def table(name: str, repeat: int) -> None:
                 pin.nonLinearEffects(model, data, q, v)
                 pin.forwardDynamics(model, data, f, J, gamma, 0.0)
 
-        ops.insert(3, ("  its Pinocchio calls only", pinocchio_calls_only, None))
-    if plant.rk4 == "compiled":  # the Python step it replaces, on the same C++ KKT
-        ops.insert(3, (f"simulation step (RK4, Python, {plant.kkt} KKT)", lambda: python_step.rk4_step(q, v, tau, 1e-3),
-                       lambda: python_step.rk4_step_reference(q, v, tau, 1e-3)))
+        ops.append(("  its Pinocchio calls only", pinocchio_calls_only, None))
+    ops.append((f"  one KKT solve ({plant.kkt})", lambda: plant._kkt(q, v, plant.B.dot(tau)),
+                lambda: plant.acceleration(q, v, tau)))
     if plant.kkt == "python" and robot.vehicle.steering_expansion is not None:  # steered: the certified C++ KKT
         cpp_plant = ConstrainedPlant(robot, ctrl.B, kkt="cpp")
         ops += [

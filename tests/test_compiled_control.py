@@ -22,6 +22,7 @@ import nonholo_pin as nh
 from nonholo_pin.control import compiled_control
 from nonholo_pin.controller import ControlOutput, JointTarget, MotionForceController
 from nonholo_pin.errors import GainError
+from nonholo_pin.model import kernels
 from nonholo_pin.model.frames import Frame
 from nonholo_pin.scenario import initial_state, joint_preset, make_reference
 
@@ -83,8 +84,18 @@ def test_a_build_older_than_its_source_is_not_used(monkeypatch):
 
 
 def _controllers(robot, ref, **kw):
-    return (MotionForceController(robot, ref, kernel="compiled", **kw),
-            MotionForceController(robot, ref, kernel="python", **kw))
+    """(compiled, Python) controllers; the compiled one counts the steps it hands to the Python step in
+    ``.fallbacks`` (so a test can tell the kernel computed the steps it compares)."""
+    fast = MotionForceController(robot, ref, kernel="compiled", **kw)
+    python_step = fast._step_python
+    fast.fallbacks = 0
+
+    def counted(*args):
+        fast.fallbacks += 1
+        return python_step(*args)
+
+    fast._step_python = counted
+    return fast, MotionForceController(robot, ref, kernel="python", **kw)
 
 
 @needs_kernel
@@ -110,6 +121,7 @@ def test_random_states_diffdrive(reference):
             _same_output(slow.step(t, q, v), ref_out)
             compared += 1
         assert compared >= 50
+        assert fast.fallbacks == 0  # the kernel computed every step compared
 
 
 @needs_kernel
@@ -134,7 +146,9 @@ def test_random_states_carlike():
                 with pytest.raises(nh.StateError):
                     fast.step(t, q, v)
                 continue
+            before = fast.fallbacks
             _same_output(fast.step(t, q, v), ref_out)
+            assert fast.fallbacks == before  # computed by the kernel
             _same_output(slow.step(t, q, v), ref_out)
             compared += 1
         assert compared >= 100
@@ -161,6 +175,7 @@ def test_random_states_tiago_with_its_arm(target):
         t = float(rng.uniform(0, 10))
         worst = max(worst, _same_output(fast.step(t, q, v), slow._step_reference(t, q, v)))
         _same_output(slow.step(t, q, v), slow._step_reference(t, q, v))
+    assert fast.fallbacks == 0
     if target == "hold":  # both held the free joints where their own first state had them
         np.testing.assert_array_equal(fast.hold_position, slow.hold_position)
 
@@ -191,9 +206,56 @@ def test_fallbacks_raise_and_saturate_as_the_python_step():
     # limits that clip: the kernel hands the step over, which clips and recomputes lambda
     fast, slow = _controllers(robot, ref, torque_limits=0.05)
     out = fast.step(0.0, q0 + 0.0, v0 + 0.5)
-    assert out.saturated
+    assert out.saturated and fast.fallbacks == 1
     _same_output(out, slow._step_reference(0.0, q0 + 0.0, v0 + 0.5))
     assert np.abs(out.tau).max() <= 0.05
+
+
+@needs_kernel
+def test_the_state_is_checked_before_the_reference_target_and_hold():
+    """The Python step's order: a non-finite state is refused even where the reference fails at t (its error
+    does not mask the state's), a refused first state does not set the hold, and the reference is evaluated
+    once a step."""
+    robot = nh.load_robot("tiago_no_hand")
+    calls = []
+
+    class Counting(nh.Circle):
+        def evaluate_floats(self, t):
+            calls.append(t)
+            if t > 5.0:
+                raise nh.TrajectoryError("beyond the horizon", t=t)
+            return super().evaluate_floats(t)
+
+    ref = Counting()
+    fast, slow = _controllers(robot, ref)
+    q, v = initial_state(robot, ref)
+    bad = v.copy()
+    bad[5] = np.nan
+    for ctrl in (fast, slow):
+        with pytest.raises(nh.StateError):
+            ctrl.step(6.0, q, bad)
+        assert ctrl.hold_position is None  # not taken from the refused state
+    assert fast.fallbacks == 1  # the refused state went to the Python step, which refused it
+    calls.clear()
+    _same_output(fast.step(1.0, q, v + 0.05), slow.step(1.0, q, v + 0.05))
+    assert calls == [1.0, 1.0] and fast.fallbacks == 1  # once a step each; the kernel computed the step
+    np.testing.assert_array_equal(fast.hold_position, slow.hold_position)
+    # a joint target reassigned after construction is the one used
+    held = JointTarget(hold=fast.hold_position + 0.1)
+    fast.joint_target = slow.joint_target = held
+    _same_output(fast.step(1.2, q, v), slow.step(1.2, q, v))
+
+
+@needs_kernel
+def test_a_kernel_built_on_other_pinocchio_headers_is_not_used(monkeypatch):
+    class Other:
+        source_sha256 = kernels.source_digest(compiled_control._SOURCE)
+        pinocchio_version = "0.0.1"
+
+    monkeypatch.setattr(compiled_control, "_control_kernel", Other)
+    assert "built against Pinocchio 0.0.1" in compiled_control.unavailable_reason()
+    robot = nh.load_robot("diffdrive")
+    assert MotionForceController(robot, make_reference("circle", vehicle=robot.vehicle)).kernel == "python"
 
 
 @needs_kernel
@@ -214,6 +276,7 @@ def test_anchored_reference_moves_the_kernels_frame():
     q, v = initial_state(robot, ref)
     for t in (0.0, 0.5, 0.1, 0.9):
         _same_output(fast.step(t, q, v), slow._step_reference(t, q, v))
+    assert fast.fallbacks == 0
 
 
 @needs_kernel

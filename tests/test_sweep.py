@@ -291,28 +291,42 @@ def test_local_cluster_of_two_workers_gives_the_serial_rows(serial, tmp_path):
     assert data["position_error"][-1] == saved["final_position_error_m"]
 
 
-def _blas_threads():
-    from threadpoolctl import threadpool_info
+def _worker_facts():
+    """In the thread that runs a case (a submitted task, under run_case_on_one_thread's limits): the sizes of the
+    BLAS/OpenMP pools and whether this process was spawned (a fresh interpreter runs multiprocessing.spawn)."""
+    import psutil
+    from threadpoolctl import threadpool_info, threadpool_limits
 
-    return sorted({(i["internal_api"], i["num_threads"]) for i in threadpool_info()})
+    with threadpool_limits(limits=1):  # what run_case_on_one_thread does around a case
+        pools = sorted({(i["internal_api"], i["num_threads"]) for i in threadpool_info()})
+    spawned = any("multiprocessing.spawn" in part or "spawn_main" in part for part in psutil.Process().cmdline())
+    return pools, spawned, {k: os.environ.get(k) for k in sw.THREAD_ENV}
 
 
 @pytest.mark.parametrize("method", ["fork", "spawn"])
-def test_local_cluster_workers_have_one_blas_thread(method):
-    """Spawned workers by their environment, forked ones (their parent's BLAS already loaded) by threadpoolctl:
-    every BLAS/OpenMP pool a worker has loaded runs one thread."""
+def test_local_cluster_workers_start_as_asked_with_one_thread_per_pool(method):
+    """Spawned workers get THREAD_ENV; forked ones (their parent's BLAS and OpenMP already loaded) are limited
+    by threadpoolctl in the thread that runs the case: every pool loaded there (scipy's BLAS too) runs one thread."""
     with sw.dask_client(workers=1, start_method=method) as client:
-        envs = list(client.run(lambda: {k: os.environ.get(k) for k in sw.THREAD_ENV}).values())
-        client.run(lambda: __import__("scipy.linalg"))
-        pools = list(client.run(_blas_threads).values())
-    assert envs == [sw.THREAD_ENV]
-    assert pools and all(n == 1 for _, n in pools[0]), pools
+        client.submit(__import__, "scipy.linalg", pure=False).result()
+        pools, spawned, env = client.submit(_worker_facts, pure=False).result()
+    assert spawned == (method == "spawn")
+    assert env == sw.THREAD_ENV
+    assert pools and all(n == 1 for _, n in pools), pools
+
+
+def test_run_case_on_one_thread_is_run_case(tmp_path):
+    """The function the workers execute: run_case's outcome (wall-time fields aside), under the limits."""
+    argv = ["--duration", "0.2", "--offset", "0,0.3,0.1"]
+    a, b = sw.run_case(argv), sw.run_case_on_one_thread(argv)
+    assert a.error is None and b.error is None
+    assert {k: v for k, v in a.summary.items() if k not in sw.WALL_TIME_FIELDS} == \
+        {k: v for k, v in b.summary.items() if k not in sw.WALL_TIME_FIELDS}
 
 
 def test_forked_and_spawned_workers_give_the_same_rows(serial, circle_cases, tmp_path):
     """The default local cluster forks its workers on Linux; spawned ones (fresh interpreters) give the same rows."""
     cases, (_, out) = circle_cases, serial
-    assert sw.default_start_method() == ("fork" if sys.platform.startswith("linux") else "spawn")
     for method in ("fork", "spawn"):
         res = sw.run_sweep(cases, tmp_path / method, workers=2, settle_tol_m=SETTLE, start_method=method)
         assert without_wall(csv_rows(res.paths["results"])) == without_wall(csv_rows(out / "results.csv"))

@@ -17,7 +17,6 @@
 // compiled step never decides anything the Python one does not.
 #include "model/_rebuilt_model.hpp"
 #include <pinocchio/algorithm/rnea.hpp>
-#include <Eigen/Cholesky>
 #include <Eigen/LU>
 #include <cmath>
 
@@ -115,7 +114,8 @@ struct ControlKernel {
   void set_steered(const MatrixXd& stack_, int m_, int steer_q_, int steer_v_, double sign, double L,
                    double max_steering_, const Eigen::Vector3d& m1_) {
     const int nv = model.nv;
-    if (transform != kCar) throw std::invalid_argument("the steered structure goes with the car's chained form");
+    if (transform != kCar || k != 2)
+      throw std::invalid_argument("the steered structure goes with the car's chained form, without free joints");
     a_cols = k + 4 + nv;
     off_rtw = nv * a_cols, off_ft = off_rtw + k * nv, off_t = off_ft + nv * nv;
     if (stack_.rows() != 5 || stack_.cols() != off_t + r * k || k + m_ != nv || steer_v_ < 0 || steer_v_ >= nv ||
@@ -170,18 +170,11 @@ struct ControlKernel {
       const RowMap A(buf.data(), model.nv, a_cols), RtW(buf.data() + off_rtw, k, model.nv);
       GR.leftCols(k).noalias() = RtW * A.leftCols(k);
       GR.col(k).noalias() = RtW * v;
-      if (k == 2) {  // Cramer's rule, as SteeringExpansion._solve_projection; near singular: the Python step
-        const double g00 = GR(0, 0), g01 = GR(0, 1), g11 = GR(1, 1), r0 = GR(0, 2), r1 = GR(1, 2);
-        const double det = g00 * g11 - g01 * g01;
-        if (!(det > 1e-10 * g00 * g11)) return py::none();
-        nu[0] = (g11 * r0 - g01 * r1) / det, nu[1] = (g00 * r1 - g01 * r0) / det;
-      } else {
-        Eigen::LLT<MatrixXd> llt(GR.leftCols(k));
-        if (llt.info() != Eigen::Success) return py::none();
-        const VectorXd d = MatrixXd(llt.matrixL()).diagonal();
-        if (d.minCoeff() < 1e-5 * d.maxCoeff()) return py::none();  // solve_spd refuses below 1e-6
-        nu = llt.solve(GR.col(k));
-      }
+      // Cramer's rule, as SteeringExpansion._solve_projection (k = 2); near singular: the Python step
+      const double g00 = GR(0, 0), g01 = GR(0, 1), g11 = GR(1, 1), r0 = GR(0, 2), r1 = GR(1, 2);
+      const double det = g00 * g11 - g01 * g01;
+      if (!(det > 1e-10 * g00 * g11)) return py::none();
+      nu[0] = (g11 * r0 - g01 * r1) / det, nu[1] = (g00 * r1 - g01 * r0) / det;
     } else {
       nu.noalias() = P * v;
     }
@@ -282,6 +275,7 @@ PYBIND11_MODULE(_control_kernel, m) {
   m.doc() = "The compiled control step of MotionForceController "
             "(nonholo_pin.control.compiled_control).";
   m.attr("source_sha256") = NONHOLO_PIN_KERNEL_SOURCE;
+  m.attr("pinocchio_version") = PINOCCHIO_VERSION;
   py::class_<ControlKernel>(m, "ControlKernel")
       .def(py::init([](const py::tuple& description, const MatrixXd& P, const MatrixXd& R, const MatrixXd& K, int r,
                        int transform, double max_heading, double ox, double oy, double oth, double k1, double sigma,

@@ -39,12 +39,12 @@ def unavailable_reason() -> str | None:
 def unfit_reason(controller) -> str | None:
     """None if the kernel computes ``controller``'s step, else what of it the kernel does not have."""
     robot = controller.robot
-    if not isinstance(robot.root_coordinates, PlanarRoot):
+    if type(robot.root_coordinates) is not PlanarRoot:  # exact types: a subclass may change what they compute
         return f"its root is {type(robot.root_coordinates).__name__}, not the planar root"
     tr, vehicle = controller.transform, robot.vehicle
     if type(tr) not in _TRANSFORMS:
         return (f"its chained form is {type(tr).__name__}; the kernel has {', '.join(t.__name__ for t in _TRANSFORMS)}")
-    if isinstance(tr, CarXAligned):
+    if type(tr) is CarXAligned:
         if type(vehicle) is not CarLike or controller._steer is None or controller._steer_alloc is None:
             return "its steered vehicle has no steering expansion or square force split (the generic path)"
         if tr.wheelbase != vehicle.wheelbase or controller.nf:
@@ -52,10 +52,14 @@ def unfit_reason(controller) -> str | None:
     else:
         if controller._P is None or controller._R is None or controller._K is None:
             return "its vehicle's maps P, R or its force split are not constant (a base actuated in world coordinates)"
-        if type(vehicle).state_floats is not Vehicle.state_floats:
-            return f"its vehicle {type(vehicle).__name__} has a state beyond the pose"
+        if type(vehicle).state_floats is not Vehicle.state_floats or type(vehicle).pose_floats is not Vehicle.pose_floats:
+            return f"its vehicle {type(vehicle).__name__} has its own state or pose"
     if controller.force_reference is not None:
         return "it has a force reference lambda_d (the force split then solves per step)"
+    from .controller import JointTarget  # here: the controller module imports this one
+
+    if type(controller.joint_target) is not JointTarget:
+        return f"its joint target is a {type(controller.joint_target).__name__}, not a JointTarget"
     return None
 
 
@@ -90,7 +94,7 @@ def control_kernel(controller):
         free_angle.append(jm.nq == 2)
     vehicle = robot.vehicle
     bounds = np.empty(0) if controller.torque_bound is None else np.asarray(controller.torque_bound, dtype=float)
-    steered = isinstance(tr, CarXAligned)
+    steered = type(tr) is CarXAligned
     none = np.zeros((0, 0))
     P, R, K = (none, none, none) if steered else (controller._P, controller._R, controller._K)
     try:

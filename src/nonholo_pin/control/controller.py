@@ -295,7 +295,7 @@ class MotionForceController:
 
     def _init_kernel(self) -> None:
         """The compiled step where ``kernel`` asks for it and it fits (:mod:`compiled_control`), else None."""
-        self._kernel = self._kernel_frame = self._kernel_hold = None
+        self._kernel = self._kernel_frame = self._kernel_hold = self._kernel_target = None
         choice = self._kernel_choice
         if choice == "python" or (choice == "auto" and (compiled_control.unavailable_reason() is not None
                                                          or compiled_control.unfit_reason(self) is not None)):
@@ -312,7 +312,6 @@ class MotionForceController:
         r, m = self._r, self._m
         self._kernel_views = (slice(0, r), slice(r, r + m)) + tuple(
             slice(r + m + v.start, r + m + v.stop) for v in self._views)
-        self._target_fn = self.joint_target.fn
 
     @property
     def kernel(self) -> str:
@@ -397,10 +396,16 @@ class MotionForceController:
         SimulationError
             A solve of the force split fails at this state (steered vehicles).
         """
-        k = self._kernel
-        if k is None:
+        k, jt = self._kernel, self.joint_target
+        # what the kernel was not built for (read here: the attributes may be reassigned) is the Python step's
+        if k is None or self.force_reference is not None or type(jt) is not JointTarget:
             return self._step_python(t, q, v)
-        x_d, (u1d, u2d), ud_dot = self.reference.evaluate_floats(t)
+        # the kernel checks the state's finiteness; the Python step checks it before the reference is evaluated,
+        # so a reference that raises hands the step over (which refuses a bad state first, as the Python step)
+        try:
+            evaluated = x_d, (u1d, u2d), ud_dot = self.reference.evaluate_floats(t)
+        except Exception:
+            return self._step_python(t, q, v)
         if self._anchored:
             fr = self.reference.frame_at(t)
             if fr is not self._kernel_frame:
@@ -409,35 +414,43 @@ class MotionForceController:
                     k.clear_frame()
                 else:
                     k.set_frame(*_frame_floats(fr))
+        target = None
         if self.nf:
-            if self.hold_position is None:
-                self.hold_position = self.robot.free_positions(q).copy()
-            if self._target_fn is not None:
-                q_d, qd_d, qdd_d = self._target_fn(t)
-                out = k.step_target(q, v, u1d, u2d, *ud_dot, q_d, qd_d, qdd_d, *x_d)
+            # the free joints are held where the first state that steps has them: set once the step succeeds
+            hold = self.hold_position
+            if hold is None:
+                hold = self.robot.free_positions(q).copy()
+            if jt.fn is not None:
+                try:
+                    target = jt.fn(t)
+                except Exception:  # the Python step raises it, after its own checks of the state
+                    return self._step_python(t, q, v, evaluated)
+                out = k.step_target(q, v, u1d, u2d, *ud_dot, *target, *x_d)
             else:
-                if self._kernel_hold is not self.hold_position:
-                    hold = self.joint_target.hold
-                    k.set_hold(self.hold_position if hold is None else hold)
-                    self._kernel_hold = self.hold_position
+                if self._kernel_hold is not hold or self._kernel_target is not jt:
+                    k.set_hold(hold if jt.hold is None else jt.hold)
+                    self._kernel_hold, self._kernel_target = hold, jt
                 out = k.step(q, v, u1d, u2d, *ud_dot, *x_d)
         else:
             out = k.step(q, v, u1d, u2d, *ud_dot, *x_d)
         if out is None:  # a state the Python step decides: it raises, or saturates
-            return self._step_python(t, q, v)
+            return self._step_python(t, q, v, evaluated, target)
         if not self.sigma * u1d >= U1_MIN:  # after the state's checks, as in the Python step
             self._refuse_u1d(t, u1d)
+        if self.nf and self.hold_position is None:
+            self.hold_position = hold
         st, sl, sx, sy, su, suc, sz, sxd = self._kernel_views
         return ControlOutput(out[st], out[sl], self._no_lam_d, out[sx], out[sxd], out[sy], out[su], out[suc], out[sz])
 
-    def _step_python(self, t: float, q: np.ndarray, v: np.ndarray) -> ControlOutput:
+    def _step_python(self, t: float, q: np.ndarray, v: np.ndarray, evaluated=None, target=None) -> ControlOutput:
         """:meth:`step` in Python: its fast path on plain floats and constant maps (module docstring); raises as
-        :meth:`step` does."""
+        :meth:`step` does. ``evaluated``: the reference's ``evaluate_floats(t)`` and ``target``: the joint target's
+        (q_d, q_d', q_d'') at t, when the compiled step has them already (each is called once a step)."""
         qv = q.tolist()
         if not math.isfinite(sum(qv) + sum(v.tolist())):  # one NaN/inf anywhere makes the sum non-finite
             self._refuse_state(t, q, v)
         tr = self.transform
-        x_d, (u1d, u2d), ud_dot = self.reference.evaluate_floats(t)
+        x_d, (u1d, u2d), ud_dot = evaluated or self.reference.evaluate_floats(t)
         if not self.sigma * u1d >= U1_MIN:
             self._refuse_u1d(t, u1d)
         s = self._state_floats(qv)
@@ -476,7 +489,7 @@ class MotionForceController:
             qf, qfd = robot.free_positions(q), nu[2:]
             if self.hold_position is None:
                 self.hold_position = qf.copy()
-            q_d, qd_d, qdd_d = self.joint_target(t, nf, self.hold_position)
+            q_d, qd_d, qdd_d = target or self.joint_target(t, nf, self.hold_position)
             if self._free_law is not None:  # one Kz for every free joint: (u_c,f; z_f; nu'_f) = C (q_f; ...; q_d'')
                 uc_f, z_f, nu_dot[2:] = self._free_law.dot(np.array((qf, qfd, q_d, qd_d, qdd_d)))
             else:

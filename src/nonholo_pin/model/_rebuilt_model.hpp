@@ -5,6 +5,7 @@
 // model's C++ objects crosses the module boundary and no Pinocchio library is linked.
 #pragma once
 
+#include <pinocchio/config.hpp>  // PINOCCHIO_VERSION: the headers the kernel is built on
 #include <pinocchio/multibody.hpp>
 #include <pybind11/pybind11.h>
 #include <pybind11/eigen.h>

@@ -56,6 +56,13 @@ def unavailable_reason(kernel: ModuleType | None, import_error: str | None, sour
     digest = source_digest(source)
     if digest is not None and digest != kernel.source_sha256:
         return f"{what} is older than {source}; reinstall the package to rebuild it"
+    import pinocchio
+
+    # the kernel computes with the Pinocchio headers of its build, the Python steps with the installed pin
+    built = getattr(kernel, "pinocchio_version", None)
+    if built != pinocchio.__version__:
+        return (f"{what} was built against Pinocchio {built}, but pin {pinocchio.__version__} is installed; reinstall "
+                "the package to rebuild it against the installed pin")
     return None
 
 

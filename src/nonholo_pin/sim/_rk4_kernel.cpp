@@ -113,6 +113,7 @@ struct ConstantJacobianRk4 {
 PYBIND11_MODULE(_rk4_kernel, m) {
   m.doc() = "The compiled constant-J RK4 step of ConstrainedPlant (nonholo_pin.sim.compiled_step).";
   m.attr("source_sha256") = NONHOLO_PIN_KERNEL_SOURCE;
+  m.attr("pinocchio_version") = PINOCCHIO_VERSION;
   py::class_<ConstantJacobianRk4>(m, "ConstantJacobianRk4")
       .def(py::init([](const py::tuple& description, const MatrixXd& B, const MatrixXd& J, double kb, bool lie) {
              return ConstantJacobianRk4(nonholo_pin::from_tuple(description), B, J, kb, lie);

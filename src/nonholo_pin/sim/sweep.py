@@ -23,8 +23,9 @@ A row equals the serial ``nonholo-pin track`` of the same argv to the last bit, 
   sizes where OpenBLAS splits work among threads (a split could reorder a reduction and change the
   last bits). The workers are pinned to one BLAS/OpenMP thread anyway (``OMP_NUM_THREADS``,
   ``OPENBLAS_NUM_THREADS``, ``MKL_NUM_THREADS`` = 1 set before a worker process starts, Dask's
-  ``distributed.nanny.pre-spawn-environ``; a forked worker, whose BLAS was loaded by its parent, is
-  limited by threadpoolctl when it starts), and each worker runs one case at a time
+  ``distributed.nanny.pre-spawn-environ``; and, since a forked worker's libraries were loaded by its
+  parent, threadpoolctl limits the pools in the thread that runs each case, :func:`run_case_on_one_thread`:
+  OpenMP's count is per thread), and each worker runs one case at a time
   (``threads_per_worker=1``), so cases never compete for a BLAS pool;
 * randomness is the case's own: sensor noise is drawn from the case's ``--seed``;
 * Dask moves only the argv and the results (pickled floats are exact).
@@ -62,6 +63,13 @@ sweep of a few seconds per worker that is most of the difference to two plain pr
 is unsafe on macOS), and with ``start_method="spawn"`` (``--worker-start spawn``), workers are fresh
 interpreters. Forked or not, a case runs the same operations: the rows are the same.
 
+The risk is the one Python 3.12+ warns about when a process with threads forks: a lock another thread
+holds at that instant stays held in the child. The sweeping process has Dask's threads (its event loop,
+the nannies' process watchers) and forks from one of them, before any case runs; Dask supports it
+(``multiprocessing-method: fork``) and the tests start forked clusters many times, but a worker that
+hangs at its start is the sign, and ``--worker-start spawn`` the way around it. A forked worker also holds
+copies of the sweeping process's open files and sockets, unused.
+
 Summary figure
 --------------
 ``DIR/summary.png``: final position error and settling time over the grid of the parameters that take
@@ -79,6 +87,7 @@ import io
 import itertools
 import json
 import logging
+import multiprocessing
 import os
 import sys
 from dataclasses import dataclass, field
@@ -95,7 +104,7 @@ from .tuning import settling_time
 __all__ = [
     "SweepError", "SweepParameter", "PARAMETERS", "Case", "CaseOutcome", "SweepResult", "Grid",
     "parse_values", "parse_grid", "cross_product", "case_argv", "track_parser", "parse_case", "check_cases",
-    "run_case", "case_row", "csv_columns", "write_results", "read_results", "sweep_manifest",
+    "run_case", "run_case_on_one_thread", "case_row", "csv_columns", "write_results", "read_results", "sweep_manifest",
     "check_directory", "dask_client", "run_sweep", "sweep_grid", "summary_figure", "write_summary_png",
     "THREAD_ENV", "WORKER_START_METHODS", "default_start_method", "RESULTS_FILE", "MANIFEST_FILE", "SUMMARY_FILE", "WALL_TIME_FIELDS",
 ]
@@ -374,6 +383,17 @@ def run_case(argv: Sequence[str], settle_tol_m: float = 1e-3, keep_arrays: bool 
     return CaseOutcome(run.summary, settle, None, run.arrays if keep_arrays else None)
 
 
+def run_case_on_one_thread(argv: Sequence[str], settle_tol_m: float = 1e-3, keep_arrays: bool = False) -> CaseOutcome:
+    """:func:`run_case` with the BLAS and OpenMP pools limited to one thread in the thread that runs it (what a
+    Dask worker executes; threadpoolctl where installed, else :func:`run_case` as it is)."""
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:  # a worker of another installation: its environment sets the thread counts
+        return run_case(argv, settle_tol_m, keep_arrays)
+    with threadpool_limits(limits=1):
+        return run_case(argv, settle_tol_m, keep_arrays)
+
+
 def _cell(value) -> str:
     """CSV text of a scalar: floats by repr (round trip), None empty."""
     if isinstance(value, np.generic):
@@ -512,13 +532,6 @@ def default_start_method() -> str:
     return "fork" if sys.platform.startswith("linux") else "spawn"
 
 
-def _one_blas_thread() -> None:
-    """Limit this process's BLAS/OpenMP pools to one thread (a forked worker: its libraries are loaded)."""
-    from threadpoolctl import threadpool_limits
-
-    threadpool_limits(limits=1)
-
-
 def _prepare_fork() -> bool:
     """Import what a case needs, so that forked workers have it; False if threadpoolctl (which pins a forked
     worker's BLAS to one thread) is missing, and the workers must be spawned instead."""
@@ -539,9 +552,10 @@ def dask_client(workers: int | None = None, scheduler: str | None = None, *, con
     """A ``distributed.Client``: on an existing cluster (``scheduler`` address), or on a local cluster.
 
     The local cluster: ``workers`` processes (default: the machine's cores), one thread each, started
-    with :data:`THREAD_ENV` (forked workers: pinned to one BLAS thread when they start), without dashboard
-    or worker profiler, started by ``start_method`` (one of :data:`WORKER_START_METHODS`; default
-    :func:`default_start_method`; "fork" falls back to "spawn" without threadpoolctl). On an existing
+    with :data:`THREAD_ENV`, without dashboard or worker profiler, with Dask's periodic housekeeping less
+    often, started by ``start_method`` (one of :data:`WORKER_START_METHODS`; default
+    :func:`default_start_method`; "fork" falls back to "spawn" without threadpoolctl, which limits the thread
+    pools a forked worker inherited, :func:`run_case_on_one_thread`). On an existing
     cluster the workers' environment is theirs (``dask worker``'s nanny sets the same thread counts by
     default).
 
@@ -549,8 +563,8 @@ def dask_client(workers: int | None = None, scheduler: str | None = None, *, con
     ------
     SweepError
         The scheduler cannot be reached within ``connect_timeout_s`` (the message names it), or has no
-        worker after ``worker_timeout_s``; an unknown ``start_method``; or Dask is not installed (the
-        message names the ``pip install``).
+        worker after ``worker_timeout_s``; an unknown ``start_method`` or one this platform does not have; or
+        Dask is not installed (the message names the ``pip install``).
     """
     try:
         import dask
@@ -580,6 +594,10 @@ def dask_client(workers: int | None = None, scheduler: str | None = None, *, con
     method = default_start_method() if start_method is None else start_method
     if method not in WORKER_START_METHODS:
         raise SweepError(f"unknown worker start method {method!r}; use one of {', '.join(WORKER_START_METHODS)}")
+    available = multiprocessing.get_all_start_methods()
+    if method not in available:
+        raise SweepError(f"the worker start method {method!r} is not available on {sys.platform} (it has "
+                         f"{', '.join(available)}); pass --worker-start spawn")
     if method == "fork" and not _prepare_fork():
         method = "spawn"
     env = {**dask.config.get("distributed.nanny.pre-spawn-environ", {}), **THREAD_ENV}
@@ -596,15 +614,13 @@ def dask_client(workers: int | None = None, scheduler: str | None = None, *, con
         cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
                                silence_logs=logging.ERROR)
     with cluster, Client(cluster) as client:
-        if method != "spawn":  # the parent's BLAS pools came with the fork: one thread each
-            client.run(_one_blas_thread)
         yield client
 
 
 def _run_dask(client, todo: Sequence[Case], settle_tol_m: float, keep: bool) -> Iterator[tuple[Case, CaseOutcome]]:
     from distributed import as_completed
 
-    futures = {client.submit(run_case, c.argv, settle_tol_m, keep, pure=False): c for c in todo}
+    futures = {client.submit(run_case_on_one_thread, c.argv, settle_tol_m, keep, pure=False): c for c in todo}
     for fut in as_completed(futures):
         case = futures.pop(fut)
         try:
