@@ -10,7 +10,6 @@ comparison there (``step`` is the compiled step on the robots it fits).
 
 from __future__ import annotations
 
-import os
 import pickle
 from dataclasses import fields
 from pathlib import Path
@@ -26,12 +25,11 @@ from nonholo_pin.model import kernels
 from nonholo_pin.model.frames import Frame
 from nonholo_pin.scenario import initial_state, joint_preset, make_reference
 
+from .conftest import check_installed_where_required, needs_compiled
+
 TOL = 1e-12
 DATA = Path(__file__).parent / "data"
-# CI sets NONHOLO_PIN_REQUIRE_COMPILED=1 (.ci/run): a missing kernel fails there instead of skipping
-_REQUIRED = os.environ.get("NONHOLO_PIN_REQUIRE_COMPILED") == "1"
-needs_kernel = pytest.mark.skipif(compiled_control.unavailable_reason() is not None and not _REQUIRED,
-                                  reason=f"{compiled_control.unavailable_reason()}")
+needs_kernel = needs_compiled(compiled_control.unavailable_reason)
 
 
 def _err(a, b) -> float:
@@ -64,9 +62,7 @@ def _random_states(robot, rng, count, spread=1.0):
 
 
 def test_the_kernel_is_installed_where_it_is_required():
-    if not _REQUIRED:
-        pytest.skip("NONHOLO_PIN_REQUIRE_COMPILED is not 1: the Python step is an accepted install")
-    assert compiled_control.unavailable_reason() is None, compiled_control.unavailable_reason()
+    check_installed_where_required(compiled_control.unavailable_reason)
 
 
 @needs_kernel

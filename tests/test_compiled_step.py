@@ -9,7 +9,6 @@ the textbook RK4 stage by stage (ConstrainedPlant.rk4_step_reference's scheme). 
 
 from __future__ import annotations
 
-import os
 import pickle
 
 import numpy as np
@@ -24,13 +23,11 @@ from nonholo_pin.scenario import initial_state, make_reference
 from nonholo_pin.sim import compiled_step
 from nonholo_pin.simulator import ConstrainedPlant, simulate
 
+from .conftest import check_installed_where_required, needs_compiled
+
 TOL = 1e-12
 DT = 1e-3
-# CI sets NONHOLO_PIN_REQUIRE_COMPILED=1 (.ci/run): there a missing kernel fails instead of skipping, so a
-# broken build cannot hide behind the Python fallback
-_REQUIRED = os.environ.get("NONHOLO_PIN_REQUIRE_COMPILED") == "1"
-needs_kernel = pytest.mark.skipif(compiled_step.unavailable_reason() is not None and not _REQUIRED,
-                                  reason=f"{compiled_step.unavailable_reason()}")
+needs_kernel = needs_compiled(compiled_step.unavailable_reason)
 
 
 def _rel(a, b) -> float:
@@ -39,9 +36,7 @@ def _rel(a, b) -> float:
 
 
 def test_the_kernel_is_installed_where_it_is_required():
-    if not _REQUIRED:
-        pytest.skip("NONHOLO_PIN_REQUIRE_COMPILED is not 1: the Python step is an accepted install")
-    assert compiled_step.unavailable_reason() is None, compiled_step.unavailable_reason()
+    check_installed_where_required(compiled_step.unavailable_reason)
 
 
 @needs_kernel

@@ -97,7 +97,8 @@ def control_kernel(controller):
     steered = type(tr) is CarXAligned
     none = np.zeros((0, 0))
     P, R, K = (none, none, none) if steered else (controller._P, controller._R, controller._K)
-    try:
+
+    def make():
         kernel = _control_kernel.ControlKernel(
             description, np.asarray(P, dtype=float), np.asarray(R, dtype=float), np.asarray(K, dtype=float),
             int(controller._r), _TRANSFORMS[type(tr)], float(getattr(tr, "max_heading", np.inf)), float(vehicle._ox),
@@ -109,9 +110,9 @@ def control_kernel(controller):
             kernel.set_steered(np.asarray(snap._stack, dtype=float), int(robot.m), int(ex.idx_q), int(ex.idx_v),
                                float(ex.sign), float(tr.wheelbase), float(tr.max_steering),
                                np.asarray(vehicle._m1, dtype=float))
-    except ValueError as exc:  # the kernel's std::invalid_argument
-        raise GainError(f"the compiled control step refuses this controller: {exc}; use kernel='python'") from None
-    mismatch = kernels.rebuilt_mismatch(kernel, model)
-    if mismatch is not None:
-        raise GainError(f"the compiled control step refuses this model: {mismatch}; use kernel='python'")
+        return kernel
+
+    kernel, why = kernels.build(make, model)
+    if kernel is None:
+        raise GainError(f"the compiled control step refuses this controller: {why}; use kernel='python'")
     return kernel

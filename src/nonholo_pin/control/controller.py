@@ -297,12 +297,11 @@ class MotionForceController:
         """The compiled step where ``kernel`` asks for it and it fits (:mod:`compiled_control`), else None."""
         self._kernel = self._kernel_frame = self._kernel_hold = self._kernel_target = None
         choice = self._kernel_choice
-        if choice == "python" or (choice == "auto" and (compiled_control.unavailable_reason() is not None
-                                                         or compiled_control.unfit_reason(self) is not None)):
+        if choice == "python":
             return
         try:
             self._kernel = compiled_control.control_kernel(self)
-        except GainError:  # a joint the kernel does not rebuild, ...: "compiled" says why, "auto" takes Python
+        except GainError:  # not installed, does not fit, ...: "compiled" says why, "auto" takes the Python step
             if choice == "compiled":
                 raise
             return

@@ -17,7 +17,8 @@ from types import ModuleType
 
 import numpy as np
 
-__all__ = ["JOINT_TYPES", "import_kernel", "source_digest", "unavailable_reason", "model_arguments", "rebuilt_mismatch"]
+__all__ = ["JOINT_TYPES", "import_kernel", "source_digest", "unavailable_reason", "model_arguments", "rebuilt_mismatch",
+           "build"]
 
 #: Pinocchio's joint models (JointModel.shortname()) the kernels rebuild, by their names for them
 JOINT_TYPES = {
@@ -103,3 +104,14 @@ def rebuilt_mismatch(kernel, model) -> str | None:
     if (kernel.nq, kernel.nv) == (model.nq, model.nv):
         return None
     return f"it rebuilt nq, nv = {kernel.nq}, {kernel.nv}, not the model's {model.nq}, {model.nv}"
+
+
+def build(make, model) -> tuple[object | None, str | None]:
+    """(kernel, None) from ``make()``, or (None, why not): the kernel's own refusal (its std::invalid_argument,
+    a ValueError here) or a rebuilt model whose sizes are not ``model``'s (:func:`rebuilt_mismatch`)."""
+    try:
+        kernel = make()
+    except ValueError as exc:
+        return None, str(exc)
+    mismatch = rebuilt_mismatch(kernel, model)
+    return (None, mismatch) if mismatch is not None else (kernel, None)

@@ -60,12 +60,8 @@ def constant_jacobian_rk4(model, B: np.ndarray, J: np.ndarray, baumgarte: float,
     description, why = kernels.model_arguments(model)
     if description is None:
         raise SimulationError(f"{why}: the compiled RK4 step cannot take this model; use rk4='python'")
-    try:
-        kernel = _rk4_kernel.ConstantJacobianRk4(description, np.asarray(B, dtype=float), np.asarray(J, dtype=float),
-                                                 float(baumgarte), bool(lie))
-    except ValueError as exc:  # the kernel's std::invalid_argument
-        raise SimulationError(f"the compiled RK4 step refuses this model: {exc}; use rk4='python'") from None
-    mismatch = kernels.rebuilt_mismatch(kernel, model)
-    if mismatch is not None:
-        raise SimulationError(f"the compiled RK4 step refuses this model: {mismatch}; use rk4='python'")
+    kernel, why = kernels.build(lambda: _rk4_kernel.ConstantJacobianRk4(
+        description, np.asarray(B, dtype=float), np.asarray(J, dtype=float), float(baumgarte), bool(lie)), model)
+    if kernel is None:
+        raise SimulationError(f"the compiled RK4 step refuses this model: {why}; use rk4='python'")
     return kernel
