@@ -29,8 +29,10 @@ import numpy as np
 import nonholo_pin as nh
 from nonholo_pin.control.baselines import CONTROLLERS
 from nonholo_pin.errors import SimulationError, StateError, TrajectoryError
-from nonholo_pin.sim.compare import markdown_table, run_comparison, tracking_errors
-from nonholo_pin.sim.scenario import joint_preset, make_reference, run_tracking
+from nonholo_pin.outputs.comparison import markdown_table
+from nonholo_pin.sim.compare import run_comparison, tracking_errors
+from nonholo_pin.control.presets import joint_preset, make_reference
+from nonholo_pin.sim.scenario import run_tracking
 from nonholo_pin.sim.tuning import settling_time
 
 NOMINAL = [("diffdrive", "circle"), ("diffdrive", "sine"), ("tiago_no_hand", "circle"), ("tiago_no_hand", "sine")]

@@ -12,7 +12,8 @@ import argparse
 import platform
 
 import nonholo_pin as nh
-from nonholo_pin.scenario import joint_preset, make_reference, run_tracking
+from nonholo_pin.control.presets import joint_preset, make_reference
+from nonholo_pin.sim.scenario import run_tracking
 
 SCENARIOS = [
     ("diffdrive", "circle"), ("diffdrive", "sine"), ("carlike", "sine"),

@@ -33,9 +33,10 @@ import numpy as np
 import pinocchio as pin
 
 import nonholo_pin as nh
-from nonholo_pin.controller import MotionForceController
-from nonholo_pin.scenario import initial_state, make_reference, run_tracking
-from nonholo_pin.simulator import ConstrainedPlant
+from nonholo_pin.control.controller import MotionForceController
+from nonholo_pin.sim.scenario import initial_state, run_tracking
+from nonholo_pin.control.presets import make_reference
+from nonholo_pin.sim.constrained_plant import ConstrainedPlant
 
 
 def interleaved_median_us(fns: dict, repeat: int, inner: int = 100) -> dict[str, float]:

@@ -10,7 +10,6 @@ the tuner finds gains that never saturate, slip or tip over from this start.
 import sys
 
 import nonholo_pin as nh
-from nonholo_pin.sim.tuning import tune_gains
 
 duration = float(sys.argv[1]) if len(sys.argv) > 1 else 20.0
 robot = nh.load_robot("diffdrive")
@@ -19,7 +18,7 @@ for label, limits in (("ideal", None), ("bounded", "urdf")):
     s = nh.run_tracking(robot, circle, duration=duration, torque_limits=limits).summary
     print(f"{label:<8} peak |tau|/limit {s['peak_torque_ratio']:.2f}  saturated {100 * s['saturated_fraction']:.1f} %  "
           f"min normal force {s['min_normal_force_N']:.1f} N  final error {s['final_position_error_m']:.2e} m")
-result = tune_gains(robot, circle, duration=duration, kz_ratios=(1.0, 0.5), settle_tol_m=0.05)
+result = nh.tune_gains(robot, circle, duration=duration, kz_ratios=(1.0, 0.5), settle_tol_m=0.05)
 s, row = result.run.summary, result.chosen
 print(f"tuned    scale {row['scale']:.3f}, Kz {row['kz']:.3f}: saturated {100 * s['saturated_fraction']:.1f} %  "
       f"final error {s['final_position_error_m']:.2e} m  ({len(result.candidates)} runs)")

@@ -17,7 +17,6 @@ from pathlib import Path
 import numpy as np
 
 import nonholo_pin as nh
-from nonholo_pin.control.path import PathReference
 
 here = Path(__file__).resolve().parent
 duration = float(sys.argv[1]) if len(sys.argv) > 1 else None
@@ -52,5 +51,5 @@ for name in ("diffdrive", "carlike"):
     robot = nh.load_robot(name)
     transform = robot.vehicle.transform("x-aligned")        # n = 3 (diffdrive) or n = 4 (car)
     for label, file in PATHS:  # waypoints at 0.5 m/s; the recorded drive at its own times
-        track(robot, PathReference.from_csv(here / file, transform, speed=0.5 if file == "waypoints.csv" else None),
+        track(robot, nh.PathReference.from_csv(here / file, transform, speed=0.5 if file == "waypoints.csv" else None),
               label)

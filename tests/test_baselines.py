@@ -23,9 +23,10 @@ from nonholo_pin.control.baselines import (
     matched_gains,
     robot_frame_error,
 )
-from nonholo_pin.controller import MotionForceController
-from nonholo_pin.scenario import initial_state
-from nonholo_pin.simulator import ConstrainedPlant, simulate
+from nonholo_pin.control.controller import MotionForceController
+from nonholo_pin.sim.scenario import initial_state
+from nonholo_pin.sim.constrained_plant import ConstrainedPlant
+from nonholo_pin.sim.simulator import simulate
 
 V, RADIUS = 0.5, 1.0
 #: The paper's default design: k1 = 1, double pole at -1.5 in s-time; |u1d| = 0.5 on both shipped references

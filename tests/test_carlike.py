@@ -10,10 +10,10 @@ import pinocchio as pin
 import pytest
 
 import nonholo_pin as nh
-from nonholo_pin.chained import CarXAligned
-from nonholo_pin.controller import ConstraintForceAlongReference
-from nonholo_pin.references import SinePath, check_reference
-from nonholo_pin.scenario import run_tracking
+from nonholo_pin.model.chained import CarXAligned
+from nonholo_pin.control.force_reference import ConstraintForceAlongReference
+from nonholo_pin.control.references import SinePath, check_reference
+from nonholo_pin.sim.scenario import run_tracking
 
 from .test_chained import chain_rhs
 
@@ -151,7 +151,7 @@ def test_least_squares_force_channel(car_reference):
     def lam_d(t):
         return holder["ref"](t) + extra
 
-    from nonholo_pin.controller import MotionForceController
+    from nonholo_pin.control.controller import MotionForceController
 
     probe = MotionForceController(robot, car_reference)
     q0 = robot.configuration_from_state(car_reference.transform.state_from_x(car_reference.evaluate(0.0)[0]))
@@ -184,7 +184,7 @@ def test_least_squares_force_channel(car_reference):
 def test_precomputed_and_per_step_force_splits_agree():
     """ForceAllocation (pseudo-inverses computed once) and allocate (solved each step) are two
     implementations of one split; they must give the same tau and lambda."""
-    from nonholo_pin.actuation import ForceAllocation, actuation_matrix, allocate
+    from nonholo_pin.control.actuation import ForceAllocation, actuation_matrix, allocate
 
     rng = np.random.default_rng(64)
     for name, actuated in (("diffdrive", None), ("diffdrive", "all"), ("carlike", None), ("carlike", "all")):

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import nonholo_pin as nh
-from nonholo_pin.cascade import gains_from_bandwidth, gains_from_poles, virtual_control
+from nonholo_pin.control.cascade import gains_from_bandwidth, gains_from_poles, virtual_control
 
 from .test_chained import chain_rhs
 

@@ -6,8 +6,8 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from nonholo_pin.chained import Heading, XAligned
-from nonholo_pin.projection import chained_null_space, chained_null_space_dot_u
+from nonholo_pin.model.chained import Heading, XAligned
+from .oracles.projection import chained_null_space, chained_null_space_dot_u
 
 TRANSFORMS = [XAligned(), Heading()]
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from nonholo_pin.analytic import ClosedFormDiffDrive, diffdrive_params, to_planar
+from .oracles.analytic import ClosedFormDiffDrive, diffdrive_params, to_planar
 
 from .conftest import N_SAMPLES, advance, rel_err
 
@@ -14,7 +14,7 @@ TOL = 1e-9
 
 @pytest.fixture(scope="module")
 def closed_form():
-    from nonholo_pin.sources import read_urdf
+    from nonholo_pin.model.sources import read_urdf
 
     src = read_urdf("diffdrive")
     return ClosedFormDiffDrive(diffdrive_params(src.xml, ("wheel_left_joint", "wheel_right_joint")))

@@ -19,11 +19,15 @@ import pytest
 
 import nonholo_pin as nh
 from nonholo_pin.control import compiled_control
-from nonholo_pin.controller import ControlOutput, JointTarget, MotionForceController
+from nonholo_pin.control.controller import ControlOutput, MotionForceController
+from nonholo_pin.control.joint_target import JointTarget
 from nonholo_pin.errors import GainError
 from nonholo_pin.model import kernels
 from nonholo_pin.model.frames import Frame
-from nonholo_pin.scenario import initial_state, joint_preset, make_reference
+from nonholo_pin.sim.scenario import initial_state
+from nonholo_pin.control.presets import joint_preset, make_reference
+
+from .oracles.control_step import step_reference
 
 from .conftest import check_installed_where_required, needs_compiled
 
@@ -83,14 +87,14 @@ def _controllers(robot, ref, **kw):
     """(compiled, Python) controllers; the compiled one counts the steps it hands to the Python step in
     ``.fallbacks`` (so a test can tell the kernel computed the steps it compares)."""
     fast = MotionForceController(robot, ref, kernel="compiled", **kw)
-    python_step = fast._step_python
+    python_step = fast.python_step
     fast.fallbacks = 0
 
     def counted(*args):
         fast.fallbacks += 1
         return python_step(*args)
 
-    fast._step_python = counted
+    fast.python_step = counted
     return fast, MotionForceController(robot, ref, kernel="python", **kw)
 
 
@@ -110,7 +114,7 @@ def test_random_states_diffdrive(reference):
         for q, v in _random_states(robot, rng, 200):
             t = float(rng.uniform(0, 20))
             try:
-                ref_out = slow._step_reference(t, q, v)
+                ref_out = step_reference(slow, t, q, v)
             except nh.StateError:  # beyond the x-aligned form's heading bound: test_fallbacks
                 continue
             _same_output(fast.step(t, q, v), ref_out)
@@ -137,7 +141,7 @@ def test_random_states_carlike():
             q[steer] = rng.uniform(-1.1, 1.1)
             t = float(rng.uniform(0, 20))
             try:
-                ref_out = slow._step_reference(t, q, v)
+                ref_out = step_reference(slow, t, q, v)
             except nh.StateError:  # beyond the car form's heading or steering bound: the Python step raises
                 with pytest.raises(nh.StateError):
                     fast.step(t, q, v)
@@ -169,8 +173,8 @@ def test_random_states_tiago_with_its_arm(target):
     worst = 0.0
     for q, v in _random_states(robot, rng, 30, spread=0.3):
         t = float(rng.uniform(0, 10))
-        worst = max(worst, _same_output(fast.step(t, q, v), slow._step_reference(t, q, v)))
-        _same_output(slow.step(t, q, v), slow._step_reference(t, q, v))
+        worst = max(worst, _same_output(fast.step(t, q, v), step_reference(slow, t, q, v)))
+        _same_output(slow.step(t, q, v), step_reference(slow, t, q, v))
     assert fast.fallbacks == 0
     if target == "hold":  # both held the free joints where their own first state had them
         np.testing.assert_array_equal(fast.hold_position, slow.hold_position)
@@ -203,7 +207,7 @@ def test_fallbacks_raise_and_saturate_as_the_python_step():
     fast, slow = _controllers(robot, ref, torque_limits=0.05)
     out = fast.step(0.0, q0 + 0.0, v0 + 0.5)
     assert out.saturated and fast.fallbacks == 1
-    _same_output(out, slow._step_reference(0.0, q0 + 0.0, v0 + 0.5))
+    _same_output(out, step_reference(slow, 0.0, q0 + 0.0, v0 + 0.5))
     assert np.abs(out.tau).max() <= 0.05
 
 
@@ -271,7 +275,7 @@ def test_anchored_reference_moves_the_kernels_frame():
     assert fast.kernel == "compiled"
     q, v = initial_state(robot, ref)
     for t in (0.0, 0.5, 0.1, 0.9):
-        _same_output(fast.step(t, q, v), slow._step_reference(t, q, v))
+        _same_output(fast.step(t, q, v), step_reference(slow, t, q, v))
     assert fast.fallbacks == 0
 
 

@@ -16,12 +16,14 @@ import pinocchio as pin
 import pytest
 
 import nonholo_pin as nh
-from nonholo_pin.controller import MotionForceController
+from nonholo_pin.control.controller import MotionForceController
 from nonholo_pin.errors import SimulationError
 from nonholo_pin.model.dynamics import constrained_forward_dynamics
-from nonholo_pin.scenario import initial_state, make_reference
+from nonholo_pin.sim.scenario import initial_state
+from nonholo_pin.control.presets import make_reference
 from nonholo_pin.sim import compiled_step
-from nonholo_pin.simulator import ConstrainedPlant, simulate
+from nonholo_pin.sim.constrained_plant import ConstrainedPlant
+from nonholo_pin.sim.simulator import simulate
 
 from .conftest import check_installed_where_required, needs_compiled
 

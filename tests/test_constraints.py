@@ -6,9 +6,9 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from nonholo_pin.analytic import ClosedFormDiffDrive, diffdrive_params, to_planar
-from nonholo_pin.constraints import independent_rows
-from nonholo_pin.sources import read_urdf
+from .oracles.analytic import ClosedFormDiffDrive, diffdrive_params, to_planar
+from nonholo_pin.model.constraints import independent_rows
+from nonholo_pin.model.sources import read_urdf
 
 from .conftest import N_SAMPLES, advance
 

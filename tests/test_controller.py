@@ -9,8 +9,9 @@ import numpy as np
 import pytest
 
 import nonholo_pin as nh
-from nonholo_pin.controller import ConstraintForceAlongReference, JointTarget
-from nonholo_pin.scenario import initial_state, run_tracking
+from nonholo_pin.control.force_reference import ConstraintForceAlongReference
+from nonholo_pin.control.joint_target import JointTarget
+from nonholo_pin.sim.scenario import initial_state, run_tracking
 
 OFFSET = (0.0, 0.5, 0.3)
 MOVED = (20.0, -7.0, 0.7)  # the same task, translated and rotated in the world
@@ -66,7 +67,7 @@ def _stopping_line(V=0.5, T=2.0):
 def test_assumption_1_is_guarded_at_every_step_on_the_lower_level_path():
     """examples/track_circle.py's path (controller + plant + simulate, no pre-check): a reference whose
     u1d runs to zero stops the run at the first step where |u1d| < U1_MIN, with the time and value."""
-    from nonholo_pin.references import U1_MIN
+    from nonholo_pin.control.references import U1_MIN
 
     robot = nh.load_robot("diffdrive")
     ref = _stopping_line()

@@ -25,13 +25,16 @@ import pytest
 
 import nonholo_pin as nh
 from nonholo_pin.control.actuation import SteeredAllocation, allocate
-from nonholo_pin.controller import ControlOutput, MotionForceController
+from nonholo_pin.control.controller import ControlOutput, MotionForceController
 from nonholo_pin.model.dynamics import constrained_acceleration_cpp, constrained_forward_dynamics
 from nonholo_pin.model.frames import Frame
-from nonholo_pin.model.vehicles import steering_basis
-from nonholo_pin.scenario import initial_state, joint_preset, make_reference
+from nonholo_pin.model.steering import steering_basis
+from nonholo_pin.sim.scenario import initial_state
+from nonholo_pin.control.presets import joint_preset, make_reference
 from nonholo_pin.sim import compiled_step
-from nonholo_pin.simulator import ConstrainedPlant
+from nonholo_pin.sim.constrained_plant import ConstrainedPlant
+
+from .oracles.control_step import step_reference
 
 TOL = 1e-12
 DT = 1e-3
@@ -77,7 +80,7 @@ def _recorded(robot, ctrl, q0, v0, steps):
     out, q, v = [], q0.copy(), v0.copy()
     for k in range(steps):
         t = k * DT
-        tau = ctrl._step_reference(t, q, v).tau
+        tau = step_reference(ctrl, t, q, v).tau
         out.append((t, q, v, tau))
         q, v = plant.rk4_step_reference(q, v, tau, DT)
     return out
@@ -105,7 +108,7 @@ def test_fast_control_step_equals_the_reference_step_on_recorded_states(recorded
     name, robot, ctrl, states = recorded
     saturated = 0
     for t, q, v, _ in states[::3]:
-        ref, fast = ctrl._step_reference(t, q, v), ctrl.step(t, q, v)
+        ref, fast = step_reference(ctrl, t, q, v), ctrl.step(t, q, v)
         assert fast.saturated == ref.saturated
         saturated += ref.saturated
         for f in fields(ControlOutput):
@@ -163,7 +166,7 @@ def test_outputs_of_successive_steps_do_not_share_memory():
 # ---------------------------------------------------------------------------- same exceptions
 def _same_exception(ctrl, t, q, v):
     with pytest.raises(nh.NonholoError) as ref:
-        ctrl._step_reference(t, q, v)
+        step_reference(ctrl, t, q, v)
     with pytest.raises(type(ref.value)) as fast:
         ctrl.step(t, q, v)
     assert str(fast.value) == str(ref.value)
@@ -190,7 +193,7 @@ def test_error_paths_raise_the_same_exceptions():
     car, cc, qc, vc = _scenario("carlike", "sine")
     steer = car.vehicle.steering_idx_q
     qc = qc.copy()
-    qc[steer] = 1.3 / car.vehicle._sign
+    qc[steer] = 1.3 / car.vehicle.steering_joint.sign
     assert isinstance(_same_exception(cc, 0.0, qc, vc), nh.StateError)
 
 

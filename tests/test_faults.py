@@ -13,7 +13,7 @@ import yourdfpy
 
 import nonholo_pin as nh
 from nonholo_pin.model.perturb import find_chassis_link, perturbed_robot, perturbed_urdf
-from nonholo_pin.scenario import run_tracking
+from nonholo_pin.sim.scenario import run_tracking
 from nonholo_pin.sim.faults import SampledController, SensorNoise, check_faults
 
 
@@ -213,7 +213,8 @@ def test_a_bad_mass_scale_is_refused_by_the_perturbation_itself(diffdrive):
 def test_normal_forces_carry_the_plants_mass_under_mismatch():
     """With the plant 1.5x heavier, the supports carry 1.5x the weight at rest (sum of normal forces = m g)."""
     import nonholo_pin as nh
-    from nonholo_pin.sim.scenario import make_reference, run_tracking
+    from nonholo_pin.control.presets import make_reference
+    from nonholo_pin.sim.scenario import run_tracking
 
     robot = nh.load_robot("diffdrive")
     ref = make_reference("circle", vehicle=robot.vehicle)

@@ -16,7 +16,8 @@ import pytest
 import nonholo_pin as nh
 from nonholo_pin.model.limits import ActuatorLimits, torque_limits
 from nonholo_pin.model.sources import read_urdf
-from nonholo_pin.scenario import joint_preset, make_reference, run_tracking
+from nonholo_pin.control.presets import joint_preset, make_reference
+from nonholo_pin.sim.scenario import run_tracking
 
 ROOT = Path(__file__).resolve().parents[1]
 

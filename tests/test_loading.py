@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 
 import nonholo_pin as nh
-from nonholo_pin.roots import planar_to_xyyaw, xyyaw_to_planar
-from nonholo_pin.sources import read_urdf
-from nonholo_pin.urdf_params import parse_urdf
+from nonholo_pin.model.roots import planar_to_xyyaw, xyyaw_to_planar
+from nonholo_pin.model.sources import read_urdf
+from nonholo_pin.model.urdf_params import parse_urdf
 
 SHIPPED = Path(__file__).resolve().parents[1] / "urdf" / "diffdrive.urdf"
 

@@ -15,9 +15,10 @@ import numpy as np
 import pytest
 
 import nonholo_pin as nh
-from nonholo_pin.plots import PLOT_FILES, write_plots
-from nonholo_pin.replay import REPLAY_FPS, write_replay_html
-from nonholo_pin.scenario import make_reference, run_tracking
+from nonholo_pin.outputs.plots import PLOT_FILES, write_plots
+from nonholo_pin.outputs.replay import REPLAY_FPS, write_replay_html
+from nonholo_pin.control.presets import make_reference
+from nonholo_pin.sim.scenario import run_tracking
 
 CHROMIUM = Path("/usr/bin/chromium")
 KNOWN_NOISE = ("_meshfile is deprecated", "GPU stall due to ReadPixels")
@@ -60,7 +61,7 @@ def test_replay_is_one_standalone_file_and_starts_no_process(diffdrive_run, tmp_
 def test_animation_is_downsampled_to_30_fps(diffdrive_run):
     import umsgpack
 
-    from nonholo_pin.replay import build_replay
+    from nonholo_pin.outputs.replay import build_replay
 
     anim = umsgpack.unpackb(build_replay(diffdrive_run).tree.animation)
     clips = anim["animations"]

@@ -16,11 +16,12 @@ import numpy as np
 import pytest
 
 import nonholo_pin as nh
-from nonholo_pin.control.path import SWITCH_TOL, PathReference, path_curve, read_path_csv
-from nonholo_pin.controller import MotionForceController
+from nonholo_pin.control.path import SWITCH_TOL, PathReference, path_curve
+from nonholo_pin.control.path_file import read_path_csv
+from nonholo_pin.control.controller import MotionForceController
 from nonholo_pin.model.chained import CarXAligned, Heading, XAligned, wrap_angle
-from nonholo_pin.references import check_reference
-from nonholo_pin.scenario import run_tracking
+from nonholo_pin.control.references import check_reference
+from nonholo_pin.sim.scenario import run_tracking
 
 from .test_chained import chain_rhs
 
@@ -607,7 +608,7 @@ def test_too_slow_a_speed_is_refused_before_the_run(tmp_path, capsys):
     (1e-3 m/s), so V < U1_MIN / cos(cone) is refused when the reference is built (at 1e-9 m/s the spline in time
     is numerically meaningless: a path lasting 1e10 s). Just above the floor, u1d at the switches is >= U1_MIN."""
     from nonholo_pin.cli import main
-    from nonholo_pin.references import U1_MIN
+    from nonholo_pin.control.references import U1_MIN
 
     floor = U1_MIN / math.cos(math.radians(60.0))  # 2e-3 m/s at the default cone
     for speed in (1e-9, 1e-5, 0.99 * floor):

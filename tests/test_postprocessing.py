@@ -4,8 +4,8 @@ Whole runs (2 s): diffdrive circle and sine, carlike sine, tiago_no_hand circle 
 reference from ``examples/waypoints.csv`` (10.5 s: past its first re-anchoring, so two frames), a law sampled
 at 100 Hz (held outputs), a baseline (outputs that
 are not views of one array), B = I (actuators push at the base), and the x-y-yaw root (the row-by-row
-fallbacks). Each run's arrays are compared with ``scenario._arrays_per_sample`` and
-``scenario._contact_arrays_per_sample`` on the same simulation log and control outputs: bit for bit where
+fallbacks). Each run's arrays are compared with the oracles ``arrays_per_sample`` and
+``contact_arrays_per_sample`` (tests/oracles/run_arrays.py) on the same simulation log and control outputs: bit for bit where
 the computation is the same one (the stacked ControlOutput fields, everything read from the log), and to
 1e-12 relative (max |a - b| <= 1e-12 max |b|, per array) where numpy's elementwise cos, sin, atan2 stand in
 for ``math``'s or the work is done in another order: lambda_d, the poses and errors built from them, the
@@ -30,15 +30,18 @@ import pinocchio as pin
 import pytest
 
 import nonholo_pin as nh
-from nonholo_pin.control import controller as ctl
+from nonholo_pin.control import force_reference
 from nonholo_pin.control.actuation import allocate
+from nonholo_pin.control.controller import ControlOutput, MotionForceController
+from nonholo_pin.control.force_reference import ConstraintForceAlongReference
 from nonholo_pin.control.path import PathReference
-from nonholo_pin.controller import ConstraintForceAlongReference, ControlOutput, MotionForceController
+from nonholo_pin.control.presets import joint_preset, make_reference
 from nonholo_pin.model import dynamics as dynamics_module
-from nonholo_pin.model.chained import CarXAligned, Heading, XAligned
+from nonholo_pin.model.chained import CarXAligned, Heading, XAligned, inputs_many
 from nonholo_pin.model.loads import GroundLoads
-from nonholo_pin.sim import scenario
-from nonholo_pin.scenario import joint_preset, make_reference
+from nonholo_pin.sim import run_arrays, scenario
+
+from .oracles.run_arrays import arrays_per_sample, contact_arrays_per_sample, normal_forces_per_sample
 
 TOL = 1e-12
 DURATION = 2.0
@@ -91,22 +94,22 @@ def recorded(request):
     if target is not None:
         kw.update(q_joints=q_joints, joint_target=target)
     captured = {}
-    original = scenario._arrays
+    original = scenario.tracking_arrays
 
     def capture(*args, **kwargs):
         captured["args"] = args
         return original(*args, **kwargs)
 
     mp = pytest.MonkeyPatch()
-    mp.setattr(scenario, "_arrays", capture)
+    mp.setattr(scenario, "tracking_arrays", capture)
     try:
         run = scenario.run_tracking(robot, ref, duration=duration, **kw)
     finally:
         mp.undo()
     rob, reference, controller, log, outputs, lam_d_of_t = captured["args"]
-    oracle = scenario._arrays_per_sample(rob, reference, controller, log, outputs, lam_d_of_t)
+    oracle = arrays_per_sample(rob, reference, controller, log, outputs, lam_d_of_t)
     loads = GroundLoads(rob)
-    oracle.update(scenario._contact_arrays_per_sample(rob, loads, log, scenario.DEFAULT_FRICTION, controller.B))
+    oracle.update(contact_arrays_per_sample(rob, loads, log, scenario.DEFAULT_FRICTION, controller.B))
     oracle["saturated"] = np.array([o.saturated for o in outputs], dtype=bool)
     oracle.update(log.extra)
     return request.param, run, oracle, (rob, reference, controller, loads)
@@ -130,7 +133,7 @@ def test_summary_from_the_oracle_arrays_is_the_same(recorded):
     if run.summary["plant"] != "kkt":
         pytest.skip("the ideal plant only")
     a = dict(run.arrays, **oracle)
-    limits = scenario._limits_summary(controller, loads, a, scenario.DEFAULT_FRICTION)
+    limits = run_arrays.limits_summary(controller, loads, a, scenario.DEFAULT_FRICTION)
     for key, value in limits.items():
         if isinstance(value, float):
             assert run.summary[key] == pytest.approx(value, rel=TOL, abs=0.0), (name, key)
@@ -142,7 +145,7 @@ def test_summary_from_the_oracle_arrays_is_the_same(recorded):
 
 
 def _summary_value(key, a):
-    """The summary entries that read recomputed arrays, from their definitions (scenario._summary)."""
+    """The summary entries that read recomputed arrays, from their definitions (run_arrays.run_summary)."""
     N = a["t"].size
     last = slice(int(0.75 * (N - 1)), N)
     return {
@@ -172,13 +175,13 @@ def test_lambda_d_many_equals_the_calls(case):
     times = np.linspace(0.0, 16.0, 321) if case[1] == "path" else np.linspace(0.0, 3.0, 301)  # path: 3 re-anchorings
     expected = np.array([lam(t) for t in times])
     _assert_close(str(case), lam.many(times), expected)
-    assert lam._batched == (case[2] == "planar")  # the x-y-yaw root goes call by call
+    assert lam.batched == (case[2] == "planar")  # the x-y-yaw root goes call by call
 
 
 def test_lambda_d_many_takes_the_callers_joint_targets():
     lam = _lambda_d("tiago_no_hand", "circle")
     times = np.linspace(0.0, 1.0, 101)
-    targets = ctl.joint_targets_many(lam.c, times, lam.q_template)
+    targets = force_reference.joint_targets_many(lam.c, times, lam.q_template)
     np.testing.assert_array_equal(lam.many(times, targets), lam.many(times))
     moved = (targets[0] + 0.1, targets[1], targets[2])  # the targets given are the ones used
     assert np.abs(lam.many(times, moved) - lam.many(times)).max() > 1e-3
@@ -188,7 +191,7 @@ def test_steered_split_falls_back_to_allocate_state_by_state(monkeypatch):
     lam = _lambda_d("carlike", "sine")
     times = np.linspace(0.0, 2.0, 201)
     batched = lam.many(times)
-    monkeypatch.setattr(ctl, "_motion_only_lambda_many", lambda *a: None)
+    monkeypatch.setattr(force_reference, "motion_only_lambda_many", lambda *a: None)
     _assert_close("per-state allocate", lam.many(times), batched)
 
 
@@ -198,10 +201,10 @@ def test_motion_only_split_matches_allocate_on_random_matrices():
     R, J, W = rng.normal(size=(N, nv, k)), rng.normal(size=(N, m, nv)), rng.normal(size=(N, nv))
     B = np.eye(nv)[:, [3, 4, 5]]
     expected = np.array([allocate(R[i], J[i], B, W[i], None)[1] for i in range(N)])
-    _assert_close("lambda", ctl._motion_only_lambda_many(R, J, B, W), expected, tol=1e-10)
-    assert ctl._motion_only_lambda_many(R, J, np.eye(nv)[:, [3, 4]], W) is None  # square R^T B: allocate's LU branch
+    _assert_close("lambda", force_reference.motion_only_lambda_many(R, J, B, W), expected, tol=1e-10)
+    assert force_reference.motion_only_lambda_many(R, J, np.eye(nv)[:, [3, 4]], W) is None  # square R^T B: allocate's LU branch
     J[7, 1] = J[7, 0]  # dependent rows at one state: allocate refuses it, so the batch hands over
-    assert ctl._motion_only_lambda_many(R, J, B, W) is None
+    assert force_reference.motion_only_lambda_many(R, J, B, W) is None
 
 
 @pytest.mark.parametrize("tr", [Heading(), XAligned(), CarXAligned(wheelbase=0.43)], ids=lambda t: t.name)
@@ -210,7 +213,7 @@ def test_reference_inputs_many_match_the_transform_methods(tr):
     N = 50
     S = rng.uniform(-1.0, 1.0, size=(N, 4 if tr.n == 4 else 3))
     U, UD = rng.normal(size=(N, 2)), rng.normal(size=(N, 2))
-    nu, nu_dot = ctl._reference_inputs_many(tr, S, U, UD)
+    nu, nu_dot = inputs_many(tr, S, U, UD)
     _assert_close("nu", nu, np.array([tr.nu_from_u(s, u) for s, u in zip(S, U)]))
     _assert_close("nu'", nu_dot, np.array([tr.nu_dot(s, u, ud) for s, u, ud in zip(S, U, UD)]))
 
@@ -222,8 +225,8 @@ def test_reference_inputs_many_of_another_transform_go_state_by_state():
 
     rng = np.random.default_rng(2)
     S, U, UD = rng.normal(size=(5, 3)), rng.normal(size=(5, 2)), rng.normal(size=(5, 2))
-    nu, _ = ctl._reference_inputs_many(Shifted(), S, U, UD)
-    _assert_close("nu", nu, ctl._reference_inputs_many(Heading(), S, U, UD)[0] + 1.0)
+    nu, _ = inputs_many(Shifted(), S, U, UD)
+    _assert_close("nu", nu, inputs_many(Heading(), S, U, UD)[0] + 1.0)
 
 
 # ---------------------------------------------------------------------------------------------- robot
@@ -273,7 +276,7 @@ def test_normal_forces_many_match_ground_loads(name, root):
     base = rng.normal(size=(25, 3))
     for b in (None, base):
         _assert_close("normal forces", loads.normal_forces_many(Q, V, A, b),
-                      loads.normal_forces_per_sample(Q, V, A, b))
+                      normal_forces_per_sample(loads, Q, V, A, b))
 
 
 # ---------------------------------------------------------------------------------------------- stacking
@@ -291,7 +294,7 @@ def _output(rng, n=3, k=2, shared=True):
 
 
 def _per_field(outputs):
-    return {f: np.array([getattr(o, f) for o in outputs]) for f in scenario._OUTPUT_FIELDS}
+    return {f: np.array([getattr(o, f) for o in outputs]) for f in run_arrays._OUTPUT_FIELDS}
 
 
 @pytest.mark.parametrize("mix", ["shared", "separate", "one-separate", "one-held"])
@@ -302,7 +305,7 @@ def test_stack_outputs_equals_field_by_field(mix):
         outputs[5] = _output(rng, shared=False)
     if mix == "one-held":  # a sampled law repeats its held output
         outputs[6] = outputs[5]
-    got, expected = scenario._stack_outputs(outputs, shared_views=True), _per_field(outputs)
+    got, expected = run_arrays._stack_outputs(outputs, shared_views=True), _per_field(outputs)
     assert set(got) == set(expected)
     for f in expected:
         np.testing.assert_array_equal(got[f], expected[f], err_msg=f"{mix}: {f}")

@@ -6,8 +6,8 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from nonholo_pin.chained import CarXAligned, Heading, XAligned, wrap_angle
-from nonholo_pin.constraints import independent_rows
+from nonholo_pin.model.chained import CarXAligned, Heading, XAligned, wrap_angle
+from nonholo_pin.model.constraints import independent_rows
 
 finite = st.floats(min_value=-50, max_value=50, allow_nan=False)
 

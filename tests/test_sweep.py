@@ -26,25 +26,29 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from nonholo_pin.cli import _add_robot_options
+from nonholo_pin.cli.options import add_robot_options as _add_robot_options
 from nonholo_pin.cli.sweep import add_sweep_parser, base_argv
 from nonholo_pin.errors import NonholoError
-from nonholo_pin.sim import sweep as sw
+from nonholo_pin.cli import sweep_cases
+from nonholo_pin.cli import sweep_runner
+from nonholo_pin import errors
+from nonholo_pin.outputs import sweep_figure
+from nonholo_pin.sim import cluster
 
 BIN = Path(sys.executable).parent
 CIRCLE = ["--robot", "diffdrive", "--reference", "circle", "--duration", "1"]
 CIRCLE_GRID = {"offset": "0,0.5,0.3;0.2,-0.3,0", "kz": "10,5"}
 SETTLE = 0.35  # m: case (0.2,-0.3,0) gets under it early, case (0,0.5,0.3) never does (1 s runs)
-WALL = set(sw.WALL_TIME_FIELDS)
+WALL = set(sweep_runner.WALL_TIME_FIELDS)
 
 # the CLI as `nonholo-pin sweep` runs it (cli.main's error handling), for tests and subprocesses
 CLI = """
 import argparse, sys
-from nonholo_pin.cli import _add_robot_options
+from nonholo_pin.cli.options import add_robot_options
 from nonholo_pin.cli.sweep import add_sweep_parser, base_argv
 from nonholo_pin.errors import NonholoError
 p = argparse.ArgumentParser(prog="nonholo-pin")
-add_sweep_parser(p.add_subparsers(dest="command", required=True), _add_robot_options)
+add_sweep_parser(p.add_subparsers(dest="command", required=True), add_robot_options)
 args = p.parse_args(sys.argv[1:])
 try:
     sys.exit(args.func(args))
@@ -88,39 +92,39 @@ def free_port() -> int:
 
 @pytest.fixture(scope="module")
 def circle_cases():
-    return sw.cross_product(CIRCLE, sw.parse_grid(CIRCLE_GRID))
+    return sweep_cases.cross_product(CIRCLE, sweep_cases.parse_grid(CIRCLE_GRID))
 
 
 @pytest.fixture(scope="module")
 def serial(tmp_path_factory, circle_cases):
     out = tmp_path_factory.mktemp("serial") / "sweep"
-    return sw.run_sweep(circle_cases, out, workers=0, settle_tol_m=SETTLE), out
+    return sweep_runner.run_sweep(circle_cases, out, workers=0, settle_tol_m=SETTLE), out
 
 
 # ------------------------------------------------------------------------------------------ cases as data
 
 
 def test_cross_product_order_and_argv_read_back_by_the_track_parser():
-    grid = sw.parse_grid({"kz": "10,5,2.5", "offset": "0,0.5,0.3;0.2,-0.3,0"})
-    cases = sw.cross_product(["--robot", "diffdrive"], grid)
+    grid = sweep_cases.parse_grid({"kz": "10,5,2.5", "offset": "0,0.5,0.3;0.2,-0.3,0"})
+    cases = sweep_cases.cross_product(["--robot", "diffdrive"], grid)
     assert len(cases) == 6 and [c.index for c in cases] == list(range(6))
     combos = [(off, kz) for off in [(0.0, 0.5, 0.3), (0.2, -0.3, 0.0)] for kz in [10.0, 5.0, 2.5]]
     assert [(c.values["offset"], c.values["kz"][0]) for c in cases] == combos  # table order, kz fastest
     assert list(cases[4].argv) == ["--robot", "diffdrive", "--offset=0.2,-0.3,0.0", "--kz=5.0"]
     for case, (off, kz) in zip(cases, combos):
-        args = sw.parse_case(case.argv)
+        args = sweep_cases.parse_case(case.argv)
         assert args.offset == list(off) and args.kz == kz and args.robot == "diffdrive"
 
 
 def test_vector_values_and_repr_round_trip():
-    grid = sw.parse_grid({"offset": "0.1,0,0", "kz": "0.1", "poles": "-1.5,-1.5;-2,-3", "friction": "0.3,0.8"})
-    cases = sw.cross_product([], grid)
+    grid = sweep_cases.parse_grid({"offset": "0.1,0,0", "kz": "0.1", "poles": "-1.5,-1.5;-2,-3", "friction": "0.3,0.8"})
+    cases = sweep_cases.cross_product([], grid)
     assert len(cases) == 4
-    args = sw.parse_case(cases[2].argv)  # poles (-2, -3), friction 0.3
+    args = sweep_cases.parse_case(cases[2].argv)  # poles (-2, -3), friction 0.3
     assert args.poles == [[-2.0, -3.0]] and args.friction == 0.3 and args.kz == 0.1
     assert cases[0].texts() == {"offset": "0.1,0.0,0.0", "kz": "0.1", "poles": "-1.5,-1.5", "friction": "0.3"}
     x = 0.1 + 0.2  # not 0.3: the text keeps every bit
-    assert float(sw.PARAMETERS["kz"].text((x,))) == x
+    assert float(sweep_cases.PARAMETERS["kz"].text((x,))) == x
 
 
 @pytest.mark.parametrize("name,text,message", [
@@ -135,24 +139,24 @@ def test_vector_values_and_repr_round_trip():
     ("poles", "-1,,-2", "empty item"),
 ])
 def test_malformed_lists_are_refused(name, text, message):
-    with pytest.raises(sw.SweepError, match=message) as info:
-        sw.parse_values(name, text)
+    with pytest.raises(errors.SweepError, match=message) as info:
+        sweep_cases.parse_values(name, text)
     assert info.value.parameter == name
 
 
 def test_unknown_parameter_missing_required_and_swept_option_in_the_base():
-    with pytest.raises(sw.SweepError, match="unknown sweep parameter 'speed'.*offset.*kz") as info:
-        sw.parse_grid({"offset": "0,0,0", "speed": "1,2"})
+    with pytest.raises(errors.SweepError, match="unknown sweep parameter 'speed'.*offset.*kz") as info:
+        sweep_cases.parse_grid({"offset": "0,0,0", "speed": "1,2"})
     assert info.value.parameter == "speed"
-    with pytest.raises(sw.SweepError, match="unknown sweep parameter 'mass'"):
-        sw.cross_product([], {"offset": [(0.0, 0.0, 0.0)], "kz": [(1.0,)], "mass": [(1.0,)]})
-    with pytest.raises(sw.SweepError, match="--offsets") as info:
-        sw.cross_product([], sw.parse_grid({"kz": "1,2"}))
+    with pytest.raises(errors.SweepError, match="unknown sweep parameter 'mass'"):
+        sweep_cases.cross_product([], {"offset": [(0.0, 0.0, 0.0)], "kz": [(1.0,)], "mass": [(1.0,)]})
+    with pytest.raises(errors.SweepError, match="--offsets") as info:
+        sweep_cases.cross_product([], sweep_cases.parse_grid({"kz": "1,2"}))
     assert info.value.parameter == "offset"
-    with pytest.raises(sw.SweepError, match="--kz is swept"):
-        sw.cross_product(["--kz=3"], sw.parse_grid({"offset": "0,0,0", "kz": "1,2"}))
-    with pytest.raises(sw.SweepError, match="no cases"):
-        sw.check_cases([])
+    with pytest.raises(errors.SweepError, match="--kz is swept"):
+        sweep_cases.cross_product(["--kz=3"], sweep_cases.parse_grid({"offset": "0,0,0", "kz": "1,2"}))
+    with pytest.raises(errors.SweepError, match="no cases"):
+        sweep_cases.check_cases([])
 
 
 def test_unknown_option_on_the_command_line_is_refused(tmp_path):
@@ -165,22 +169,22 @@ def test_unknown_option_on_the_command_line_is_refused(tmp_path):
 
 def test_swept_parameter_needs_its_track_option(monkeypatch):
     """A table row whose track option the (real) track parser lacks is refused, naming the option."""
-    assert "--plant-inertia-scale" not in sw.track_parser().format_help()
-    row = sw.SweepParameter("plant_inertia_scale", "--plant-inertia-scale", "--plant-inertia-scale", 1,
+    assert "--plant-inertia-scale" not in sweep_cases.track_parser().format_help()
+    row = sweep_cases.SweepParameter("plant_inertia_scale", "--plant-inertia-scale", "--plant-inertia-scale", 1,
                             "plant inertia scales", "1,2")
-    monkeypatch.setitem(sw.PARAMETERS, row.name, row)
-    cases = sw.cross_product(CIRCLE, sw.parse_grid({**CIRCLE_GRID, row.name: "1,1.2"}))
+    monkeypatch.setitem(sweep_cases.PARAMETERS, row.name, row)
+    cases = sweep_cases.cross_product(CIRCLE, sweep_cases.parse_grid({**CIRCLE_GRID, row.name: "1,1.2"}))
     assert cases[1].argv[-1] == "--plant-inertia-scale=1.2"
-    with pytest.raises(sw.SweepError, match="no option --plant-inertia-scale") as info:
-        sw.check_cases(cases)
+    with pytest.raises(errors.SweepError, match="no option --plant-inertia-scale") as info:
+        sweep_cases.check_cases(cases)
     assert info.value.option == "--plant-inertia-scale" and info.value.parameter == row.name
 
 
 def test_plant_mass_scale_is_swept_through_track(tmp_path):
-    if "--plant-mass-scale" not in sw.track_parser().format_help():
-        cases = sw.cross_product(CIRCLE, sw.parse_grid({**CIRCLE_GRID, "plant_mass_scale": "1,1.2"}))
-        with pytest.raises(sw.SweepError, match="no option --plant-mass-scale"):
-            sw.check_cases(cases)
+    if "--plant-mass-scale" not in sweep_cases.track_parser().format_help():
+        cases = sweep_cases.cross_product(CIRCLE, sweep_cases.parse_grid({**CIRCLE_GRID, "plant_mass_scale": "1,1.2"}))
+        with pytest.raises(errors.SweepError, match="no option --plant-mass-scale"):
+            sweep_cases.check_cases(cases)
         return
     code, _, err = sweep_cli("--duration", "0.5", "--offsets", "0,0.5,0.3", "--kz", "10", "--plant-mass-scale", "1,1.5",
                              "--workers", "0", "--out", str(tmp_path))
@@ -202,7 +206,7 @@ def test_base_options_are_passed_on_as_given(tmp_path, monkeypatch):
     urdf = str(Path("urdf/diffdrive.urdf").resolve())  # a worker need not run in this directory
     base = base_argv(args, args.sweep_track_actions)
     assert base == [f"--robot={urdf}", "--speed=0.5", "--hold-joints", "--plant=kkt"]  # track's order; no defaults
-    track = sw.parse_case(sw.cross_product(base, sw.parse_grid({"offset": "0,0,0", "kz": "1"}))[0].argv)
+    track = sweep_cases.parse_case(sweep_cases.cross_product(base, sweep_cases.parse_grid({"offset": "0,0,0", "kz": "1"}))[0].argv)
     assert (track.robot, track.speed, track.hold_joints, track.plant, track.kz) == (urdf, 0.5, True, "kkt", 1.0)
     code, _, err = sweep_cli(*CIRCLE, "--origin=1,2", "--offsets", "0,0,0", "--kz", "1", "--out", str(tmp_path / "o"))
     assert code == 2 and "case 0" in err and "--origin" in err and "expected 3 numbers" in err
@@ -214,9 +218,9 @@ def test_base_options_are_passed_on_as_given(tmp_path, monkeypatch):
 
 def test_failing_case_is_a_row_and_the_sweep_goes_on(tmp_path):
     """The sine reference's x-aligned transform is singular at |th| = pi/2: offset dth = 1.5 fails at t = 0."""
-    cases = sw.cross_product(["--reference", "sine", "--duration", "1"],
-                             sw.parse_grid({"offset": "0,0,1.5;0,0.5,0.3", "kz": "10"}))
-    res = sw.run_sweep(cases, tmp_path, workers=0)
+    cases = sweep_cases.cross_product(["--reference", "sine", "--duration", "1"],
+                             sweep_cases.parse_grid({"offset": "0,0,1.5;0,0.5,0.3", "kz": "10"}))
+    res = sweep_runner.run_sweep(cases, tmp_path, workers=0)
     rows = csv_rows(tmp_path / "results.csv")
     assert sorted(rows) == [0, 1] and res.failed == [0] and res.ran == [0, 1]
     assert rows[0]["status"] == "error" and "singularity" in rows[0]["error"] and rows[0]["offset"] == "0.0,0.0,1.5"
@@ -291,47 +295,52 @@ def test_local_cluster_of_two_workers_gives_the_serial_rows(serial, tmp_path):
     assert data["position_error"][-1] == saved["final_position_error_m"]
 
 
+#: The process that imported this module: a forked worker inherits it from the test process, a spawned one (a
+#: fresh interpreter, which imports the module to unpickle a task) imports it itself. (Not the command line: a
+#: worker may rename its process, e.g. with setproctitle installed.)
+_IMPORTED_IN = os.getpid()
+
+
 def _worker_facts():
     """In the thread that runs a case (a submitted task, under run_case_on_one_thread's limits): the sizes of the
-    BLAS/OpenMP pools and whether this process was spawned (a fresh interpreter runs multiprocessing.spawn)."""
-    import psutil
+    BLAS/OpenMP pools and whether this process was spawned (it imported this module itself)."""
     from threadpoolctl import threadpool_info, threadpool_limits
 
     with threadpool_limits(limits=1):  # what run_case_on_one_thread does around a case
         pools = sorted({(i["internal_api"], i["num_threads"]) for i in threadpool_info()})
-    spawned = any("multiprocessing.spawn" in part or "spawn_main" in part for part in psutil.Process().cmdline())
-    return pools, spawned, {k: os.environ.get(k) for k in sw.THREAD_ENV}
+    spawned = _IMPORTED_IN == os.getpid()
+    return pools, spawned, {k: os.environ.get(k) for k in cluster.THREAD_ENV}
 
 
 @pytest.mark.parametrize("method", ["fork", "spawn"])
 def test_local_cluster_workers_start_as_asked_with_one_thread_per_pool(method):
     """Spawned workers get THREAD_ENV; forked ones (their parent's BLAS and OpenMP already loaded) are limited
     by threadpoolctl in the thread that runs the case: every pool loaded there (scipy's BLAS too) runs one thread."""
-    with sw.dask_client(workers=1, start_method=method) as client:
+    with cluster.dask_client(workers=1, start_method=method) as client:
         client.submit(__import__, "scipy.linalg", pure=False).result()
         pools, spawned, env = client.submit(_worker_facts, pure=False).result()
     assert spawned == (method == "spawn")
-    assert env == sw.THREAD_ENV
+    assert env == cluster.THREAD_ENV
     assert pools and all(n == 1 for _, n in pools), pools
 
 
 def test_run_case_on_one_thread_is_run_case(tmp_path):
     """The function the workers execute: run_case's outcome (wall-time fields aside), under the limits."""
     argv = ["--duration", "0.2", "--offset", "0,0.3,0.1"]
-    a, b = sw.run_case(argv), sw.run_case_on_one_thread(argv)
+    a, b = sweep_cases.run_case(argv), sweep_cases.run_case_on_one_thread(argv)
     assert a.error is None and b.error is None
-    assert {k: v for k, v in a.summary.items() if k not in sw.WALL_TIME_FIELDS} == \
-        {k: v for k, v in b.summary.items() if k not in sw.WALL_TIME_FIELDS}
+    assert {k: v for k, v in a.summary.items() if k not in sweep_runner.WALL_TIME_FIELDS} == \
+        {k: v for k, v in b.summary.items() if k not in sweep_runner.WALL_TIME_FIELDS}
 
 
 def test_forked_and_spawned_workers_give_the_same_rows(serial, circle_cases, tmp_path):
     """The default local cluster forks its workers on Linux; spawned ones (fresh interpreters) give the same rows."""
     cases, (_, out) = circle_cases, serial
     for method in ("fork", "spawn"):
-        res = sw.run_sweep(cases, tmp_path / method, workers=2, settle_tol_m=SETTLE, start_method=method)
+        res = sweep_runner.run_sweep(cases, tmp_path / method, workers=2, settle_tol_m=SETTLE, start_method=method)
         assert without_wall(csv_rows(res.paths["results"])) == without_wall(csv_rows(out / "results.csv"))
-    with pytest.raises(sw.SweepError, match="unknown worker start method 'thread'"):
-        sw.run_sweep(cases, tmp_path / "bad", workers=2, start_method="thread")
+    with pytest.raises(errors.SweepError, match="unknown worker start method 'thread'"):
+        sweep_runner.run_sweep(cases, tmp_path / "bad", workers=2, start_method="thread")
 
 
 @pytest.fixture
@@ -372,8 +381,8 @@ def test_loopback_cluster_gives_the_serial_rows(serial, loopback_cluster, tmp_pa
     from distributed import Client
 
     with Client(loopback_cluster, timeout=30) as client:
-        envs = list(client.run(lambda: {k: os.environ.get(k) for k in sw.THREAD_ENV}).values())
-    assert envs == [sw.THREAD_ENV]  # `dask worker`'s nanny pins the threads too
+        envs = list(client.run(lambda: {k: os.environ.get(k) for k in cluster.THREAD_ENV}).values())
+    assert envs == [cluster.THREAD_ENV]  # `dask worker`'s nanny pins the threads too
 
 
 def test_unreachable_scheduler_is_named(tmp_path):
@@ -395,11 +404,11 @@ def test_resume_runs_only_the_missing_cases(serial, circle_cases, tmp_path):
     lines = (d / "results.csv").read_text().splitlines(keepends=True)
     # keep cases 0 and 2, and half of case 3's line: what an interrupted writer could have left
     (d / "results.csv").write_text(lines[0] + lines[1] + lines[3] + lines[4][: len(lines[4]) // 2])
-    res = sw.run_sweep(circle_cases, d, workers=0, resume=True, settle_tol_m=SETTLE)
+    res = sweep_runner.run_sweep(circle_cases, d, workers=0, resume=True, settle_tol_m=SETTLE)
     assert sorted(res.ran) == [1, 3] and res.resumed == [0, 2]
     assert without_wall(csv_rows(d / "results.csv")) == without_wall(csv_rows(out / "results.csv"))
     # and a resume of a complete sweep runs nothing
-    again = sw.run_sweep(circle_cases, d, workers=0, resume=True, settle_tol_m=SETTLE)
+    again = sweep_runner.run_sweep(circle_cases, d, workers=0, resume=True, settle_tol_m=SETTLE)
     assert again.ran == [] and again.resumed == [0, 1, 2, 3]
 
 
@@ -440,9 +449,9 @@ def test_killed_sweep_keeps_finished_rows_and_resume_completes_it(tmp_path):
         proc.communicate()
     kept = csv_rows(out / "results.csv")
     assert 1 <= len(kept) < 6 and all(r["status"] == "ok" for r in kept.values())
-    cases = sw.cross_product(["--robot", "diffdrive", "--duration", "2"],
-                             sw.parse_grid({"offset": "0,0.5,0.3;0,-0.5,0;0.3,0,0", "kz": "10,5"}))
-    res = sw.run_sweep(cases, out, workers=0, resume=True)
+    cases = sweep_cases.cross_product(["--robot", "diffdrive", "--duration", "2"],
+                             sweep_cases.parse_grid({"offset": "0,0.5,0.3;0,-0.5,0;0.3,0,0", "kz": "10,5"}))
+    res = sweep_runner.run_sweep(cases, out, workers=0, resume=True)
     assert sorted(res.ran) == sorted(set(range(6)) - set(kept)) and res.resumed == sorted(kept)
     final = csv_rows(out / "results.csv")
     assert sorted(final) == list(range(6))
@@ -464,9 +473,9 @@ def _rows(cases, value, drop=(), errors=(), never=()):
 
 
 def test_grid_of_two_parameters():
-    cases = sw.cross_product([], sw.parse_grid({"offset": "0,0,0;1,0,0", "kz": "1,2,4"}))
+    cases = sweep_cases.cross_product([], sweep_cases.parse_grid({"offset": "0,0,0;1,0,0", "kz": "1,2,4"}))
     rows = _rows(cases, lambda c: 100 * c.values["offset"][0] + c.values["kz"][0], drop={5}, errors={1}, never={3})
-    g = sw.sweep_grid(cases, rows, "final_position_error_m")
+    g = sweep_figure.sweep_grid(cases, rows, "final_position_error_m")
     assert (g.row_name, g.col_name) == ("offset", "kz")
     assert g.row_labels == ["0.0,0.0,0.0", "1.0,0.0,0.0"] and g.col_labels == ["1.0", "2.0", "4.0"]
     expected = np.array([[1.0, np.nan, 4.0], [np.nan, 102.0, np.nan]])
@@ -476,13 +485,13 @@ def test_grid_of_two_parameters():
 
 
 def test_grid_of_one_and_of_three_parameters():
-    cases = sw.cross_product([], sw.parse_grid({"offset": "0,0,0", "kz": "1,2,4"}))
-    g = sw.sweep_grid(cases, _rows(cases, lambda c: c.values["kz"][0] ** 2), "settling_time_s")
+    cases = sweep_cases.cross_product([], sweep_cases.parse_grid({"offset": "0,0,0", "kz": "1,2,4"}))
+    g = sweep_figure.sweep_grid(cases, _rows(cases, lambda c: c.values["kz"][0] ** 2), "settling_time_s")
     assert g.row_name == "kz" and g.values.shape == (3, 1)
     np.testing.assert_array_equal(g.row_values, [1.0, 2.0, 4.0])
     np.testing.assert_array_equal(g.values[:, 0], [1.0, 4.0, 16.0])
-    cases = sw.cross_product([], sw.parse_grid({"offset": "0,0,0;1,0,0", "kz": "1,2", "friction": "0.5,0.8,1"}))
-    g = sw.sweep_grid(cases, _rows(cases, lambda c: c.index), "settling_time_s")
+    cases = sweep_cases.cross_product([], sweep_cases.parse_grid({"offset": "0,0,0;1,0,0", "kz": "1,2", "friction": "0.5,0.8,1"}))
+    g = sweep_figure.sweep_grid(cases, _rows(cases, lambda c: c.index), "settling_time_s")
     assert g.values.shape == (2, 6) and g.col_name == "kz, friction" and g.col_labels[1] == "kz=1.0, friction=0.8"
     np.testing.assert_array_equal(g.values.ravel(), np.arange(12.0))  # cross product order = row-major grid
 
@@ -497,7 +506,7 @@ def test_summary_png_heat_map_for_two_parameters(serial):
     res, out = serial
     w, h = _png_size(out / "summary.png")
     assert w >= 600 and h >= 300 and (out / "summary.png").stat().st_size > 10_000
-    fig = sw.summary_figure(res.cases, res.rows)
+    fig = sweep_figure.summary_figure(res.cases, res.rows)
     image = fig.axes[0].images[0].get_array()  # the heat map shows the grid's values
     rows = csv_rows(out / "results.csv")
     expected = [[float(rows[0]["final_position_error_m"]), float(rows[1]["final_position_error_m"])],
@@ -511,12 +520,12 @@ def test_summary_png_heat_map_for_two_parameters(serial):
 
 
 def test_summary_png_lines_for_one_parameter(tmp_path):
-    cases = sw.cross_product([], sw.parse_grid({"offset": "0,0,0", "kz": "1,2,4"}))
+    cases = sweep_cases.cross_product([], sweep_cases.parse_grid({"offset": "0,0,0", "kz": "1,2,4"}))
     rows = _rows(cases, lambda c: 1.0 / c.values["kz"][0], errors={1})
-    path = sw.write_summary_png(cases, rows, tmp_path / "s.png")
+    path = sweep_figure.write_summary_png(cases, rows, tmp_path / "s.png")
     w, h = _png_size(path)
     assert w >= 600 and h >= 300
-    fig = sw.summary_figure(cases, rows)
+    fig = sweep_figure.summary_figure(cases, rows)
     line = fig.axes[0].lines[0]
     np.testing.assert_array_equal(line.get_xdata(), [1.0, 2.0, 4.0])
     np.testing.assert_array_equal(line.get_ydata(), [1.0, np.nan, 0.25])
@@ -530,7 +539,8 @@ def test_a_sweep_without_dask_names_the_pip_install(tmp_path, monkeypatch):
     """Dask missing (its import fails): a clear error with the extra to install, before anything runs."""
     import builtins
 
-    from nonholo_pin.sim.sweep import SweepError, dask_client
+    from nonholo_pin.errors import SweepError
+    from nonholo_pin.sim.cluster import dask_client
 
     real_import = builtins.__import__
 

@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 import nonholo_pin as nh
-from nonholo_pin.chained import wrap_angle
-from nonholo_pin.references import Circle, SinePath
-from nonholo_pin.scenario import run_tracking
+from nonholo_pin.model.chained import wrap_angle
+from nonholo_pin.control.references import Circle, SinePath
+from nonholo_pin.sim.scenario import run_tracking
 
 OFFSET = (0.0, 0.5, 0.3)  # 0.5 m lateral, 0.3 rad heading, at rest
 
@@ -104,7 +104,7 @@ def test_textbook_root_gives_the_same_closed_loop(robot):
 
 
 def test_state_errors_are_refused(robot):
-    from nonholo_pin.controller import MotionForceController
+    from nonholo_pin.control.controller import MotionForceController
 
     c = MotionForceController(robot, SinePath())
     q = robot.configuration(0.0, 0.0, 0.0)

@@ -19,6 +19,7 @@ from .control import (
     check_reference,
     gains_from_bandwidth,
     gains_from_poles,
+    make_reference,
 )
 from .errors import (
     GainError,
@@ -26,6 +27,7 @@ from .errors import (
     RobotLoadError,
     SimulationError,
     StateError,
+    SweepError,
     TrajectoryError,
     VehicleError,
     WheelError,
@@ -39,10 +41,10 @@ from .sim import (
     Plant,
     TrackingRun,
     initial_state,
-    make_reference,
     run_tracking,
     simulate,
 )
+from .sim.tuning import tune_gains
 
 __version__ = "0.1.0"
 
@@ -85,6 +87,7 @@ __all__ = [
     "run_tracking",
     "initial_state",
     "make_reference",
+    "tune_gains",
     "DEFAULT_WHEELS",
     "known_robot_names",
     "NonholoError",
@@ -95,4 +98,5 @@ __all__ = [
     "GainError",
     "StateError",
     "SimulationError",
+    "SweepError",
 ]

@@ -15,6 +15,7 @@ __all__ = [
     "GainError",
     "StateError",
     "SimulationError",
+    "SweepError",
 ]
 
 
@@ -57,3 +58,8 @@ class StateError(NonholoError):
 
 class SimulationError(NonholoError):
     """A simulation could not proceed: bad time step or duration, or a diverging state."""
+
+
+class SweepError(NonholoError):
+    """A sweep cannot start: malformed case list, unknown parameter or option, unreachable scheduler,
+    or an output directory holding another sweep."""

@@ -9,7 +9,7 @@ from scipy.linalg.lapack import dposv as _dposv
 
 from .errors import SimulationError
 
-__all__ = ["solve_spd", "solve_general", "PIVOT_RATIO"]
+__all__ = ["solve_spd", "solve_general", "cholesky_many", "cholesky_solve_many", "PIVOT_RATIO"]
 
 #: A Cholesky factor whose smallest diagonal entry is below PIVOT_RATIO times its largest means a
 #: condition number above about 1 / PIVOT_RATIO^2 (1e12): singular for this purpose (rows of J are unit
@@ -56,3 +56,27 @@ def solve_general(A: np.ndarray, B: np.ndarray, what: str, t: float | None = Non
     if lo < PIVOT_RATIO**2 * hi:
         _fail(what, -1, t, f"singular to round-off (LU pivot ratio {lo / hi:.2g})")
     return x
+
+
+def cholesky_many(G: np.ndarray) -> np.ndarray | None:
+    """Cholesky factors (N, p, p) of G (N, p, p), or None where :func:`solve_spd` would refuse
+    one (not positive definite, or a pivot ratio below PIVOT_RATIO)."""
+    try:
+        C = np.linalg.cholesky(G)
+    except np.linalg.LinAlgError:
+        return None
+    d = np.diagonal(C, axis1=1, axis2=2)
+    return C if np.all(d.min(axis=1) >= PIVOT_RATIO * d.max(axis=1)) else None
+
+
+def cholesky_solve_many(C: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """X with (C C^T) X = B for N lower factors C (N, p, p) and B (N, p, q): substitution along the p rows,
+    every state at once (p is 2 or 3 here: a Python loop over rows, numpy over states)."""
+    p = C.shape[1]
+    Y = np.empty_like(B)
+    for i in range(p):
+        Y[:, i] = (B[:, i] - np.einsum("nj,njq->nq", C[:, i, :i], Y[:, :i])) / C[:, i, i, None]
+    X = np.empty_like(B)
+    for i in reversed(range(p)):
+        X[:, i] = (Y[:, i] - np.einsum("nj,njq->nq", C[:, i + 1:, i], X[:, i + 1:])) / C[:, i, i, None]
+    return X

@@ -1,7 +1,7 @@
 """``nonholo-pin compare``: the paper's law and the baselines on the same plant and start, one table.
 
 Writes DIR/comparison.csv, comparison.md (the scenario in its header), comparison.json (the scenario
-and the rows) and comparison.png (:func:`nonholo_pin.sim.compare.write_comparison`). Bad input (an
+and the rows) and comparison.png (:func:`nonholo_pin.outputs.comparison.write_comparison`). Bad input (an
 unknown law, a bad fault, ``--peak-torque`` without ``--equal peak-torque`` or above the tightest
 torque limit) is refused by :func:`~nonholo_pin.sim.compare.run_comparison` before anything runs:
 ``nonholo-pin`` then exits with status 2 and the message.
@@ -56,7 +56,8 @@ def add_compare_parser(sub, add_robot_options) -> None:
 
 def cmd_compare(args) -> int:
     from ..control.cascade import gains_from_poles
-    from ..sim.compare import markdown_table, run_comparison, write_comparison
+    from ..outputs.comparison import markdown_table, write_comparison
+    from ..sim.compare import run_comparison
     from .track import build_scenario, check_writable
 
     check_writable(args.out)  # before the runs, not after them

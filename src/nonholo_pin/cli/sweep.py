@@ -14,7 +14,9 @@ import argparse
 import sys
 from pathlib import Path
 
-from ..sim.sweep import PARAMETERS, RESULTS_FILE, WORKER_START_METHODS, cross_product, parse_grid, run_sweep
+from ..sim.cluster import WORKER_START_METHODS
+from .sweep_cases import PARAMETERS, cross_product, parse_grid
+from .sweep_runner import RESULTS_FILE, run_sweep
 from .track import add_plant_options, add_run_options, add_scenario_options
 
 __all__ = ["add_sweep_parser", "cmd_sweep", "base_argv"]

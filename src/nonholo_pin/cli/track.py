@@ -102,7 +102,7 @@ def add_run_options(p: argparse.ArgumentParser) -> None:
 def build_scenario(args):
     """(robot, reference, q_joints, joint_target, poles) from the scenario options."""
     from ..model.robot import load_robot
-    from ..sim.scenario import joint_preset, make_reference
+    from ..control.presets import joint_preset, make_reference
 
     robot = load_robot(args.robot, root=args.root, wheels=args.wheels, wheel_radius=args.wheel_radius,
                        vehicle=args.vehicle, steering=args.steering)

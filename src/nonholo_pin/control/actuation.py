@@ -108,8 +108,9 @@ class ForceAllocation:
             raise VehicleError(f"the constraint rows are dependent (singular values of J: {sj}); check the wheels")
         self.L = np.linalg.solve(J @ J.T, J)  # (m, nv): lambda = L (w - B tau)
         self.LB = self.L @ B
-        # [tau_0; lambda_0] = K w in one product
-        self._K = np.vstack((self.P0, self.L - self.LB @ self.P0))
+        #: [tau_0; lambda_0] = K w in one product, shape (r + m, nv), read-only.
+        self.K = np.vstack((self.P0, self.L - self.LB @ self.P0))
+        self.K.flags.writeable = False
         self._r = B.shape[1]
         if self.N.shape[1]:
             G = self.LB @ self.N
@@ -127,7 +128,7 @@ class ForceAllocation:
 
         lambda is what the constrained dynamics make of tau (exact once the motion rows hold).
         """
-        tl = self._K.dot(w)
+        tl = self.K.dot(w)
         tau, lam = tl[: self._r], tl[self._r :]
         if self.G is not None and lam_d is not None:
             xi = self.G_pinv @ (lam - lam_d)

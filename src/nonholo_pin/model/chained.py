@@ -38,7 +38,8 @@ import numpy as np
 
 from ..errors import NonholoError
 
-__all__ = ["ChainedTransform", "XAligned", "Heading", "CarXAligned", "TRANSFORMS", "make_transform", "wrap_angle"]
+__all__ = ["ChainedTransform", "XAligned", "Heading", "CarXAligned", "TRANSFORMS", "make_transform", "wrap_angle",
+           "inputs_many"]
 
 
 def wrap_angle(a):
@@ -379,3 +380,65 @@ def make_transform(name: str, **params):
         return TRANSFORMS[name](**params)
     except KeyError:
         raise NonholoError(f"unknown chained transform {name!r}; choose one of {list(TRANSFORMS)}") from None
+
+
+# ---------------------------------------------------------------- batched forms (a run's post-processing)
+def _heading_inputs_many(tr, S, U, UD):
+    """:meth:`Heading.nu_from_u` and :meth:`Heading.nu_dot` on rows:
+    nu = (x3 u1 + u2, u1), nu' = (x3 u1' + u2' + x2 u1^2, u1')."""
+    c, sn = np.cos(S[:, 2]), np.sin(S[:, 2])
+    x2, x3 = S[:, 0] * c + S[:, 1] * sn, S[:, 0] * sn - S[:, 1] * c
+    u0, u1, ud0, ud1 = U[:, 0], U[:, 1], UD[:, 0], UD[:, 1]
+    return np.column_stack((x3 * u0 + u1, u0)), np.column_stack((x3 * ud0 + ud1 + x2 * u0 * u0, ud0))
+
+
+def _x_aligned_inputs_many(tr, S, U, UD):
+    """:meth:`XAligned.nu_from_u` and :meth:`XAligned.nu_dot` on rows (th' = omega = u2 cos^2 th)."""
+    c, sn = np.cos(S[:, 2]), np.sin(S[:, 2])
+    c2 = c * c
+    u0, u1, ud0, ud1 = U[:, 0], U[:, 1], UD[:, 0], UD[:, 1]
+    omega = u1 * c2
+    return (np.column_stack((u0 / c, u1 * c * c)),
+            np.column_stack((ud0 / c + sn / c2 * omega * u0, ud1 * c2 - 2.0 * c * sn * omega * u1)))
+
+
+def _car_inputs_many(tr, S, U, UD):
+    """:meth:`CarXAligned.nu_from_u` (Omega1 u) and its nu' = Omega1 u' + Omega1' u (the formulas of
+    :meth:`CarXAligned.nu_dot_floats`) on rows."""
+    L, c, sn = tr.wheelbase, np.cos(S[:, 2]), np.sin(S[:, 2])
+    sp, cp = np.sin(S[:, 3]), np.cos(S[:, 3])
+    c2, c3 = c * c, c**3
+    o11, o21, o22 = 1.0 / c, -3.0 * sp * sp * sn / (L * c2), L * cp * cp * c3
+    u0, u1, ud0, ud1 = U[:, 0], U[:, 1], UD[:, 0], UD[:, 1]
+    phi_dot = o21 * u0 + o22 * u1
+    th_dot = u0 / c * sp / (cp * L)
+    d21 = (-3.0 * sp * sp / L * (c2 + 2.0 * sn * sn) / c3 * th_dot - 6.0 * sp * cp * sn / (L * c2) * phi_dot)
+    d22 = -3.0 * L * cp * cp * c2 * sn * th_dot - 2.0 * L * c3 * cp * sp * phi_dot
+    return (np.column_stack((o11 * u0, phi_dot)),
+            np.column_stack((ud0 / c + sn / c2 * th_dot * u0, o21 * ud0 + o22 * ud1 + d21 * u0 + d22 * u1)))
+
+
+#: Shipped transform class -> its (nu, nu') on rows of (S, u, u'); any other transform goes state by state.
+_INPUTS_MANY = {Heading: _heading_inputs_many, XAligned: _x_aligned_inputs_many, CarXAligned: _car_inputs_many}
+
+
+def inputs_many(transform, S: np.ndarray, U: np.ndarray, UD: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """nu = Omega1(s) u and nu' = Omega1(s) u' + (d/dt Omega1) u at N states; each (N, 2).
+
+    Parameters
+    ----------
+    transform : ChainedTransform
+    S : ndarray, shape (N, k)
+        Vehicle states in the transform's frame.
+    U, UD : ndarray, shape (N, 2)
+        u and u' at those states.
+
+    The shipped transforms on whole columns (their scalar formulas, numpy's cos and sin); another
+    transform (or a subclass) through its own ``nu_from_u`` and ``nu_dot``, row by row.
+    """
+    batched = _INPUTS_MANY.get(type(transform))
+    if batched is not None:
+        return batched(transform, S, U, UD)
+    nu = np.array([transform.nu_from_u(s, u) for s, u in zip(S, U)], dtype=float).reshape(len(S), 2)
+    nu_dot = np.array([transform.nu_dot(s, u, ud) for s, u, ud in zip(S, U, UD)], dtype=float).reshape(len(S), 2)
+    return nu, nu_dot

@@ -214,7 +214,7 @@ class GroundLoads:
         t = self._rnea(q, v, a)
         return np.array([t[0], t[1], t[2], *self._moment_about_ground(t, t[0], t[1]), t[5]])
 
-    def normal_forces(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
+    def normal_forces(self, q: np.ndarray, v: np.ndarray, a: np.ndarray, base_force=None) -> np.ndarray:
         """Normal forces N (ns,) in N, in :attr:`names` order (negative: that support lifts).
 
         Parameters
@@ -222,15 +222,18 @@ class GroundLoads:
         q : ndarray, shape (nq,)
         v, a : ndarray, shape (nv,)
             The robot's own coordinates, a = v'.
+        base_force : ndarray, shape (3,), optional
+            (fx N, fy N, mz N m) applied by actuators on the base coordinates at the base origin, body axes
+            (see :meth:`normal_forces_many`).
         """
-        return self._K @ self._ground_wrench(q, v, a)
+        return self._K @ self._ground_wrench(q, v, a, base_force)
 
     def normal_forces_many(self, Q: np.ndarray, V: np.ndarray, A: np.ndarray, base_force=None) -> np.ndarray:
         """Normal forces along a logged motion.
 
         The free-flyer states are built column-wise (the same index maps and root conversions as
-        :meth:`wrench`) and the RNEA runs once over all instants (:func:`~nonholo_pin.model.dynamics.rnea_many`);
-        :meth:`normal_forces_per_sample` is the same, instant by instant (the tests' oracle).
+        :meth:`wrench`) and the RNEA runs once over all instants (:func:`~nonholo_pin.model.dynamics.rnea_many`):
+        :meth:`normal_forces` at every instant.
 
         Parameters
         ----------
@@ -269,16 +272,6 @@ class GroundLoads:
         fx, fy = (t[:, 0], t[:, 1]) if base_force is None else (t[:, 0] - base_force[:, 0], t[:, 1] - base_force[:, 1])
         h = self.ground_height
         W = np.column_stack((t[:, 2], t[:, 3] + h * fy, t[:, 4] - h * fx))
-        return W @ self._K.T
-
-    def normal_forces_per_sample(self, Q: np.ndarray, V: np.ndarray, A: np.ndarray, base_force=None) -> np.ndarray:
-        """:meth:`normal_forces_many`, one :meth:`wrench`-like balance per instant; shape (N, ns), N."""
-        Q, V, A = np.asarray(Q, dtype=float), np.asarray(V, dtype=float), np.asarray(A, dtype=float)
-        if not (len(Q) == len(V) == len(A)):
-            raise ValueError(f"Q, V, A must have the same number of rows, got {len(Q)}, {len(V)}, {len(A)}")
-        W = np.empty((len(Q), 3))
-        for k in range(len(Q)):
-            W[k] = self._ground_wrench(Q[k], V[k], A[k], None if base_force is None else base_force[k])
         return W @ self._K.T
 
     def at_rest(self, q: np.ndarray | None = None) -> np.ndarray:

@@ -1,7 +1,9 @@
-"""The simulation layer: the constrained plant, the integrator, and the tracking scenario."""
+"""The simulation layer: the plants, the integrator, the tracking scenario, comparisons and tuning."""
 
-from .scenario import TrackingRun, initial_state, make_reference, run_tracking
-from .simulator import ConstrainedPlant, Plant, SimulationLog, simulate
+from .constrained_plant import ConstrainedPlant
+from .plant import Plant
+from .scenario import TrackingRun, initial_state, run_tracking
+from .simulator import SimulationLog, simulate
 
 # MuJoCo's names are resolved on first use: importing mujoco costs about 0.2 s, which every process that
 # never builds a MuJoCo plant (a command-line run, each sweep worker) would pay
@@ -17,5 +19,4 @@ def __getattr__(name: str):
 
 
 __all__ = ["Plant", "ConstrainedPlant", "MujocoPlant", "HAS_MUJOCO", "require_mujoco", "contact_report",
-           "SimulationLog", "simulate", "TrackingRun", "run_tracking", "initial_state",
-           "make_reference"]
+           "SimulationLog", "simulate", "TrackingRun", "run_tracking", "initial_state"]

@@ -1,4 +1,4 @@
-"""Closed-form differential-drive model, for checking Pinocchio (never used by the controller).
+"""Closed-form differential-drive model, for checking Pinocchio's terms (an oracle: no library code uses it).
 
 Textbook coordinates q = (x, y, th, phi_1, ..., phi_k) (base frame pose, wheel angles in the order the
 wheels are given), q' = v. The base frame must be the vehicle frame (origin at the axle midpoint,
@@ -29,8 +29,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import NonholoError
-from .urdf_params import link_inertias, link_poses, parse_urdf, rigid_links_in_root, wheel_radius
+from nonholo_pin.errors import NonholoError
+from nonholo_pin.model.urdf_params import link_inertias, link_poses, parse_urdf, rigid_links_in_root, wheel_radius
 
 __all__ = ["DiffDriveParams", "diffdrive_params", "ClosedFormDiffDrive", "to_planar"]
 

@@ -1,4 +1,4 @@
-"""R2 = R Omega1 and d/dt(R2) u in the model's own coordinates (paper's eq. (9), DESIGN.md section 5).
+"""R2 = R Omega1 and d/dt(R2) u in the model's own coordinates (the paper's eq. (9)).
 
 q' = R2(q) u with u = (u1, u2, free joint rates). The controller evaluates the same quantities in
 body-frame base coordinates (where R is constant); these model-coordinate versions state the math
