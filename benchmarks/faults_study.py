@@ -27,7 +27,7 @@ import time
 import numpy as np
 
 import nonholo_pin as nh
-from nonholo_pin.control.baselines import CONTROLLERS
+from nonholo_pin.control.baselines import CONTROLLERS, make_controller
 from nonholo_pin.errors import SimulationError, StateError, TrajectoryError
 from nonholo_pin.outputs.comparison import markdown_table
 from nonholo_pin.sim.compare import run_comparison, tracking_errors
@@ -55,10 +55,12 @@ FAULTS = [
 ]
 
 
-def measure(robot, reference, controller, duration, **kw) -> dict:
-    """The numbers of one run, or why it stopped."""
+def measure(robot, reference, controller, duration, q_joints=None, joint_target=None, **faults) -> dict:
+    """The numbers of one run, or why it stopped (``faults``: the fields of nh.Faults)."""
     try:
-        run = run_tracking(robot, reference, duration=duration, controller=controller, **kw)
+        paper = nh.MotionForceController(robot, reference, joint_target=joint_target, torque_limits="urdf")
+        run = run_tracking(robot, reference, make_controller(controller, paper), duration=duration,
+                           q_joints=q_joints, faults=nh.Faults(**faults))
     except (SimulationError, StateError, TrajectoryError) as exc:
         return {"stopped": f"stopped at t = {getattr(exc, 't', float('nan')):.3g} s ({type(exc).__name__})"}
     a, s = run.arrays, run.summary

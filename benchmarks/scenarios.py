@@ -36,8 +36,9 @@ def main() -> None:
     for name, ref in SCENARIOS:
         robot = nh.load_robot(name)
         q_joints, target = joint_preset(robot)
-        run = run_tracking(robot, make_reference(ref, vehicle=robot.vehicle), duration=args.duration,
-                           q_joints=q_joints, joint_target=target, torque_limits=args.torque_limit)
+        reference = make_reference(ref, vehicle=robot.vehicle)
+        law = nh.MotionForceController(robot, reference, joint_target=target, torque_limits=args.torque_limit)
+        run = run_tracking(robot, reference, law, duration=args.duration, q_joints=q_joints)
         s = run.summary
         arm = f"{s['final_joint_error_max']:.1e}" if robot.free_indices else "-"
         ratio = "-" if s["peak_torque_ratio"] is None else f"{s['peak_torque_ratio']:.2f}"

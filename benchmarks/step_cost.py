@@ -75,16 +75,21 @@ def whole_run(duration: float = 25.0, runs: int = 3) -> None:
     RK4 step under the Python controller step, and both Python steps."""
     robot = nh.load_robot("diffdrive")
     reference = make_reference("circle", vehicle=robot.vehicle)
-    configs = {"defaults": dict(), "Python controller": dict(kernel="python"),
-               "both Python": dict(kernel="python", rk4="python")}
-    for kw in configs.values():
-        run_tracking(robot, reference, duration=1.0, **kw)  # first-run costs
+    configs = {"defaults": ("auto", "auto"), "Python controller": ("python", "auto"),
+               "both Python": ("python", "python")}
+
+    def one_run(kernel, rk4, duration):
+        law = nh.MotionForceController(robot, reference, torque_limits="urdf", kernel=kernel)
+        return run_tracking(robot, reference, law, nh.KKTPlantOptions(rk4=rk4), duration=duration)
+
+    for kernel, rk4 in configs.values():
+        one_run(kernel, rk4, 1.0)  # first-run costs
     walls = {name: [] for name in configs}
     finals = {}
     for _ in range(runs):
         for name, kw in configs.items():
             wall, cpu = time.perf_counter(), time.process_time()
-            run = run_tracking(robot, reference, duration=duration, **kw)
+            run = one_run(*kw, duration)
             wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
             walls[name].append(wall)
             finals[name] = run.arrays["q"][-1]

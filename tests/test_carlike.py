@@ -119,7 +119,7 @@ def test_sharp_car_reference_is_refused_at_the_steering_limit():
 @pytest.fixture(scope="module")
 def car_run(car_reference):
     robot = nh.load_robot("carlike")
-    return run_tracking(robot, car_reference, duration=25.0, dt=1e-3, offset=(0.0, 0.5, 0.3), torque_limits=None)
+    return run_tracking(robot, car_reference, nh.MotionForceController(robot, car_reference, torque_limits=None), duration=25.0, dt=1e-3, offset=(0.0, 0.5, 0.3))
 
 
 def test_car_converges_from_an_offset(car_run):
@@ -156,8 +156,7 @@ def test_least_squares_force_channel(car_reference):
     probe = MotionForceController(robot, car_reference)
     q0 = robot.configuration_from_state(car_reference.transform.state_from_x(car_reference.evaluate(0.0)[0]))
     holder["ref"] = ConstraintForceAlongReference(probe, q0)
-    run = run_tracking(robot, car_reference, duration=10.0, dt=1e-3, offset=(0.0, 0.2, 0.1), force_reference=lam_d,
-                       torque_limits=None)
+    run = run_tracking(robot, car_reference, nh.MotionForceController(robot, car_reference, force_reference=lam_d, torque_limits=None), duration=10.0, dt=1e-3, offset=(0.0, 0.2, 0.1))
     assert run.summary["force_case"] == "least-squares"
     a = run.arrays
     B = run.controller.B

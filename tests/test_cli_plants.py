@@ -13,7 +13,6 @@ import pytest
 
 from nonholo_pin.cli import main
 from nonholo_pin.errors import NonholoError
-from nonholo_pin.sim.scenario import make_plant
 
 mujoco = pytest.importorskip("mujoco")
 
@@ -87,12 +86,18 @@ def test_bad_contact_time_constant_is_refused_with_what_to_do(tmp_path, capsys):
     assert rc == 2 and "contact_timeconst" in capsys.readouterr().err and not out.exists()
 
 
-def test_unknown_plant_is_refused():
+def test_a_plant_given_by_name_or_an_old_keyword_is_refused_with_where_it_goes():
     import nonholo_pin as nh
 
     robot = nh.load_robot("diffdrive")
-    with pytest.raises(NonholoError, match="unknown plant 'bullet'; choose one of kkt, mujoco"):
-        make_plant("bullet", robot, np.zeros((robot.nv, 2)))
+    with pytest.raises(NonholoError, match="plant must be plant options"):
+        nh.run_tracking(robot, nh.Circle(), plant="mujoco", duration=0.01)
+    with pytest.raises(NonholoError, match=r"Kz goes to the controller: .*MotionForceController.*; seed goes to "
+                                           r"the faults: faults=Faults\(seed=...\)"):
+        nh.run_tracking(robot, nh.Circle(), Kz=5.0, seed=1, duration=0.01)
+    circle = nh.Circle()
+    with pytest.raises(NonholoError, match="built for another robot or reference"):
+        nh.run_tracking(robot, nh.Circle(), nh.MotionForceController(robot, circle), duration=0.01)
 
 
 @pytest.mark.parametrize("extra,message", [

@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 import nonholo_pin as nh
+from nonholo_pin.control.baselines import make_controller
 from nonholo_pin.cli.options import add_robot_options as _add_robot_options
 from nonholo_pin.cli.compare import add_compare_parser
 from nonholo_pin.control.baselines import CONTROLLERS
@@ -134,7 +135,7 @@ def test_force_error_only_with_a_force_reference(robot):
     rows = run_comparison(robot, ref, ["paper", "kinematic-pid"], duration=0.4, timing_samples=3,
                           force_reference=lambda t: lam_d).rows
     for row in rows:
-        a = nh.run_tracking(robot, ref, duration=0.4, controller=row["controller"], force_reference=lambda t: lam_d).arrays
+        a = nh.run_tracking(robot, ref, make_controller(row["controller"], nh.MotionForceController(robot, ref, force_reference=lambda t: lam_d, torque_limits="urdf")), duration=0.4).arrays
         n = len(a["t"])
         last = slice(int(0.75 * (n - 1)), n)
         expect = np.abs(a["lam"][last] - lam_d).max()
@@ -162,7 +163,7 @@ def test_default_peak_target_is_capped_at_the_limit(robot):
     """A 1 N m limit below every law's unclipped peak at equal bandwidth (three runs without limits here): the
     default target is the limit, and every law, slowed to it, meets it under the clip."""
     ref = nh.Circle()
-    peaks = [nh.run_tracking(robot, ref, duration=0.5, controller=n, torque_limits=None).summary["peak_torque_Nm"]
+    peaks = [nh.run_tracking(robot, ref, make_controller(n, nh.MotionForceController(robot, ref, torque_limits=None)), duration=0.5).summary["peak_torque_Nm"]
              for n in CONTROLLERS]
     assert min(peaks) > 1.0
     c = run_comparison(robot, ref, duration=0.5, equal="peak-torque", torque_limits=1.0, timing_samples=2)
@@ -268,7 +269,7 @@ def test_tracking_errors_against_the_runs_own_and_a_held_law(robot):
     pos, head = tracking_errors(ref, a["t"], a["pose"])
     assert pos == pytest.approx(a["position_error"], abs=1e-12)
     assert head == pytest.approx(a["heading_error"], abs=1e-12)
-    held = run_tracking(robot, ref, duration=1.0, control_rate_hz=50.0).arrays
+    held = run_tracking(robot, ref, duration=1.0, faults=nh.Faults(control_rate_hz=50.0)).arrays
     pos, _ = tracking_errors(ref, held["t"], held["pose"])
     assert pos == pytest.approx(held["position_error"], abs=1e-12)
     lag = np.hypot(*(ref.pose(held["x_d"].T)[:, :2] - held["pose_d"][:, :2]).T)

@@ -12,6 +12,7 @@ import pytest
 import yourdfpy
 
 import nonholo_pin as nh
+from nonholo_pin.control.baselines import make_controller
 from nonholo_pin.model.perturb import find_chassis_link, perturbed_robot, perturbed_urdf
 from nonholo_pin.sim.scenario import run_tracking
 from nonholo_pin.sim.faults import SampledController, SensorNoise, check_faults
@@ -100,9 +101,8 @@ def test_a_mismatched_plant_is_what_the_run_simulates(diffdrive):
     """The law predicts lambda with the nominal model: equal to the plant's to round-off when nominal, off when
     the plant is 20 % heavier; the summary records the fault."""
     ref = nh.Circle()
-    nominal = run_tracking(diffdrive, ref, duration=0.5, torque_limits=None)
-    heavy = run_tracking(diffdrive, ref, duration=0.5, torque_limits=None, plant_mass_scale=1.2,
-                         plant_com_shift=(0.03, 0.0))
+    nominal = run_tracking(diffdrive, ref, nh.MotionForceController(diffdrive, ref, torque_limits=None), duration=0.5)
+    heavy = run_tracking(diffdrive, ref, nh.MotionForceController(diffdrive, ref, torque_limits=None), duration=0.5, faults=nh.Faults(plant_mass_scale=1.2, plant_com_shift=(0.03, 0.0)))
     assert nominal.summary["max_lambda_mismatch_N"] <= 1e-8
     assert heavy.summary["max_lambda_mismatch_N"] >= 0.1
     assert heavy.summary["plant_mass_scale"] == 1.2 and heavy.summary["plant_com_shift_m"] == [0.03, 0.0]
@@ -130,7 +130,9 @@ def test_sampled_controller_holds_between_samples_at_the_rate():
 
 
 def test_a_sampled_run_holds_the_torque_over_each_control_period(diffdrive):
-    run = run_tracking(diffdrive, nh.Circle(), duration=0.2, controller="fierro-lewis", control_rate_hz=100.0)
+    circle = nh.Circle()
+    law = make_controller("fierro-lewis", nh.MotionForceController(diffdrive, circle, torque_limits="urdf"))
+    run = run_tracking(diffdrive, circle, law, duration=0.2, faults=nh.Faults(control_rate_hz=100.0))
     tau = run.arrays["tau"]
     blocks = tau[:200].reshape(20, 10, -1)
     assert np.array_equal(blocks, np.repeat(blocks[:, :1], 10, axis=1))
@@ -173,10 +175,13 @@ def test_noiseless_sensor_is_the_identity(diffdrive):
 
 
 def test_a_seed_reproduces_a_noisy_run_bit_for_bit(diffdrive):
-    kw = dict(duration=0.3, controller="kinematic-pid", sensor_noise=(1e-3, 1e-3, 1e-2))
-    a = run_tracking(diffdrive, nh.Circle(), seed=3, **kw).arrays
-    b = run_tracking(diffdrive, nh.Circle(), seed=3, **kw).arrays
-    c = run_tracking(diffdrive, nh.Circle(), seed=4, **kw).arrays
+    def run(seed):
+        circle = nh.Circle()
+        law = make_controller("kinematic-pid", nh.MotionForceController(diffdrive, circle, torque_limits="urdf"))
+        return run_tracking(diffdrive, circle, law, duration=0.3,
+                            faults=nh.Faults(sensor_noise=(1e-3, 1e-3, 1e-2), seed=seed)).arrays
+
+    a, b, c = run(3), run(3), run(4)
     for key in ("q", "v", "tau", "lam"):
         assert np.array_equal(a[key], b[key])
     assert not np.array_equal(a["tau"], c["tau"])
@@ -220,7 +225,7 @@ def test_normal_forces_carry_the_plants_mass_under_mismatch():
     ref = make_reference("circle", vehicle=robot.vehicle)
     totals = []
     for scale in (1.0, 1.5):
-        a = run_tracking(robot, ref, duration=0.01, plant_mass_scale=scale).arrays
+        a = run_tracking(robot, ref, duration=0.01, faults=nh.Faults(plant_mass_scale=scale)).arrays
         totals.append(a["normal_force"][0].sum())
     g = 9.81
     assert totals[0] == pytest.approx(robot.total_mass * g, rel=1e-3)

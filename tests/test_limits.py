@@ -41,7 +41,9 @@ def tiago_sine():
     """tiago_no_hand on the sine path from 0.5 m / 0.3 rad with the URDF's limits (6 N m wheels)."""
     robot = nh.load_robot("tiago_no_hand")
     q_joints, target = joint_preset(robot, "tiago_no_hand")
-    return run_tracking(robot, make_reference("sine"), duration=8.0, q_joints=q_joints, joint_target=target)
+    sine = make_reference("sine")
+    law = nh.MotionForceController(robot, sine, joint_target=target, torque_limits="urdf")
+    return run_tracking(robot, sine, law, duration=8.0, q_joints=q_joints)
 
 
 def test_limits_are_the_urdfs(tiago_sine):
@@ -74,8 +76,9 @@ def test_torques_stay_within_the_limits_and_lambda_stays_exact(tiago_sine):
 def test_the_ideal_law_asks_more_than_the_motors_give():
     robot = nh.load_robot("tiago_no_hand")
     q_joints, target = joint_preset(robot, "tiago_no_hand")
-    run = run_tracking(robot, make_reference("sine"), duration=0.01, q_joints=q_joints, joint_target=target,
-                       torque_limits=None)
+    sine = make_reference("sine")
+    run = run_tracking(robot, sine, nh.MotionForceController(robot, sine, joint_target=target), duration=0.01,
+                       q_joints=q_joints)
     assert np.abs(run.arrays["tau"][0, :2]).max() > 3 * 6.0  # 23 N m measured, the issue's number
     assert run.summary["peak_torque_ratio"] > 3 and run.summary["saturated_fraction"] == 0.0
 

@@ -270,7 +270,7 @@ def tracked(robot, path_name):
     make, laps = PATHS[path_name]
     ref = PathReference(make(), robot.vehicle.transform("x-aligned"), speed=0.5, laps=laps)
     duration = TRACK[path_name] or ref.duration
-    run = run_tracking(robot, ref, duration=duration, dt=2e-3, offset=(0.0, 0.1, 0.1), torque_limits=None)
+    run = run_tracking(robot, ref, nh.MotionForceController(robot, ref, torque_limits=None), duration=duration, dt=2e-3, offset=(0.0, 0.1, 0.1))
     return ref, run
 
 
@@ -341,7 +341,7 @@ def test_tau_jump_from_the_cli_default_start(robot_name):
     larger errors at the switches than the fixture's runs, the same bound."""
     robot = nh.load_robot(robot_name)
     ref = PathReference.from_csv(EXAMPLES / "waypoints.csv", robot.vehicle.transform("x-aligned"))
-    run = run_tracking(robot, ref, duration=ref.duration, dt=1e-3, offset=(0.0, 0.5, 0.3), torque_limits="urdf")
+    run = run_tracking(robot, ref, duration=ref.duration, dt=1e-3, offset=(0.0, 0.5, 0.3))
     assert len(assert_tau_jumps_scale_with_the_error(ref, run)) == 3
 
 
@@ -394,7 +394,7 @@ def test_tracking_from_the_default_offset(robot_name, path_name):
     robot = nh.load_robot(robot_name)
     laps = 1 if path_name == "u_turn" else 2  # the U-turn is open
     ref = PathReference(PATHS[path_name][0](), robot.vehicle.transform("x-aligned"), speed=0.5, laps=laps)
-    run = run_tracking(robot, ref, duration=ref.duration, dt=1e-3, offset=(0.0, 0.5, 0.3), torque_limits=None)
+    run = run_tracking(robot, ref, nh.MotionForceController(robot, ref, torque_limits=None), duration=ref.duration, dt=1e-3, offset=(0.0, 0.5, 0.3))
     a = run.arrays
     last = a["position_error"][int(0.75 * (len(a["t"]) - 1)):]
     print(f"{robot_name} {path_name}: final {a['position_error'][-1]:.2e} m, rms last quarter "

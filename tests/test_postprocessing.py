@@ -32,6 +32,7 @@ import pytest
 import nonholo_pin as nh
 from nonholo_pin.control import force_reference
 from nonholo_pin.control.actuation import allocate
+from nonholo_pin.control.baselines import make_controller
 from nonholo_pin.control.controller import ControlOutput, MotionForceController
 from nonholo_pin.control.force_reference import ConstraintForceAlongReference
 from nonholo_pin.control.path import PathReference
@@ -74,7 +75,7 @@ _RUNS = {
     "carlike-sine": ("carlike", "sine", {}),
     "tiago-circle": ("tiago_no_hand", "circle", {}),
     "diffdrive-path": ("diffdrive", "path", {"duration": 10.5}),
-    "diffdrive-100Hz": ("diffdrive", "circle", {"control_rate_hz": 100.0}),
+    "diffdrive-100Hz": ("diffdrive", "circle", {"faults": nh.Faults(control_rate_hz=100.0)}),
     "diffdrive-baseline": ("diffdrive", "circle", {"controller": "fierro-lewis"}),
     "diffdrive-B=I": ("diffdrive", "circle", {"actuated": "all"}),
     "diffdrive-xyyaw": ("diffdrive", "circle", {"root": "xyyaw"}),
@@ -91,8 +92,10 @@ def recorded(request):
     if ref_name == "path":
         assert isinstance(ref, PathReference) and 0.0 < ref.anchor_times[0] < duration
     q_joints, target = joint_preset(robot)
+    law = MotionForceController(robot, ref, torque_limits="urdf", joint_target=target, actuated=kw.pop("actuated", None))
+    law = make_controller(kw.pop("controller", "paper"), law)
     if target is not None:
-        kw.update(q_joints=q_joints, joint_target=target)
+        kw.update(q_joints=q_joints)
     captured = {}
     original = scenario.tracking_arrays
 
@@ -103,7 +106,7 @@ def recorded(request):
     mp = pytest.MonkeyPatch()
     mp.setattr(scenario, "tracking_arrays", capture)
     try:
-        run = scenario.run_tracking(robot, ref, duration=duration, **kw)
+        run = scenario.run_tracking(robot, ref, law, duration=duration, **kw)
     finally:
         mp.undo()
     rob, reference, controller, log, outputs, lam_d_of_t = captured["args"]

@@ -56,8 +56,9 @@ def test_base_block_of_D_equals_the_composite_rigid_body(name):
 def test_base_tracks_while_the_arm_moves(name, ref):
     robot = nh.load_robot(name)
     q_joints, target = joint_preset(robot, name)
-    run = run_tracking(robot, make_reference(ref), duration=20.0, dt=1e-3, q_joints=q_joints, joint_target=target,
-                       torque_limits=None)
+    reference = make_reference(ref)
+    run = run_tracking(robot, reference, nh.MotionForceController(robot, reference, joint_target=target),
+                       duration=20.0, dt=1e-3, q_joints=q_joints)
     a = run.arrays
     assert a["position_error"][-1] <= 1e-3
     assert abs(a["heading_error"][-1]) <= 1e-3

@@ -19,14 +19,23 @@ def robot():
     return nh.load_robot("diffdrive", root="planar")
 
 
+_RUN_OPTIONS = ("duration", "dt", "offset", "sampling")
+
+
+def _ideal(robot, reference, **kw):
+    """The ideal law (no torque limits) on the ideal plant; ``kw``: run_tracking's and the controller's keywords."""
+    run = {k: kw.pop(k) for k in _RUN_OPTIONS if k in kw}
+    return run_tracking(robot, reference, nh.MotionForceController(robot, reference, **kw), **run)
+
+
 @pytest.fixture(scope="module")
 def circle60(robot):
-    return run_tracking(robot, Circle(), duration=60.0, dt=1e-3, offset=OFFSET, torque_limits=None)
+    return _ideal(robot, Circle(), duration=60.0, dt=1e-3, offset=OFFSET)
 
 
 @pytest.fixture(scope="module")
 def sine25(robot):
-    return run_tracking(robot, SinePath(), duration=25.0, dt=1e-3, offset=OFFSET, torque_limits=None)
+    return _ideal(robot, SinePath(), duration=25.0, dt=1e-3, offset=OFFSET)
 
 
 def _at(run, t):
@@ -85,8 +94,7 @@ def test_lambda_d_is_the_reference_constraint_force(circle60):
 
 def test_fully_actuated_robot_tracks_a_desired_lateral_force(robot):
     lam_d = np.array([0.0, 5.0, 0.0])  # 5 N of lateral friction at the left wheel row, held constant
-    run = run_tracking(robot, Circle(), duration=25.0, dt=1e-3, offset=OFFSET, actuated="all", torque_limits=None,
-                       force_reference=lambda t: lam_d)
+    run = _ideal(robot, Circle(), duration=25.0, dt=1e-3, offset=OFFSET, actuated="all", force_reference=lambda t: lam_d)
     a = run.arrays
     assert run.summary["force_case"] == "exact"
     assert np.abs(a["lam"] - lam_d).max() <= 1e-6
@@ -95,8 +103,8 @@ def test_fully_actuated_robot_tracks_a_desired_lateral_force(robot):
 
 def test_textbook_root_gives_the_same_closed_loop(robot):
     rt = nh.load_robot("diffdrive", root="xyyaw")
-    a = run_tracking(rt, Circle(), duration=8.0, dt=1e-3, offset=OFFSET, torque_limits=None).arrays
-    b = run_tracking(robot, Circle(), duration=8.0, dt=1e-3, offset=OFFSET, torque_limits=None).arrays
+    a = _ideal(rt, Circle(), duration=8.0, dt=1e-3, offset=OFFSET).arrays
+    b = _ideal(robot, Circle(), duration=8.0, dt=1e-3, offset=OFFSET).arrays
     assert np.abs(a["lam_controller"] - a["lam"]).max() <= 1e-8
     assert np.abs(a["pose"][:, :2] - b["pose"][:, :2]).max() <= 1e-9
     assert np.abs(wrap_angle(a["pose"][:, 2] - b["pose"][:, 2])).max() <= 1e-9
@@ -118,9 +126,8 @@ def test_state_errors_are_refused(robot):
 def test_stage_sampling_removes_the_zero_order_hold_floor(robot):
     """With tau held for 1 ms the backstepping error z settles at an O(dt) floor; evaluating the law
     at every RK4 stage (a continuous-time controller) lets z keep decaying at Kz."""
-    zoh = run_tracking(robot, Circle(), duration=6.0, dt=1e-3, offset=OFFSET, torque_limits=None)
-    stage = run_tracking(robot, Circle(), duration=6.0, dt=1e-3, offset=OFFSET, sampling="stage",
-                         torque_limits=None)
+    zoh = _ideal(robot, Circle(), duration=6.0, dt=1e-3, offset=OFFSET)
+    stage = _ideal(robot, Circle(), duration=6.0, dt=1e-3, offset=OFFSET, sampling="stage")
     z_zoh, z_stage = zoh.summary["final_z_norm"], stage.summary["final_z_norm"]
     assert z_stage <= 1e-12 < 1e-9 <= z_zoh  # measured at 6 s: 3e-14 vs 1.8e-6
     assert np.abs(stage.arrays["lam_controller"] - stage.arrays["lam"]).max() <= 1e-8

@@ -38,6 +38,9 @@ from .model.robot import DEFAULT_WHEELS
 from .model.sources import known_robot_names
 from .sim import (
     ConstrainedPlant,
+    Faults,
+    KKTPlantOptions,
+    MujocoPlantOptions,
     Plant,
     TrackingRun,
     initial_state,
@@ -85,6 +88,9 @@ __all__ = [
     "simulate",
     "TrackingRun",
     "run_tracking",
+    "Faults",
+    "KKTPlantOptions",
+    "MujocoPlantOptions",
     "initial_state",
     "make_reference",
     "tune_gains",

@@ -7,11 +7,12 @@ import sys
 from pathlib import Path
 
 from ..sim.scenario import DEFAULT_FRICTION
+from .options import robot_kwargs
 
 __all__ = [
     "add_track_parser", "add_scenario_options", "check_writable", "write_outputs", "add_plant_options",
-    "add_run_options", "plant_kwargs", "build_scenario", "cmd_track", "run_from_args", "format_summary",
-    "limit_warnings",
+    "add_run_options", "plant_options", "faults", "law_options", "build_scenario", "cmd_track", "run_from_args",
+    "format_summary", "limit_warnings", "PLANTS",
 ]
 
 
@@ -67,10 +68,12 @@ def add_scenario_options(p: argparse.ArgumentParser, add_robot_options, duration
                    help="show the progress bar (on a terminal) once a run has taken S s of wall time (default 2)")
 
 
+#: The plants by their command-line names.
+PLANTS = ("kkt", "mujoco")
+
+
 def add_plant_options(p: argparse.ArgumentParser) -> None:
     """The simulated plant and the faults between it and the controller (track and compare)."""
-    from ..sim.scenario import PLANTS
-
     p.add_argument("--plant", choices=PLANTS, default="kkt",
                    help="kkt: ideal rolling constraints (default); mujoco: MuJoCo's friction contacts (extra 'mujoco'), "
                    "with --friction as the contacts' friction")
@@ -104,8 +107,7 @@ def build_scenario(args):
     from ..model.robot import load_robot
     from ..control.presets import joint_preset, make_reference
 
-    robot = load_robot(args.robot, root=args.root, wheels=args.wheels, wheel_radius=args.wheel_radius,
-                       vehicle=args.vehicle, steering=args.steering)
+    robot = load_robot(args.robot, **robot_kwargs(args))
     ref_name = args.reference or robot.vehicle.default_reference
     if getattr(args, "path", None) and ref_name != "path":
         from ..errors import NonholoError
@@ -205,16 +207,28 @@ def run_from_args(args, progress=None):
     ``args``: the namespace of the track options (:func:`add_scenario_options` and track's own); a
     sweep runs its cases through this same function, so a case equals its serial ``track`` run.
     """
-    from ..control.cascade import gains_from_poles
-    from ..sim.scenario import run_tracking
+    from ..control.baselines import make_controller
+    from ..control.controller import MotionForceController
+    from ..sim.scenario import check_run, run_tracking
 
     robot, reference, q_joints, joint_target, poles = build_scenario(args)
-    gains = gains_from_poles(poles, args.k1)
+    law_kw, plant = law_options(args, robot, poles, joint_target), plant_options(args)
+    check_run(robot, reference, args.duration, args.dt, args.friction)  # the run's input, then the law's
+    law = make_controller(getattr(args, "controller", "paper"), MotionForceController(robot, reference, **law_kw))
+    return run_tracking(robot, reference, law, plant, duration=args.duration, dt=args.dt, offset=tuple(args.offset),
+                        q_joints=q_joints, faults=faults(args), friction=args.friction, sampling=args.sampling,
+                        progress=progress)
+
+
+def law_options(args, robot, poles, joint_target) -> dict:
+    """The paper law's keywords (:class:`~nonholo_pin.control.controller.MotionForceController`) from the options."""
+    from ..control.cascade import gains_from_poles
+
     actuated = None
-    if args.actuated:
+    if getattr(args, "actuated", None):
         actuated = "all" if args.actuated == "all" else [s.strip() for s in args.actuated.split(",") if s.strip()]
     force_reference = None
-    if args.lambda_d is not None:
+    if getattr(args, "lambda_d", None) is not None:
         import numpy as np
 
         from ..errors import NonholoError
@@ -225,24 +239,30 @@ def run_from_args(args, progress=None):
             )
         lam_d = np.array(args.lambda_d)
         force_reference = lambda t: lam_d  # noqa: E731
-    return run_tracking(robot, reference, duration=args.duration, dt=args.dt, offset=tuple(args.offset),
-                        gains=gains, Kz=args.kz, actuated=actuated, force_reference=force_reference,
-                        joint_target=joint_target, q_joints=q_joints, progress=progress,
-                        sampling=args.sampling, torque_limits=args.torque_limit, friction=args.friction,
-                        **plant_kwargs(args))
+    return {"gains": gains_from_poles(poles, args.k1), "Kz": args.kz, "actuated": actuated,
+            "force_reference": force_reference, "joint_target": joint_target, "torque_limits": args.torque_limit}
 
 
-def plant_kwargs(args) -> dict:
-    """run_tracking's plant and fault arguments from the options of :func:`add_plant_options`."""
+def plant_options(args):
+    """The plant options of :func:`add_plant_options` (``--plant`` by name)."""
+    from ..sim.plant_options import KKTPlantOptions, MujocoPlantOptions
+
     if args.contact_timeconst is not None and args.plant != "mujoco":
         from ..errors import NonholoError
 
         raise NonholoError(f"--contact-timeconst sets MuJoCo's contacts; the {args.plant} plant has none: add "
                            "--plant mujoco, or drop --contact-timeconst")
-    return {"plant": args.plant, "contact_timeconst": args.contact_timeconst,
-            "controller": getattr(args, "controller", "paper"), "plant_mass_scale": args.plant_mass_scale,
-            "plant_com_shift": tuple(args.plant_com_shift), "control_rate_hz": args.control_rate,
-            "sensor_noise": tuple(args.sensor_noise), "seed": args.seed}
+    if args.plant == "mujoco":
+        return MujocoPlantOptions(contact_timeconst=args.contact_timeconst)
+    return KKTPlantOptions()
+
+
+def faults(args):
+    """The :class:`~nonholo_pin.sim.faults.Faults` of :func:`add_plant_options`."""
+    from ..sim.faults import Faults
+
+    return Faults(plant_mass_scale=args.plant_mass_scale, plant_com_shift=tuple(args.plant_com_shift),
+                  control_rate_hz=args.control_rate, sensor_noise=tuple(args.sensor_noise), seed=args.seed)
 
 
 def check_writable(*paths) -> None:

@@ -111,6 +111,9 @@ class MotionForceController:
         u1d(0) is within U1_MIN of zero.
     """
 
+    #: The law's name in summaries and comparisons.
+    name = "paper"
+
     def __init__(
         self,
         robot,
@@ -193,6 +196,11 @@ class MotionForceController:
         r, m = plan.r, plan.m
         self._kernel_views = (slice(0, r), slice(r, r + m)) + tuple(
             slice(r + m + v.start, r + m + v.stop) for v in plan.views)
+
+    @property
+    def paper(self) -> "MotionForceController":
+        """The paper's law this controller is: itself (a baseline's ``paper`` is the law it was built on)."""
+        return self
 
     @property
     def kernel(self) -> str:

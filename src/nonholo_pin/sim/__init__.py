@@ -1,7 +1,9 @@
 """The simulation layer: the plants, the integrator, the tracking scenario, comparisons and tuning."""
 
 from .constrained_plant import ConstrainedPlant
+from .faults import Faults
 from .plant import Plant
+from .plant_options import KKTPlantOptions, MujocoPlantOptions, PlantOptions
 from .scenario import TrackingRun, initial_state, run_tracking
 from .simulator import SimulationLog, simulate
 
@@ -19,4 +21,5 @@ def __getattr__(name: str):
 
 
 __all__ = ["Plant", "ConstrainedPlant", "MujocoPlant", "HAS_MUJOCO", "require_mujoco", "contact_report",
-           "SimulationLog", "simulate", "TrackingRun", "run_tracking", "initial_state"]
+           "SimulationLog", "simulate", "TrackingRun", "run_tracking", "initial_state", "Faults", "PlantOptions",
+           "KKTPlantOptions", "MujocoPlantOptions"]

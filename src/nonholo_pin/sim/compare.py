@@ -50,12 +50,14 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..control.actuation import actuation_matrix
-from ..control.baselines import CONTROLLERS
+from ..control.baselines import CONTROLLERS, make_controller
+from ..control.controller import MotionForceController
 from ..control.references import check_reference
 from ..errors import NonholoError, SimulationError, StateError, TrajectoryError
 from ..model.chained import wrap_angle
 from ..model.limits import actuator_limits, torque_limits as _torque_limits
-from .faults import check_faults
+from .faults import Faults, check_faults
+from .plant_options import check_plant_options
 from .scenario import DEFAULT_FRICTION, run_tracking
 from .simulator import check_timing
 from .tuning import settling_time
@@ -223,7 +225,8 @@ def scenario_record(robot, reference, controllers, *, duration: float, dt: float
     Kz : float or sequence of float
         1/s.
     run_kwargs : dict
-        The rest of what :func:`run_tracking` was given (plant, friction, torque_limits, sampling, gains, ...).
+        The run's settings: plant (its name), contact_timeconst, friction, torque_limits, sampling, gains,
+        force_reference.
 
     Returns
     -------
@@ -359,7 +362,8 @@ def _scale_for_peak(run_at, target: float, first: tuple[float, float] | None = N
 
 def run_comparison(robot, reference, controllers=CONTROLLERS, *, duration: float = 25.0, dt: float = 1e-3,
                    offset=(0.0, 0.5, 0.3), equal: str = "bandwidth", peak_torque: float | None = None,
-                   Kz=10.0, timing_samples: int = TIMING_SAMPLES, progress=None, **run_kwargs) -> Comparison:
+                   Kz=10.0, timing_samples: int = TIMING_SAMPLES, progress=None, plant=None, faults=None,
+                   friction: float = DEFAULT_FRICTION, q_joints=None, sampling: str = "zoh", **law) -> Comparison:
     """Run each controller on the same scenario and measure it (module docstring).
 
     Parameters
@@ -382,9 +386,12 @@ def run_comparison(robot, reference, controllers=CONTROLLERS, *, duration: float
         Recorded states the step cost is timed on.
     progress : callable, optional
         ``progress(message)`` before each run.
-    **run_kwargs
-        Everything else :func:`run_tracking` takes (gains, torque_limits, plant_mass_scale,
-        control_rate_hz, sensor_noise, seed, q_joints, joint_target, ...), the same for every law.
+    plant, faults, friction, q_joints, sampling
+        As for :func:`~nonholo_pin.sim.scenario.run_tracking`, the same for every law.
+    **law
+        The paper law's keywords (:class:`~nonholo_pin.control.controller.MotionForceController`: gains,
+        torque_limits (default "urdf"), actuated, force_reference, joint_target, kernel); the baselines are
+        built on it.
 
     Returns
     -------
@@ -404,25 +411,28 @@ def run_comparison(robot, reference, controllers=CONTROLLERS, *, duration: float
     names = check_controllers(controllers)
     if equal not in EQUALS:
         raise NonholoError(f"equal must be one of {', '.join(EQUALS)}, got {equal!r}")
-    if "controller" in run_kwargs:
+    if "controller" in law:
         raise NonholoError("give the laws as controllers=[...], not controller=")
     # bad input is refused here, once: what fails inside a run is then the law's doing (reported in its row)
     check_timing(duration, dt)
     check_reference(reference, duration, dt)
-    faults = check_faults(run_kwargs.get("plant_mass_scale", 1.0), run_kwargs.get("plant_com_shift", (0.0, 0.0)),
-                          run_kwargs.get("control_rate_hz"), run_kwargs.get("sensor_noise", (0.0, 0.0, 0.0)), dt,
-                          run_kwargs.get("sampling", "zoh"), run_kwargs.get("seed", 0))
-    limit = (smallest_torque_limit(robot, run_kwargs.get("torque_limits", "urdf"), run_kwargs.get("actuated"))
+    plant = check_plant_options(plant)
+    faults = faults or Faults()
+    fault_record = check_faults(faults.plant_mass_scale, faults.plant_com_shift, faults.control_rate_hz,
+                                faults.sensor_noise, dt, sampling, faults.seed)
+    law = {"torque_limits": "urdf", **law}
+    limit = (smallest_torque_limit(robot, law["torque_limits"], law.get("actuated"))
              if equal == "peak-torque" else (math.inf, None))
     peak_torque = check_peak_target(peak_torque, equal, limit)
-    has_force_reference = run_kwargs.get("force_reference") is not None
-    base = dict(run_kwargs, duration=duration, dt=dt, offset=offset)
+    has_force_reference = law.get("force_reference") is not None
     Kz0 = np.asarray(Kz, dtype=float)
     say = progress or (lambda message: None)
 
     def run(name, scale, **over):
         say(name if equal == "bandwidth" else f"{name}: velocity gain x {scale:.4g}" + (" (unclipped)" if over else ""))
-        return run_tracking(robot, reference, controller=name, Kz=Kz0 * scale, **dict(base, **over))
+        paper = MotionForceController(robot, reference, Kz=Kz0 * scale, **dict(law, **over))
+        return run_tracking(robot, reference, make_controller(name, paper), plant, duration=duration, dt=dt,
+                            offset=offset, q_joints=q_joints, faults=faults, friction=friction, sampling=sampling)
 
     scales = {n: 1.0 for n in names}
     target = None
@@ -459,8 +469,11 @@ def run_comparison(robot, reference, controllers=CONTROLLERS, *, duration: float
         errors = tracking_errors(reference, r.arrays["t"], r.arrays["pose"])
         rows.append(_row(n, r, errors, equal, scales[n], timing_samples, has_force_reference, target))
         series[n] = _series(r, errors, cols)
+    settings = {"plant": plant.name, "contact_timeconst": getattr(plant, "contact_timeconst", None),
+                "friction": friction, "torque_limits": law["torque_limits"], "sampling": sampling,
+                "gains": law.get("gains"), "force_reference": law.get("force_reference")}
     scenario = scenario_record(robot, reference, names, duration=duration, dt=dt, offset=offset, equal=equal,
-                               target_peak_torque_Nm=target, faults=faults, Kz=Kz, run_kwargs=run_kwargs)
+                               target_peak_torque_Nm=target, faults=fault_record, Kz=Kz, run_kwargs=settings)
     return Comparison(rows=rows, series=series, equal=equal, target_peak_torque_Nm=target, wheel_names=wheel_names,
                       scenario=scenario)
 

@@ -23,16 +23,42 @@ its arguments unchanged and draws nothing.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
 from ..errors import SimulationError
 from ..model.perturb import check_com_shift, check_mass_scale
 
-__all__ = ["SampledController", "SensorNoise", "check_control_rate", "check_sensor_noise", "check_faults"]
+__all__ = ["Faults", "SampledController", "SensorNoise", "check_control_rate", "check_sensor_noise", "check_faults"]
 
 #: Relative tolerance of "rate_hz divides 1/dt" (a whole number of plant steps per sample).
 _DIVIDES_TOL = 1e-9
+
+
+@dataclass(frozen=True)
+class Faults:
+    """What stands between the plant and the law (docs/simulation.md, "Faults"); the default is none.
+
+    Parameters
+    ----------
+    plant_mass_scale : float
+        The plant's masses and inertias times this (the controller keeps the nominal model).
+    plant_com_shift : (float, float)
+        The plant's chassis centre of mass moved by (dx, dy), m.
+    control_rate_hz : float, optional
+        The law sampled at this rate (zero-order hold) while the plant steps at 1/dt; default 1/dt.
+    sensor_noise : (float, float, float)
+        Standard deviations of Gaussian noise on the measured position (m), heading (rad) and velocities (m/s,
+        rad/s), drawn from ``seed``.
+    seed : int
+    """
+
+    plant_mass_scale: float = 1.0
+    plant_com_shift: tuple = (0.0, 0.0)
+    control_rate_hz: float | None = None
+    sensor_noise: tuple = (0.0, 0.0, 0.0)
+    seed: int = 0
 
 
 def check_control_rate(rate_hz: float | None, dt: float) -> int:

@@ -34,7 +34,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..control.cascade import gains_from_poles
-from ..control.controller import DEFAULT_KZ, DEFAULT_POLES
+from ..control.controller import DEFAULT_KZ, DEFAULT_POLES, MotionForceController
 from ..errors import GainError, SimulationError, StateError, TrajectoryError
 from .scenario import DEFAULT_FRICTION, TrackingRun, run_tracking
 
@@ -110,7 +110,7 @@ def tune_gains(robot, reference, *, offset=(0.0, 0.5, 0.3), duration: float = 30
                poles=None, k1: float = 1.0, kz: float = DEFAULT_KZ, torque_limits="urdf",
                friction: float = DEFAULT_FRICTION,
                settle_tol_m: float = 1e-3, max_steps: int = 6, bisections: int = 3, kz_ratios=(1.0, 0.5, 0.25),
-               progress=None, **run_kwargs) -> TuneResult:
+               progress=None, plant=None, faults=None, q_joints=None, sampling: str = "zoh", **law) -> TuneResult:
     """Search one gain scale for the fastest run that fits the limits (module docstring).
 
     Parameters
@@ -125,8 +125,11 @@ def tune_gains(robot, reference, *, offset=(0.0, 0.5, 0.3), duration: float = 30
         Ratios r tried for Kz = r s kz (module docstring).
     progress : callable, optional
         ``progress(done, expected)`` after each run (expected is an upper bound).
-    run_kwargs
-        Passed to :func:`run_tracking` (joint_target, q_joints, ...).
+    plant, faults, q_joints, sampling
+        As for :func:`~nonholo_pin.sim.scenario.run_tracking`.
+    **law
+        The law's other keywords (:class:`~nonholo_pin.control.controller.MotionForceController`: joint_target,
+        actuated, ...).
 
     Raises
     ------
@@ -151,9 +154,10 @@ def tune_gains(robot, reference, *, offset=(0.0, 0.5, 0.3), duration: float = 30
         if (s, r) not in tried:
             row = {"scale": s, "kz_ratio": r, "poles": (s * base).tolist(), "k1": s * k1, "kz": r * s * kz}
             try:
-                run = run_tracking(robot, reference, duration=duration, dt=dt, offset=offset,
-                                   gains=gains_from_poles(s * base, s * k1), Kz=r * s * kz,
-                                   torque_limits=torque_limits, friction=friction, **run_kwargs)
+                law_s = MotionForceController(robot, reference, gains=gains_from_poles(s * base, s * k1),
+                                              Kz=r * s * kz, torque_limits=torque_limits, **law)
+                run = run_tracking(robot, reference, law_s, plant, duration=duration, dt=dt, offset=offset,
+                                   q_joints=q_joints, faults=faults, friction=friction, sampling=sampling)
             except (StateError, TrajectoryError, SimulationError) as exc:
                 row.update(saturated_fraction=None, slip_predicted=None, tip_over_predicted=None, fits=False,
                            settling_time_s=None, final_position_error_m=None, peak_torque_ratio=None,
