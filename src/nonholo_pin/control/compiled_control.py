@@ -85,7 +85,6 @@ def control_kernel(controller):
         jm = model.joints[j]
         free_idx.append(int(jm.idx_q))
         free_angle.append(jm.nq == 2)
-    vehicle = robot.vehicle
     plan = controller.plan
     bounds = np.empty(0) if plan.bounds is None else np.asarray(plan.bounds, dtype=float)
     steered = type(tr) is CarXAligned
