@@ -31,16 +31,24 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
-    # a user reads what to do, not the library's source line
-    print(f"nonholo-pin: warning: {message}", file=sys.stderr)
+def _warning_printer():
+    """A ``warnings.showwarning`` that prints each message once: what to do, not the library's source line."""
+    shown: set[str] = set()
+
+    def show(message, category, filename, lineno, file=None, line=None) -> None:
+        text = str(message)
+        if text not in shown:
+            shown.add(text)
+            print(f"nonholo-pin: warning: {text}", file=sys.stderr)
+
+    return show
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     with warnings.catch_warnings():
-        warnings.showwarning = _show_warning
+        warnings.showwarning = _warning_printer()
         if getattr(args, "quiet", False):
             warnings.simplefilter("ignore")
         try:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from ..model.normalise import SNAP_TOL
 from .options import robot_kwargs
 
 __all__ = ["cmd_info", "robot_summary"]
@@ -34,6 +35,7 @@ def robot_summary(robot) -> str:
     ]
     lines.extend("  " + line for line in robot.layout.describe().splitlines())
     lines.append(f"class      {explain_vehicle(robot.layout)}")
+    lines.extend(_description_lines(robot))
     lines.append("joints:")
     for j in range(1, m.njoints):
         jm = m.joints[j]
@@ -70,3 +72,26 @@ def robot_summary(robot) -> str:
         lines.append(f"  dropped as dependent: {', '.join(robot.dropped_rows)}")
     lines.append(f"n - m = {robot.nv - robot.m} independent velocities")
     return "\n".join(lines)
+
+
+def _description_lines(robot) -> list[str]:
+    """How the description was read: xacro, rotations made exact, wheel frames moved, every mesh and where it is."""
+    src, lines = robot.source, []
+    if src.xacro_args is not None:
+        args = ", ".join(f"{k}:={v}" for k, v in src.xacro_args.items()) or "no arguments"
+        lines.append(f"xacro      expanded ({args})")
+    if robot.snapped:
+        lines.append(f"snapped    {len(robot.snapped)} rotations within {SNAP_TOL:g} rad of exact (rounding, not "
+                     "geometry):")
+        lines.extend(f"  {x.element}: {x.angle_rad:.3g} rad off (written {x.written!r})" for x in robot.snapped)
+    if robot.passive_joints:
+        lines.append(f"passive    {', '.join(robot.passive_joints)}: no motor (effort 0, or a <mimic>), held still")
+    for joint, d in robot.moved_wheel_frames.items():
+        lines.append(f"tyre       {joint}: frame moved {d:+.4g} m along its axis to its tyre's centre")
+    found = [m for m in src.meshes if m.path is not None]
+    lines.append(f"meshes     {len(src.meshes)}: {len(found)} found, {len(src.meshes) - len(found)} missing"
+                 + (" (visual ones are not needed; a collision one only for a support or a wheel)"
+                    if len(found) < len(src.meshes) else ""))
+    lines.extend(f"  {m.kind:<9} {m.link}: {m.uri} -> {'found: ' + m.where if m.path else 'MISSING: ' + m.where}"
+                 for m in src.meshes)
+    return lines

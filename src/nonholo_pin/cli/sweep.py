@@ -25,7 +25,7 @@ __all__ = ["add_sweep_parser", "cmd_sweep", "base_argv"]
 _NOT_PASSED = {p.track_flag for p in PARAMETERS.values()} | {"--quiet", "--progress-delay"}
 #: Options that may name a file: passed on as an absolute path when the file exists here, since a
 #: worker process (or a worker machine sharing the file system) need not run in this directory.
-_FILE_OPTIONS = {"robot", "path"}
+_FILE_OPTIONS = {"robot", "path", "package_dirs"}
 
 
 class _RawOptions:
@@ -68,6 +68,11 @@ def base_argv(args: argparse.Namespace, actions) -> list[str]:
         value = getattr(args, action.dest)
         if action.nargs == 0:
             out.append(flag)
+        elif isinstance(action, argparse._AppendAction):  # a repeatable option: once per value given
+            for item in value:
+                if action.dest in _FILE_OPTIONS and Path(item).exists():
+                    item = str(Path(item).resolve())
+                out.append(f"{flag}={item}")
         elif isinstance(value, list):
             out += [flag, *value]
         else:

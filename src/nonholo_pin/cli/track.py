@@ -158,7 +158,8 @@ def format_summary(summary: dict) -> str:
         ("peak |tau| / limit", "-" if summary.get("peak_torque_ratio") is None
          else f"{summary['peak_torque_ratio']:.3f}", ""),
         ("saturated steps", f"{100 * summary.get('saturated_fraction', 0.0):.1f}", "%"),
-        ("min normal force", f"{summary['min_normal_force_N']:.2f}", "N"),
+        ("min normal force", "-" if summary.get("min_normal_force_N") is None
+         else f"{summary['min_normal_force_N']:.2f}", "N"),
         ("peak friction use (mu = {:g})".format(summary["friction_coefficient"]),
          "-" if summary.get("peak_friction_use") is None else f"{summary['peak_friction_use']:.3f}", ""),
         ("force case", summary["force_case"], ""),

@@ -49,9 +49,8 @@ import pinocchio as pin
 
 from ..errors import VehicleError
 from .dynamics import rnea_many
-from .supports import find_supports
 
-__all__ = ["GroundLoads", "COLLINEAR_TOL"]
+__all__ = ["GroundLoads", "ground_loads", "stance_problem", "stance_text", "COLLINEAR_TOL"]
 
 #: Smallest spread (m) of the supports across their best-fit line for a stance that can carry a moment.
 COLLINEAR_TOL = 1e-6
@@ -63,6 +62,41 @@ def _stance_matrix(xy: np.ndarray) -> np.ndarray:
     # A^T N = (sum N, sum x N, sum y N) = (F_z, -M_Gy, M_Gx) = P (F_z, M_Gx, M_Gy)
     P = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
     return A @ np.linalg.solve(A.T @ A, P)
+
+
+def stance_problem(supports) -> str | None:
+    """Why these supports cannot carry a robot (fewer than three, or all on one line), or None."""
+    pts = "; ".join(f"{s.name} ({s.kind}) at ({s.position[0]:.4g}, {s.position[1]:.4g}) m" for s in supports)
+    advice = ("add the contacts the description leaves out (--support X,Y, supports=[(x, y)] in the base frame), or "
+              "a caster to the URDF (a fixed joint to a link with a sphere touching the wheels' ground plane), so "
+              "that at least three supports span a triangle around the centre of mass")
+    if len(supports) < 3:
+        return (f"no stable stance: {len(supports)} support(s) found ({pts or 'none'}); a robot needs at least "
+                f"three supports not on one line to stand: {advice}")
+    xy = np.array([s.position[:2] for s in supports], dtype=float)
+    spread = np.linalg.svd(xy - xy.mean(axis=0), compute_uv=False)
+    if spread[-1] < COLLINEAR_TOL:
+        return (f"no stable stance: the {len(supports)} supports lie on one line ({pts}); they cannot carry a roll "
+                f"or pitch moment: {advice}")
+    return None
+
+
+def ground_loads(robot) -> tuple["GroundLoads | None", str]:
+    """(GroundLoads, "N supports: ...") of the robot, or (None, why it has no stance) where its supports cannot
+    carry it: the description leaves out its casters (the controller and the plant need no normal forces)."""
+    supports = robot.supports
+    why = stance_problem(supports)
+    if why is not None:
+        return None, why
+    loads = GroundLoads(robot, supports)
+    return loads, stance_text(robot, loads)
+
+
+def stance_text(robot, loads: "GroundLoads | None") -> str:
+    """The summary's ``stance``: the supports that carry the robot, or why it has none."""
+    if loads is not None:
+        return f"{len(loads.supports)} supports: {', '.join(loads.names)}"
+    return stance_problem(robot.supports) or "no stance"
 
 
 class GroundLoads:
@@ -100,7 +134,7 @@ class GroundLoads:
 
     def __init__(self, robot, supports=None):
         self.robot = robot
-        self.supports = list(find_supports(robot) if supports is None else supports)
+        self.supports = list(robot.supports if supports is None else supports)
         self.names = [s.name for s in self.supports]
         self._check_stance()
         self.ground_height = float(robot.ground_height)
@@ -122,19 +156,9 @@ class GroundLoads:
 
     # ------------------------------------------------------------------ construction
     def _check_stance(self):
-        pts = "; ".join(f"{s.name} ({s.kind}) at ({s.position[0]:.4g}, {s.position[1]:.4g}) m" for s in self.supports)
-        advice = ("add a caster (a fixed joint to a link with a sphere touching the wheels' ground plane) off the "
-                  "line of the others, so that at least three supports span a triangle around the centre of mass")
-        if len(self.supports) < 3:
-            raise VehicleError(
-                f"no stable stance: {len(self.supports)} support(s) found ({pts or 'none'}); a robot needs at least "
-                f"three supports not on one line to stand: {advice}", supports=list(self.names))
-        xy = np.array([s.position[:2] for s in self.supports], dtype=float)
-        spread = np.linalg.svd(xy - xy.mean(axis=0), compute_uv=False)
-        if spread[-1] < COLLINEAR_TOL:
-            raise VehicleError(
-                f"no stable stance: the {len(self.supports)} supports lie on one line ({pts}); they cannot carry "
-                f"a roll or pitch moment: {advice}", supports=list(self.names))
+        why = stance_problem(self.supports)
+        if why is not None:
+            raise VehicleError(why, supports=list(self.names))
 
     def _map_joints(self, rmodel: pin.Model):
         """Index maps from the robot's (q, v) to the free-flyer model's, joint by joint (by name)."""

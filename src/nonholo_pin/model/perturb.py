@@ -143,8 +143,6 @@ def perturbed_robot(robot, mass_scale: float = 1.0, com_shift=(0.0, 0.0)):
     SimulationError, RobotLoadError
         As :func:`perturbed_urdf`.
     """
-    from dataclasses import replace
-
     from .robot import Robot
 
     s = check_mass_scale(mass_scale)
@@ -152,5 +150,7 @@ def perturbed_robot(robot, mass_scale: float = 1.0, com_shift=(0.0, 0.0)):
     if s == 1.0 and d == (0.0, 0.0):
         return robot
     xml = perturbed_urdf(robot.source.xml, s, d)
-    source = replace(robot.source, xml=xml)
-    return Robot(source, robot.root, robot.layout, type(robot.vehicle), parse_urdf(xml, str(robot.source.path)))
+    source = robot.source.with_xml(xml)
+    return Robot(source, robot.root, robot.layout, type(robot.vehicle), parse_urdf(xml, str(robot.source.path)),
+                 snapped=robot.snapped, moved=robot.moved_wheel_frames, supports=robot.extra_supports,
+                 passive=robot.passive_joints)

@@ -24,6 +24,8 @@ carry no constraint: their joints are made fixed in the model's URDF text (they 
 
 from __future__ import annotations
 
+import functools
+import math
 import os
 import warnings
 import xml.etree.ElementTree as ET
@@ -36,7 +38,8 @@ from ..errors import NonholoError, VehicleError, WheelError
 from . import dynamics
 from .dynamics import rnea_many
 from .constraints import RollingConstraints
-from .detection import WheelLayout, detect_wheels
+from .detection import CENTRE_TOL, WheelLayout, detect_wheels
+from .normalise import move_joint_origins_along_axes, snap_rotations
 from .joints import JointLayout
 from .roots import PlanarRoot, XYYawRoot, root_coordinates, root_link_name
 from .sources import UrdfSource, read_urdf
@@ -116,11 +119,20 @@ class Robot:
         J and R are constant in body-frame base coordinates (every wheel on the base).
     """
 
-    def __init__(self, source: UrdfSource, root: str, layout: WheelLayout, vehicle_class: type[Vehicle], urdf=None):
+    def __init__(self, source: UrdfSource, root: str, layout: WheelLayout, vehicle_class: type[Vehicle], urdf=None,
+                 snapped=(), moved=None, supports=(), passive=()):
         self.source = source
+        #: Joints without a motor (an effort limit of 0, or a <mimic>) the model holds still: no law drives them.
+        self.passive_joints = tuple(passive)
+        #: Rotations of the description made exact (:class:`~nonholo_pin.model.normalise.Snap`).
+        self.snapped = tuple(snapped)
+        #: Wheel joint -> how far (m) its frame was moved along its axis to its tyre's centre.
+        self.moved_wheel_frames = dict(moved or {})
+        #: (x m, y m) of ground contacts the description lacks, in the base frame (``supports=``, ``--support``).
+        self.extra_supports = tuple((float(x), float(y)) for x, y in supports)
         self.root_coordinates = root_coordinates(root)
         self.layout = layout
-        locked = {w.joint for w in layout.casters} | {w.mount for w in layout.casters}
+        locked = {w.joint for w in layout.casters} | {w.mount for w in layout.casters} | set(self.passive_joints)
         #: The URDF text the model describes before the root is added (casters' joints fixed).
         self.locked_xml = _lock_joints(source.xml, locked)
         self.model, self.xml = self.root_coordinates.build_model(self.locked_xml)
@@ -166,6 +178,13 @@ class Robot:
         self.set_free_positions = self.joints.set_free_positions
 
     # ------------------------------------------------------------------ sizes and layout
+    @functools.cached_property
+    def supports(self) -> tuple:
+        """Where the ground carries the robot (:func:`~nonholo_pin.model.supports.find_supports`), found once."""
+        from .supports import find_supports
+
+        return tuple(find_supports(self))
+
     @property
     def root(self) -> str:
         return self.root_coordinates.name
@@ -384,30 +403,38 @@ def load_robot(
     vehicle: str | None = None,
     steering: Sequence[str] | None = None,
     package_dirs: Sequence[str | os.PathLike] | None = None,
+    xacro_args=None,
+    supports: Sequence[tuple[float, float]] = (),
 ) -> Robot:
     """Load a wheeled robot; its wheels, steered wheels, casters and vehicle class come from its geometry.
 
     Parameters
     ----------
     source : str or path-like
-        A URDF path, or a known name (``"diffdrive"``, ``"carlike"``, ``"tiago"``, ...; see
+        A URDF or xacro path, or a known name (``"diffdrive"``, ``"carlike"``, ``"tiago"``, ...; see
         :func:`nonholo_pin.model.sources.known_robot_names`).
     root : {"planar", "xyyaw"}
         Root joint: Pinocchio's planar Lie group (body-frame velocity), or x-y-yaw textbook
         coordinates (v = q').
     wheels : sequence of str, optional
-        Only these joints are wheels (override). Default: every joint whose child link carries a
-        cylinder about the joint axis (or a sphere) with the axis horizontal
+        Only these joints are wheels (override). Default: every joint whose child link carries a cylinder about
+        the joint axis, a sphere, or a collision mesh round about it, with the axis horizontal
         (:func:`nonholo_pin.model.detection.detect_wheels`).
     wheel_radius : float or sequence of float, optional
         Radius in metres (one for all, or one per wheel named in ``wheels``); default from each
-        wheel link's cylinder or sphere.
+        wheel link's geometry.
     vehicle : {"diffdrive", "carlike"}, optional
         Vehicle class (checked against the wheels); default: the one class the wheels fit.
     steering : sequence of str, optional
         Steering joints (a wheel below one is steered even when detection would call it a caster).
     package_dirs : sequence of path-like, optional
-        Extra directories for ``package://`` URIs.
+        Directories searched first for ``package://`` URIs and ``$(find)`` (each holds package folders, or is
+        one); then ROS_PACKAGE_PATH, AMENT_PREFIX_PATH and the folders above the file.
+    xacro_args : dict or sequence of "NAME:=VALUE", optional
+        Arguments of a xacro source.
+    supports : sequence of (float, float)
+        Ground contacts (x m, y m, base frame) the description lacks (casters it leaves out): frictionless
+        points for the normal forces.
 
     Returns
     -------
@@ -416,8 +443,8 @@ def load_robot(
     Raises
     ------
     RobotLoadError, WheelError, VehicleError
-        Unreadable file, a named joint that is no wheel, or wheels that fit no vehicle class (the
-        message says what was found and which arguments to pass).
+        Unreadable file, a named joint that is no wheel, a wheel whose collision mesh cannot be found, or wheels
+        that fit no vehicle class (the message says what was found and which arguments to pass).
 
     Examples
     --------
@@ -430,39 +457,47 @@ def load_robot(
         if isinstance(value, str):
             raise NonholoError(f"{what} must be a list of joint names, got the string {value!r}; "
                                f"write {what}=[{value!r}]")
-    src = read_urdf(source, package_dirs)
-    urdf = parse_urdf(src.xml, str(src.path))
+    extra = [_support_point(p) for p in supports]
+    src = read_urdf(source, package_dirs, xacro_args)
+    xml, snapped = snap_rotations(src.xml)
+    urdf = parse_urdf(xml, str(src.path))
     for name in steering or ():
         if name not in urdf.joint_map:
             raise VehicleError(f"steering joint {name!r} not found in {src.path}; its joints are: "
                                f"{', '.join(urdf.joint_map)}", joint=name)
     names = tuple(wheels) if wheels is not None else None
-    radii = None
-    if wheel_radius is not None:
-        if names is None:
-            if not np.isscalar(wheel_radius):
-                raise NonholoError("a list of wheel radii needs the wheels named (wheels=[...], --wheels)")
-            layout0 = detect_wheels(urdf, steering=steering)
-            radii = {w.joint: float(wheel_radius) for w in layout0.rolling + layout0.casters}
-        else:
-            per = [wheel_radius] * len(names) if np.isscalar(wheel_radius) else list(wheel_radius)
-            if len(per) != len(names):
-                raise NonholoError(f"{len(per)} wheel radii given for {len(names)} wheels {list(names)}")
-            radii = dict(zip(names, map(float, per)))
-    layout = detect_wheels(urdf, names=names, radii=radii, steering=steering)
+    layout, radii = _layout(src, urdf, names, wheel_radius, steering)
+    # a tyre off its joint's origin along the axis (the racecar's rear wheels): the joint's frame moved to the tyre,
+    # so that the contact point is the tyre's (the same motion: a revolute joint may sit anywhere on its axis). Only
+    # on the base: a steered wheel's contact stays on its steering axis (a tyre outboard of it is a scrub radius)
+    moved = {w.joint: w.shape.offset for w in layout.fixed
+             if w.shape is not None and abs(w.shape.offset) > CENTRE_TOL and w.joint not in (radii or {})}
+    if moved:
+        xml = move_joint_origins_along_axes(xml, moved)
+        urdf = parse_urdf(xml, str(src.path))
+        layout, radii = _layout(src, urdf, names, wheel_radius, steering)
+    src = src.with_xml(xml)
     if names is not None:
-        found = detect_wheels(urdf, steering=steering)
+        found = detect_wheels(urdf, steering=steering, resolve=src.resolve)
         left_out = [w.joint for w in found.rolling if w.joint not in names]
         if left_out:
             warnings.warn(
                 f"{src.path}: the geometry shows wheels {left_out} that are not among wheels={list(names)}: they get "
                 "no rolling constraint and move as free joints; name them too if they touch the ground",
                 UserWarning, stacklevel=2)
+    elif layout.missing:
+        raise WheelError(
+            f"{src.path}: " + "; ".join(f"joint {m.joint!r} may be a wheel, but its collision mesh {m.uri!r} cannot be "
+                                        "found" for m in layout.missing)
+            + ". Pass --package-dir DIR (package_dirs=[...]: the folder holding its package, or the package "
+            "folder), or name the wheels and their radius: --wheels J1,J2 --wheel-radius R (wheels=, "
+            "wheel_radius=)", joint=layout.missing[0].joint)
     for w in layout.rolling + layout.casters:
         if w.radius is None:
             raise WheelError(
-                f"wheel joint {w.joint!r}: its link has no cylinder about the joint axis nor a sphere centred on it to "
-                "read the radius from; pass wheel_radius=<metres> (--wheel-radius)", joint=w.joint)
+                f"wheel joint {w.joint!r}: its link has no cylinder about the joint axis, sphere or round collision "
+                "mesh centred on it to read the radius from; pass wheel_radius=<metres> (--wheel-radius)",
+                joint=w.joint)
     if steering:
         mounts = {w.mount for w in layout.steered}
         missing = [s for s in steering if s not in mounts]
@@ -470,4 +505,37 @@ def load_robot(
             raise VehicleError(f"steering joints {missing} carry none of the wheels found ({layout.found()}); "
                                "name the joint each steered wheel hangs on", found=layout.found())
     cls = select_vehicle(layout, vehicle)
-    return Robot(src, root, layout, cls, urdf)
+    rolling = {w.joint for w in layout.rolling + layout.casters} | {w.mount for w in layout.steered + layout.casters}
+    passive = [j.name for j in urdf.robot.joints if j.type in ("revolute", "continuous", "prismatic")
+               and j.name not in rolling and (j.mimic is not None or (j.limit is not None and j.limit.effort == 0))]
+    if passive:
+        warnings.warn(f"{src.path}: joints {passive} have no motor (effort 0, or a <mimic>): no law drives them, so the "
+                      "model holds them still", UserWarning, stacklevel=2)
+    return Robot(src, root, layout, cls, urdf, snapped=snapped, moved=moved, supports=extra, passive=passive)
+
+
+def _support_point(p) -> tuple[float, float]:
+    try:
+        x, y = (float(c) for c in p)
+    except (TypeError, ValueError):
+        raise NonholoError(f"a support is a point (x, y) in metres in the base frame, got {p!r}") from None
+    if not (math.isfinite(x) and math.isfinite(y)):
+        raise NonholoError(f"a support's coordinates must be finite numbers of metres, got ({x}, {y})")
+    return x, y
+
+
+def _layout(src, urdf, names, wheel_radius, steering):
+    """(WheelLayout, the radii given per wheel or None) of the parsed description."""
+    radii = None
+    if wheel_radius is not None:
+        if names is None:
+            if not np.isscalar(wheel_radius):
+                raise NonholoError("a list of wheel radii needs the wheels named (wheels=[...], --wheels)")
+            layout0 = detect_wheels(urdf, steering=steering, resolve=src.resolve)
+            radii = {w.joint: float(wheel_radius) for w in layout0.rolling + layout0.casters}
+        else:
+            per = [wheel_radius] * len(names) if np.isscalar(wheel_radius) else list(wheel_radius)
+            if len(per) != len(names):
+                raise NonholoError(f"{len(per)} wheel radii given for {len(names)} wheels {list(names)}")
+            radii = dict(zip(names, map(float, per)))
+    return detect_wheels(urdf, names=names, radii=radii, steering=steering, resolve=src.resolve), radii

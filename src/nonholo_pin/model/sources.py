@@ -1,24 +1,29 @@
-"""Where robot descriptions come from: the shipped URDFs, example-robot-data, ``package://`` URIs.
+"""Where robot descriptions come from: the shipped URDFs, example-robot-data, files (URDF or xacro) and their meshes.
 
-The example-robot-data wheel on PyPI is data only (URDFs and meshes under its install prefix, no
-Python loader), so its location is found from the installed distribution's file list, and every
-``package://NAME/rest`` URI is resolved against a list of package directories.
+The example-robot-data wheel on PyPI is data only (URDFs and meshes under its install prefix, no Python loader), so
+its location is found from the installed distribution's file list. Packages and meshes: :mod:`.packages`; xacro:
+:mod:`.xacro_source`; docs/model.md ("Sources").
 """
 
 from __future__ import annotations
 
+import codecs
 import functools
 import importlib.metadata
 import importlib.resources
 import os
+import re
 import xml.etree.ElementTree as ET
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from ..errors import RobotLoadError
+from .packages import PackageSearch
+from .xacro_source import expand_xacro, is_xacro, parse_xacro_args
 
 __all__ = [
     "UrdfSource",
+    "MeshRef",
     "known_robot_names",
     "example_robot_data_dir",
     "shipped_urdf_dir",
@@ -38,22 +43,65 @@ SHIPPED_ROBOTS = ("diffdrive", "carlike")
 
 
 @dataclass(frozen=True)
+class MeshRef:
+    """One ``<mesh>`` of the description and where it was found.
+
+    Attributes
+    ----------
+    uri : str
+        Its filename attribute as written.
+    link : str
+    kind : {"visual", "collision"}
+    path : Path or None
+        The file, or None where it cannot be found.
+    where : str
+        Where it was found, or where it was looked for, in words.
+    """
+
+    uri: str
+    link: str
+    kind: str
+    path: Path | None
+    where: str
+
+
+@dataclass(frozen=True)
 class UrdfSource:
-    """A URDF read from disk and checked.
+    """A robot description read from disk and checked.
 
     Attributes
     ----------
     path : Path
-        The file the description came from.
+        The file the description came from (a .urdf, or the .xacro it was expanded from).
     xml : str
-        Its text.
+        The URDF text (expanded where the file is xacro; without its XML declaration).
     package_dirs : tuple of Path
-        Directories ``package://NAME/...`` URIs resolve against (each holds a folder NAME).
+        The directories ``package://`` URIs and ``$(find)`` were searched in, in order.
+    packages : PackageSearch
+    meshes : tuple of MeshRef
+        Every mesh of the description, found or not (a missing one is refused only where it is needed).
+    xacro_args : dict or None
+        The arguments it was expanded with, None when the file is plain URDF.
     """
 
     path: Path
     xml: str
     package_dirs: tuple[Path, ...]
+    packages: PackageSearch = field(repr=False, compare=False)
+    meshes: tuple[MeshRef, ...] = ()
+    xacro_args: dict | None = None
+
+    def resolve(self, uri: str) -> Path | None:
+        """The existing file a mesh URI names (``package://``, ``file://`` or relative to the file), or None."""
+        return self.packages.resolve(uri, self.path.parent)[0]
+
+    def missing(self, kind: str | None = None) -> list[MeshRef]:
+        """The meshes that cannot be found (of ``kind`` only, when given)."""
+        return [m for m in self.meshes if m.path is None and kind in (None, m.kind)]
+
+    def with_xml(self, xml: str) -> UrdfSource:
+        """The same source describing ``xml`` (a normalised copy of its text)."""
+        return replace(self, xml=xml)
 
 
 @functools.cache
@@ -105,90 +153,99 @@ def _named_robot_path(name: str) -> Path:
     )
 
 
-def _default_package_dirs(path: Path) -> list[Path]:
-    dirs: list[Path] = []
-    erd = example_robot_data_dir()
-    if erd is not None:
-        dirs.append(erd.parent)  # holds the folder "example-robot-data"
-    # A URDF inside a ROS-style package: ancestors may hold the package folder.
-    dirs.extend(path.resolve().parents[:4])
-    for entry in os.environ.get("ROS_PACKAGE_PATH", "").split(os.pathsep):
-        if entry:
-            dirs.append(Path(entry))
-    return dirs
+_DECLARATION = re.compile(rb"^\s*<\?xml[^>]*\?>")
+_ENCODING = re.compile(rb"""encoding\s*=\s*["']([A-Za-z0-9._-]+)["']""")
 
 
-def resolve_package_uri(
-    uri: str, package_dirs: tuple[Path, ...] | list[Path], base_dir: Path | None = None
-) -> Path | None:
-    """Resolve ``package://NAME/rest`` (or a plain or ``file://`` path) to an existing file.
-
-    Parameters
-    ----------
-    uri : str
-        The filename attribute of a URDF mesh.
-    package_dirs : sequence of Path
-        Directories that may hold the folder NAME.
-    base_dir : Path, optional
-        Directory relative paths are taken from (the URDF's own directory).
-
-    Returns
-    -------
-    Path or None
-        The existing file, or None when no directory holds it.
-    """
-    if uri.startswith("package://"):
-        rest = uri[len("package://") :]
-        for d in package_dirs:
-            candidate = Path(d) / rest
-            if candidate.is_file():
-                return candidate
-        return None
-    p = Path(uri[len("file://") :] if uri.startswith("file://") else uri)
-    if not p.is_absolute() and base_dir is not None:
-        p = base_dir / p
-    return p if p.is_file() else None
+def _decode(raw: bytes, path: Path) -> str:
+    """The file's text: its declared encoding (UTF-8 by default, a byte-order mark dropped), without the XML
+    declaration (parsers of text refuse one that names an encoding)."""
+    if raw.startswith(codecs.BOM_UTF8):
+        raw = raw[len(codecs.BOM_UTF8):]
+    encoding = "utf-8"
+    m = _DECLARATION.match(raw)
+    if m:
+        e = _ENCODING.search(m.group(0))
+        encoding = e.group(1).decode("ascii") if e else "utf-8"
+        raw = raw[m.end():]
+    try:
+        return raw.decode(encoding, errors="replace")
+    except LookupError:
+        raise RobotLoadError(f"{path}: unknown encoding {encoding!r} in its XML declaration; save it as UTF-8",
+                             path=str(path)) from None
 
 
-def read_urdf(source: str | os.PathLike, package_dirs=None) -> UrdfSource:
-    """Read a URDF given by path or known name, check its XML and that every mesh resolves.
+def _meshes(root: ET.Element, source: PackageSearch, base: Path) -> tuple[MeshRef, ...]:
+    out = []
+    for link in root.findall("link"):
+        for kind in ("visual", "collision"):
+            for element in link.findall(kind):
+                for mesh in element.iter("mesh"):
+                    uri = mesh.get("filename", "")
+                    path, where = source.resolve(uri, base)
+                    out.append(MeshRef(uri, link.get("name", ""), kind, path, where))
+    return tuple(out)
+
+
+def resolve_package_uri(uri: str, package_dirs, base_dir: Path | None = None) -> Path | None:
+    """The existing file ``uri`` names (``package://NAME/rest``, ``file://`` or a plain path, relative to
+    ``base_dir``), searching ``package_dirs`` in order (each holds package folders, or is one), or None."""
+    search = PackageSearch([(Path(d), "package_dirs") for d in package_dirs])
+    return search.resolve(uri, base_dir)[0]
+
+
+def read_urdf(source: str | os.PathLike, package_dirs=None, xacro_args=None) -> UrdfSource:
+    """Read a robot description given by path or known name: a URDF, or xacro expanded without ROS.
 
     Parameters
     ----------
     source : str or path-like
-        Path of a ``.urdf`` file, or one of :func:`known_robot_names`.
+        Path of a ``.urdf``, ``.xacro`` or ``.xml`` file, or one of :func:`known_robot_names`.
     package_dirs : sequence of path-like, optional
-        Extra directories for ``package://`` URIs, searched before the defaults
-        (example-robot-data's prefix, the file's ancestors, ``ROS_PACKAGE_PATH``).
+        Directories searched first for ``package://`` URIs and ``$(find)`` (each holds package folders, or is
+        one): :class:`~nonholo_pin.model.packages.PackageSearch`.
+    xacro_args : dict or sequence of "NAME:=VALUE", optional
+        Arguments of a xacro source.
 
     Raises
     ------
     RobotLoadError
-        Missing file, malformed XML (with file and line), unknown name, unresolvable mesh URI.
+        Missing file, malformed XML or xacro (with file and line), unknown name, arguments for a file that is no
+        xacro. A mesh that cannot be found is not refused here (:attr:`UrdfSource.meshes` says where each was
+        looked for): only where it is needed.
     """
     s = os.fspath(source)
-    looks_like_path = s.endswith((".urdf", ".xml")) or os.sep in s or "/" in s
+    looks_like_path = s.endswith((".urdf", ".xml", ".xacro")) or os.sep in s or "/" in s
     path = Path(s) if looks_like_path else _named_robot_path(s)
     if not path.is_file():
         what = "URDF file" if looks_like_path else f"URDF of robot {s!r}"
-        raise RobotLoadError(f"{what} not found: {path}. Check the path (it is relative to {Path.cwd()}).")
-    text = path.read_text(encoding="utf-8", errors="replace")
+        raise RobotLoadError(f"{what} not found: {path}. Check the path (it is relative to {Path.cwd()}).",
+                             path=str(path))
+    text = _decode(path.read_bytes(), path)
+    packages = PackageSearch.for_file(path, package_dirs or (), example_robot_data_dir())
+    args = xacro_args if isinstance(xacro_args, dict) else parse_xacro_args(xacro_args)
+    expanded = is_xacro(path, text)
+    if expanded:
+        text = expand_xacro(path, args, packages)
+        m = _DECLARATION.match(text.encode("utf-8"))
+        text = text[m.end():] if m else text
+    elif args:
+        raise RobotLoadError(f"{path} is plain URDF (no xacro in it): the xacro arguments {sorted(args)} would be "
+                             "ignored; drop --xacro-arg", path=str(path))
     try:
         root = ET.fromstring(text.encode("utf-8"))
     except ET.ParseError as exc:
         line, col = exc.position
         raise RobotLoadError(
-            f"malformed XML in {path}, line {line}, column {col}: {exc.msg if hasattr(exc, 'msg') else exc}. "
-            "Fix the URDF (a validator such as `check_urdf` or `xmllint` shows the context)."
-        ) from None
+            f"malformed XML in {path}{' (as expanded by xacro)' if expanded else ''}, line {line}, column {col}: "
+            f"{exc.msg if hasattr(exc, 'msg') else exc}. Fix the file (a validator such as `check_urdf` or "
+            "`xmllint` shows the context).", path=str(path), line=line, column=col) from None
     if root.tag != "robot":
-        raise RobotLoadError(f"{path} is XML but not a URDF: its root element is <{root.tag}>, not <robot>.")
-    dirs = tuple(Path(d) for d in (package_dirs or ())) + tuple(_default_package_dirs(path))
-    for mesh in root.iter("mesh"):
-        uri = mesh.get("filename", "")
-        if resolve_package_uri(uri, dirs, path.parent) is None:
-            raise RobotLoadError(
-                f"{path}: mesh {uri!r} cannot be resolved; searched {[str(d) for d in dirs]}. "
-                "Pass package_dirs=[...] (the directory holding the package folder) or set ROS_PACKAGE_PATH."
-            )
-    return UrdfSource(path=path, xml=text, package_dirs=dirs)
+        raise RobotLoadError(f"{path} is XML but not a URDF: its root element is <{root.tag}>, not <robot>.",
+                             path=str(path))
+    if root.find("link") is None:
+        raise RobotLoadError(f"{path} describes no link{' once expanded' if expanded else ''}: "
+                             + ("a xacro file that only defines macros is included by another, which is the one "
+                                "to load" if expanded else "it is not a robot description"), path=str(path))
+    return UrdfSource(path=path, xml=text, package_dirs=packages.dirs, packages=packages,
+                      meshes=_meshes(root, packages, path.parent), xacro_args=dict(args) if expanded else None)

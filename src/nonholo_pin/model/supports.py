@@ -42,22 +42,21 @@ more than one touching geometry.
 
 from __future__ import annotations
 
-import functools
 import math
 import warnings
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
-from ..errors import RobotLoadError
-from .sources import resolve_package_uri
+from .meshes import mesh_vertices
 from .urdf_params import link_poses, parse_urdf, rigid_links_in_root
 
 __all__ = ["Support", "find_supports", "SUPPORT_TOL", "RIM_SAMPLES"]
 
-#: Default largest height (m) above the ground plane of a geometry's lowest point for it to touch.
-SUPPORT_TOL = 2e-3
+#: Default largest height (m) above the ground plane of a geometry's lowest point for it to touch. Published
+#: descriptions draw a caster that catches the base as it rocks a little above the ground: the TurtleBot3's 0.5 mm,
+#: the Kobuki's back caster 2.0 mm (less than a degree of tilt); a chassis is drawn 5 mm (Fetch) or more above.
+SUPPORT_TOL = 3e-3
 #: Points sampled on each rim circle of a cylinder.
 RIM_SAMPLES = 64
 
@@ -76,7 +75,8 @@ class Support:
         In the base frame at the neutral configuration, on the ground plane (z = ground height), m.
     wheel : str or None
         The wheel joint when this is a rolling wheel's contact, else None.
-    kind : {"wheel", "sphere", "box", "cylinder", "mesh"}
+    kind : {"wheel", "sphere", "box", "cylinder", "mesh", "point"}
+        "point": a contact the caller added (``supports=``, ``--support X,Y``), frictionless.
     """
 
     name: str
@@ -123,38 +123,13 @@ def _cylinder_points(T: np.ndarray, radius: float, length: float, n: int = RIM_S
     return np.vstack([c + 0.5 * length * a + ring, c - 0.5 * length * a + ring])
 
 
-@functools.lru_cache(maxsize=64)
-def _mesh_vertices(path: str) -> np.ndarray:
-    """Vertices (n, 3) of a mesh file in metres (a DAE's unit applied), read-only."""
-    import trimesh
-
-    try:
-        loaded = trimesh.load(path, process=False)
-    except Exception as exc:  # trimesh raises assorted types for unreadable files
-        raise RobotLoadError(f"cannot read mesh {path}: {exc}") from exc
-    units = getattr(loaded, "units", None)
-    if isinstance(loaded, trimesh.Scene):
-        if not loaded.geometry:
-            raise RobotLoadError(f"mesh {path} holds no geometry")
-        loaded = loaded.to_geometry() if hasattr(loaded, "to_geometry") else loaded.dump(concatenate=True)
-    vertices = np.asarray(getattr(loaded, "vertices", np.zeros((0, 3))), dtype=float)
-    if len(vertices) == 0:
-        raise RobotLoadError(f"mesh {path} has no vertices")
-    if units and Path(path).suffix.lower() == ".dae":
-        vertices = vertices * trimesh.units.unit_conversion(units, "meters")
-    vertices = vertices.copy()
-    vertices.flags.writeable = False
-    return vertices
-
-
-def _mesh_points(T: np.ndarray, mesh, robot) -> np.ndarray:
-    src = robot.source
-    path = resolve_package_uri(mesh.filename, src.package_dirs, Path(src.path).parent)
+def _mesh_points(T: np.ndarray, mesh, robot) -> np.ndarray | None:
+    """The mesh's vertices in the base frame, or None where its file cannot be found."""
+    path = robot.source.resolve(mesh.filename)
     if path is None:
-        raise RobotLoadError(f"mesh {mesh.filename!r} cannot be resolved; searched "
-                             f"{[str(d) for d in src.package_dirs]}: pass package_dirs=[...]")
+        return None
     scale = np.ones(3) if mesh.scale is None else np.broadcast_to(np.asarray(mesh.scale, dtype=float), (3,))
-    return _transform(T, _mesh_vertices(str(path)) * scale)
+    return _transform(T, mesh_vertices(str(path)) * scale)
 
 
 def _geometry_points(T: np.ndarray, geometry, robot) -> tuple[str, np.ndarray] | None:
@@ -166,7 +141,8 @@ def _geometry_points(T: np.ndarray, geometry, robot) -> tuple[str, np.ndarray] |
     if geometry.cylinder is not None:
         return "cylinder", _cylinder_points(T, float(geometry.cylinder.radius), float(geometry.cylinder.length))
     if geometry.mesh is not None:
-        return "mesh", _mesh_points(T, geometry.mesh, robot)
+        pts = _mesh_points(T, geometry.mesh, robot)
+        return None if pts is None else ("mesh", pts)
     return None
 
 
@@ -191,7 +167,7 @@ def find_supports(robot, tol: float = SUPPORT_TOL) -> list[Support]:
     Raises
     ------
     RobotLoadError
-        A collision mesh that cannot be resolved or read.
+        A collision mesh that cannot be read (one that cannot be found is warned about and left out).
     """
     if not (tol > 0 and math.isfinite(tol)):
         raise ValueError(f"tol must be a positive number of metres, got {tol}")
@@ -205,6 +181,7 @@ def find_supports(robot, tol: float = SUPPORT_TOL) -> list[Support]:
     poses = link_poses(urdf)
     rigid = rigid_links_in_root(urdf)
     wheel_links = {urdf.joint_map[w.joint_name].child for w in robot.wheels if w.joint_name in urdf.joint_map}
+    unfound: list[str] = []
     for link in urdf.robot.links:
         if link.name not in rigid or link.name in wheel_links:
             continue
@@ -212,6 +189,8 @@ def find_supports(robot, tol: float = SUPPORT_TOL) -> list[Support]:
         for k, col in enumerate(link.collisions):
             got = _geometry_points(poses[link.name] @ _origin(col.origin), col.geometry, robot)
             if got is None:
+                if col.geometry.mesh is not None:
+                    unfound.append(f"{link.name} ({col.geometry.mesh.filename})")
                 continue
             kind, pts = got
             zmin = float(pts[:, 2].min())
@@ -230,4 +209,9 @@ def find_supports(robot, tol: float = SUPPORT_TOL) -> list[Support]:
         for k, kind, p in touching:
             name = link.name if len(touching) == 1 else f"{link.name}#{k}"
             out.append(Support(name, p, None, kind))
+    if unfound:
+        warnings.warn(f"the collision meshes of {', '.join(unfound)} cannot be found: those links cannot be supports "
+                      "(the normal forces leave them out); --package-dir DIR finds them", stacklevel=2)
+    for x, y in robot.extra_supports:
+        out.append(Support(f"support({x:g},{y:g})", np.array([x, y, h]), None, "point"))
     return out

@@ -7,6 +7,7 @@ the closed-form models that check Pinocchio (link masses, inertias and placement
 from __future__ import annotations
 
 import io
+import logging
 from dataclasses import dataclass
 
 import numpy as np
@@ -26,9 +27,12 @@ def parse_urdf(xml: str, name: str = "<urdf>") -> yourdfpy.URDF:
     except ET.ParseError as exc:
         line, col = exc.position
         raise RobotLoadError(f"malformed XML in {name}, line {line}, column {col}: {exc}") from None
+    log = logging.getLogger("yourdfpy")
+    level = log.level
+    log.setLevel(logging.CRITICAL)  # its log lines would repeat, out of context, the error raised below
     try:
         return yourdfpy.URDF.load(
-            io.StringIO(xml),
+            io.BytesIO(xml.encode("utf-8")),  # bytes: an XML declaration naming an encoding is then fine
             build_scene_graph=False,
             load_meshes=False,
             build_collision_scene_graph=False,
@@ -36,6 +40,8 @@ def parse_urdf(xml: str, name: str = "<urdf>") -> yourdfpy.URDF:
         )
     except Exception as exc:  # yourdfpy raises assorted types for bad files
         raise RobotLoadError(f"yourdfpy cannot parse {name}: {exc}") from exc
+    finally:
+        log.setLevel(level)
 
 
 def _origin(o) -> np.ndarray:

@@ -24,7 +24,8 @@ from .roots import RootCoordinates
 from .steering import SteeringExpansion
 from .wheels import SteeringJoint, Wheel
 
-__all__ = ["Vehicle", "DifferentialDrive", "CarLike", "select_vehicle", "explain_vehicle", "VEHICLE_CLASSES"]
+__all__ = ["Vehicle", "DifferentialDrive", "CarLike", "select_vehicle", "explain_vehicle", "unsupported_base",
+           "VEHICLE_CLASSES"]
 
 
 def _axle_geometry(a, b):
@@ -38,11 +39,11 @@ def _coaxial_reason(a, b) -> str | None:
     """Why two wheels (anything with ``centre``, ``axis``, ``joint``) are not one axle, or None."""
     _, lat, track = _axle_geometry(a, b)
     if track < 1e-6:
-        return f"wheels {a.joint!r} and {b.joint!r} are at the same place"
+        return f"needs its two wheels on one axle, but {a.joint!r} and {b.joint!r} are at the same place"
     for w in (a, b):
         if abs(abs(w.axis[:2] @ lat) - 1.0) > 1e-6:
-            return (f"wheels {a.joint!r} and {b.joint!r} are not coaxial (axis of {w.joint!r}: "
-                    f"{np.round(w.axis, 4).tolist()}, line between centres: {np.round(lat, 4).tolist()})")
+            return (f"needs its two wheels on one axle, but {a.joint!r} and {b.joint!r} are not coaxial (axis of "
+                    f"{w.joint!r}: {np.round(w.axis, 4).tolist()}, line between centres: {np.round(lat, 4).tolist()})")
     return None
 
 
@@ -332,7 +333,8 @@ class DifferentialDrive(Vehicle):
         if len(layout.fixed) != 2:
             return f"needs exactly two wheels on the base (a coaxial pair), found {len(layout.fixed)}"
         if layout.steered:
-            return f"has no steered wheel, found {len(layout.steered)}"
+            return (f"has no steered wheel, but {len(layout.steered)} were found "
+                    f"({', '.join(w.joint for w in layout.steered)})")
         return _coaxial_reason(*layout.fixed)
 
     #: Which way is forward for an axle: the side of base +x (base +y when the axle lies along x).
@@ -418,8 +420,8 @@ class CarLike(Vehicle):
         d = layout.steered[0].centre[:2] - mid
         aside = abs(float(d @ lat))
         if aside > 1e-6:
-            return (f"the steered wheel {layout.steered[0].joint!r} must be on the centre line of the rear axle "
-                    f"(found {aside:.4f} m aside)")
+            return (f"needs its steered wheel on the rear axle's centre line, but {layout.steered[0].joint!r} is "
+                    f"{aside:.4f} m aside")
         return None
 
     @staticmethod
@@ -494,17 +496,69 @@ class CarLike(Vehicle):
 VEHICLE_CLASSES = tuple(Vehicle.registry)
 
 
+def _axles(wheels) -> list[list]:
+    """The wheels grouped by the line their axis lies on (coaxial groups, in the order met)."""
+    groups: list[list] = []
+    for w in wheels:
+        for g in groups:
+            if _coaxial_reason(g[0], w) is None:
+                g.append(w)
+                break
+        else:
+            groups.append([w])
+    return groups
+
+
+def unsupported_base(layout: WheelLayout) -> tuple[str, str] | None:
+    """(what the base is, why the rolling model cannot drive it) where the wheels make a base no vehicle class
+    is for, or None. Every wheel on the ground counts: a class that fitted a subset would be the wrong robot."""
+    def names(ws):
+        return ", ".join(w.joint for w in ws)
+
+    if layout.modules:
+        powered = any("powered" in w.why for w in layout.modules)
+        what = (f"{len(layout.modules)} wheels ({names(layout.modules)}) each below a vertical joint it is offset from "
+                f"along its own axis ({', '.join(sorted({w.mount for w in layout.modules}))}): a "
+                f"{'powered-caster' if powered else 'swerve-module'} base")
+        return what, ("turning such a joint moves its wheels' contact points sideways, so they are not steered wheels "
+                      "on their steering axes, and the rolling model here drives none of them")
+    ground = layout.fixed + layout.rockers
+    if not layout.steered and len(ground) >= 3:
+        axles = _axles(ground)
+        parallel = all(abs(abs(g[0].axis[:2] @ axles[0][0].axis[:2]) - 1.0) <= 1e-6 for g in axles)
+        if len(axles) >= 2 and parallel:
+            what = (f"skid-steer: {len(ground)} wheels on {len(axles)} parallel axles, none steered ({names(ground)}; "
+                    "or mecanum or omni wheels modelled as plain cylinders)")
+            if layout.rockers:
+                what += (f", {names(layout.rockers)} on the passive joint "
+                         f"{', '.join(sorted({w.mount for w in layout.rockers}))} (a rocker or bogie)")
+            return what, ("it cannot turn without its wheels sliding sideways, so the rolling model (wheels that "
+                          "roll without slipping) does not apply")
+    if layout.rockers:
+        how = "; ".join(f"{w.joint} {w.why.split('; ', 1)[-1]}" for w in layout.rockers)
+        if layout.welded and not layout.rolling:
+            how += (f"; no wheel on the base, but cylinders on fixed joints ({', '.join(layout.welded)}): if they are "
+                    "wheels, make their joints continuous")
+        return f"wheels on a joint that is not a vertical swivel on the base ({how})", (
+            "such a joint lets the wheels move with respect to the base, so the base's motion does not fix their "
+            "contact points, and the rolling model here has no such vehicle")
+    return None
+
+
 def select_vehicle(layout: WheelLayout, name: str | None = None) -> type[Vehicle]:
     """The vehicle class of a wheel layout: ``name`` if given (checked), else the one class that fits.
 
     Raises
     ------
     VehicleError
-        Unknown name, wheels off one ground plane, or a layout no class (or ``name``) fits: the
-        message says what was found and which arguments to pass.
+        Unknown name, wheels off one ground plane, a base no class is for (:func:`unsupported_base`), or a layout
+        no class (or ``name``) fits: the message says what was found, why, and which arguments to pass.
     """
     hint = ("pass wheels=[...] (--wheels) to name the wheel joints, steering=[...] (--steering) for a steered "
             "wheel's joint, or vehicle=... (--vehicle)")
+    if layout.welded and not layout.rolling:
+        hint += (f"; cylinders on fixed joints ({', '.join(layout.welded)}): if they are wheels, make their joints "
+                 "continuous")
     if layout.ignored:
         hint += "; not taken as wheels: " + "; ".join(f"{j} ({why})" for j, why in layout.ignored)
     spread = layout.ground_spread()
@@ -512,27 +566,37 @@ def select_vehicle(layout: WheelLayout, name: str | None = None) -> type[Vehicle
         heights = ", ".join(f"{w.joint} {w.contact_height:.4f} m" for w in layout.rolling + layout.casters)
         raise VehicleError(f"the wheels do not share one ground plane (contact heights {heights}; spread "
                            f"{spread:.3g} m > {GROUND_TOL:g} m); {hint}", found=layout.found())
+    if name is not None and name not in Vehicle.registry:
+        raise VehicleError(f"unknown vehicle class {name!r}; known: {', '.join(Vehicle.registry)}")
+    base = None if layout.named else unsupported_base(layout)
+    if base is not None:
+        what, why = base
+        raise VehicleError(f"{what}: {why}. The library drives two coaxial driven wheels (diffdrive) or a driven "
+                           "rear axle and one steered wheel (carlike); to drive a subset of these wheels, name them "
+                           "(wheels=[...], --wheels)", found=layout.found())
     if name is not None:
-        if name not in Vehicle.registry:
-            raise VehicleError(f"unknown vehicle class {name!r}; known: {', '.join(Vehicle.registry)}")
         reason = Vehicle.registry[name].mismatch(layout)
         if reason:
-            raise VehicleError(f"these wheels cannot form a {name}: it {reason}. Found {layout.found()}; {hint}",
+            raise VehicleError(f"these wheels cannot form a {name}: a {name} {reason}. Found {layout.found()}; {hint}",
                                found=layout.found())
         return Vehicle.registry[name]
     fits = [cls for cls in Vehicle.registry.values() if cls.mismatch(layout) is None]
     if len(fits) == 1:
         return fits[0]
-    why = "; ".join(f"{cls.name}: it {cls.mismatch(layout)}" for cls in Vehicle.registry.values())
+    why = "; ".join(f"a {cls.name} {cls.mismatch(layout)}" for cls in Vehicle.registry.values())
     raise VehicleError(f"no vehicle class fits the wheels found ({layout.found()}): {why}. Supported: two coaxial "
                        f"driven wheels (diffdrive), or a driven rear axle and one steered wheel (carlike); {hint}",
                        found=layout.found())
 
 
 def explain_vehicle(layout: WheelLayout) -> str:
-    """Which vehicle classes the wheel layout fits, and why each other one does not."""
+    """Which vehicle classes the wheel layout fits, and why each other one does not (or what the base is, where no
+    class is for it)."""
+    base = None if layout.named else unsupported_base(layout)
+    if base is not None:
+        return f"none: {base[0]}: {base[1]}"
     parts = []
     for cls in Vehicle.registry.values():
         reason = cls.mismatch(layout)
-        parts.append(f"{cls.name} fits" if reason is None else f"not {cls.name}: it {reason}")
+        parts.append(f"{cls.name} fits" if reason is None else f"not {cls.name}: a {cls.name} {reason}")
     return "; ".join(parts)

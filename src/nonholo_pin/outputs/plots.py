@@ -135,13 +135,17 @@ def write_plots(run, out_dir: str | os.PathLike) -> list[Path]:
     paths.append(_save(fig, out / PLOT_FILES[5]))
 
     fig, ax = plt.subplots(figsize=(7.2, 4.4))
-    for i, name in enumerate(s["supports"]):
-        ax.plot(t, a["normal_force"][:, i], lw=1.0, label=name)
+    for i in range(a["normal_force"].shape[1]):
+        ax.plot(t, a["normal_force"][:, i], lw=1.0, label=s["supports"][i])
+    if not a["normal_force"].shape[1]:  # no stance: the description leaves out supports
+        ax.text(0.5, 0.5, "no normal forces: " + str(s.get("stance", "no stance")).split(";")[0], ha="center",
+                va="center", transform=ax.transAxes, wrap=True)
     ax.axhline(0.0, color="k", lw=0.8)
     ax.set_xlabel("t [s]")
     ax.set_ylabel("normal force N [N]")
     ax.set_title("normal forces at the supports (below 0: the support lifts, tip-over)")
-    ax.legend(fontsize="small", ncol=2)
+    if a["normal_force"].shape[1]:
+        ax.legend(fontsize="small", ncol=2)
     ax.grid(True, alpha=0.3)
     paths.append(_save(fig, out / PLOT_FILES[6]))
 
@@ -183,7 +187,8 @@ def _contact_plot(plt, a, s, path: Path) -> Path:
     if has_normal:
         ax = axes[m, 0]
         for i, name in enumerate(s["supports"]):
-            (line,) = ax.plot(t, a["normal_force"][:, i], "--", lw=1.0)
+            predicted = a["normal_force"][:, i] if i < a["normal_force"].shape[1] else np.full(len(t), np.nan)
+            (line,) = ax.plot(t, predicted, "--", lw=1.0)
             ax.plot(t, a["measured_normal_force"][:, i], color=line.get_color(), lw=1.0, label=name)
         ax.set_ylabel("normal force [N]\n(dashed: predicted)", fontsize="small")
         ax.legend(fontsize="small", ncol=2)

@@ -102,13 +102,56 @@ class RecordingWindow:
         """Nothing to close: no server, no socket."""
 
 
+def _drawable_xml(robot) -> str:
+    """The model's URDF text with every visual drawable: found meshes by absolute path, a missing mesh replaced by the
+    link's collision geometry (or a 2 cm box where that is missing too), said once."""
+    import copy
+    import xml.etree.ElementTree as ET
+
+    root = ET.fromstring(robot.xml.encode("utf-8"))
+    source, stand_ins = robot.source, []
+
+    def found(geometry) -> bool:
+        mesh = geometry.find("mesh")
+        if mesh is None:
+            return True
+        path = source.resolve(mesh.get("filename", ""))
+        if path is not None:
+            mesh.set("filename", str(path.resolve()))
+        return path is not None
+
+    for link in root.findall("link"):
+        collisions = [c for c in link.findall("collision") if c.find("geometry") is not None]
+        for visual in link.findall("visual"):
+            geometry = visual.find("geometry")
+            if geometry is None or found(geometry):
+                continue
+            for element in (geometry, visual.find("origin")):
+                if element is not None:
+                    visual.remove(element)
+            usable = next((c for c in collisions if found(copy.deepcopy(c.find("geometry")))), None)
+            if usable is not None:
+                for element in (usable.find("origin"), usable.find("geometry")):
+                    if element is not None:
+                        visual.append(copy.deepcopy(element))
+                found(visual.find("geometry"))
+                stand_ins.append(f"{link.get('name')} (its collision geometry)")
+            else:
+                ET.SubElement(ET.SubElement(visual, "geometry"), "box", size="0.02 0.02 0.02")
+                stand_ins.append(f"{link.get('name')} (a 2 cm box)")
+    if stand_ins:
+        warnings.warn(f"the HTML replay draws {', '.join(stand_ins)} in place of visual meshes that cannot be found "
+                      "(--package-dir DIR finds them)", UserWarning, stacklevel=3)
+    return ET.tostring(root, encoding="unicode")
+
+
 def _geometry_models(robot):
     import pinocchio as pin
 
-    dirs = [str(d) for d in robot.source.package_dirs]
+    xml = _drawable_xml(robot)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        visual = pin.buildGeomFromUrdfString(robot.model, robot.xml, pin.GeometryType.VISUAL, package_dirs=dirs)
+        visual = pin.buildGeomFromUrdfString(robot.model, xml, pin.GeometryType.VISUAL)
     return visual
 
 

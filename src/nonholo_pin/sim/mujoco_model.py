@@ -68,8 +68,6 @@ import numpy as np
 
 from ..errors import NonholoError, RobotLoadError, SimulationError
 from ..model.limits import actuator_limits
-from ..model.sources import resolve_package_uri
-from ..model.supports import find_supports
 
 try:
     import mujoco
@@ -103,6 +101,8 @@ BASE_SITE = "nonholo_base_site"
 WORLD_SITE = "nonholo_world_site"
 #: Extensions MuJoCo decodes itself; every other mesh is converted to STL.
 MUJOCO_MESH_FORMATS = (".stl", ".obj", ".msh")
+#: m: the sphere standing for a ground contact the description lacks (``--support``).
+_POINT_RADIUS = 0.01
 #: contype / conaffinity bits: robot geoms meet the ground, never each other.
 _ROBOT_BITS, _GROUND_BITS = 2, 1
 
@@ -201,26 +201,35 @@ def convert_meshes(xml: str, source, cache_dir: str | os.PathLike | None = None)
     xml : str
         URDF text.
     source : UrdfSource
-        Where the robot came from (``package_dirs`` and the file's directory resolve the URIs).
+        Where the robot came from (its package search resolves the URIs).
     cache_dir : path-like, optional
         See :func:`mesh_cache_dir`.
 
     Raises
     ------
     RobotLoadError
-        A collision mesh that cannot be found or converted (the URI is named).
+        A collision mesh that cannot be converted (the URI is named); one that cannot be found is left out, with a
+        warning.
     """
     root = ET.fromstring(xml.encode("utf-8"))
     for link in root.findall("link"):
         for visual in link.findall("visual"):
             link.remove(visual)
     cache = mesh_cache_dir(cache_dir)
+    unfound = []
+    for link in root.findall("link"):
+        for collision in list(link.findall("collision")):
+            for mesh in collision.iter("mesh"):
+                if source.resolve(mesh.get("filename", "")) is None:
+                    unfound.append(f"{link.get('name')} ({mesh.get('filename')})")
+                    link.remove(collision)
+                    break
+    if unfound:
+        warnings.warn(f"the collision meshes of {', '.join(unfound)} cannot be found: those links do not collide on "
+                      "the MuJoCo plant; --package-dir DIR finds them", stacklevel=2)
     for mesh in root.iter("mesh"):
         uri = mesh.get("filename", "")
-        path = resolve_package_uri(uri, source.package_dirs, Path(source.path).parent)
-        if path is None:
-            raise RobotLoadError(f"{source.path}: collision mesh {uri!r} cannot be found (searched "
-                                 f"{[str(d) for d in source.package_dirs]}); pass package_dirs=[...]", uri=uri)
+        path = source.resolve(uri)
         if path.suffix.lower() not in MUJOCO_MESH_FORMATS:
             path = _converted_mesh(path, cache)
         mesh.set("filename", str(Path(path).resolve()))
@@ -460,6 +469,12 @@ def build_mujoco_model(robot, B: np.ndarray, *, friction: float, contact_timecon
         sphere = link.add_geom(name=f"nonholo_wheel_{k}", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[w.radius, 0, 0])
         _robot_geom(sphere, friction, 3, tc)
         wheel_links.append(link.name)
+    # contacts the description lacks (supports=, --support): small frictionless spheres on the base, touching the
+    # ground at their points
+    for k, (x, y) in enumerate(robot.extra_supports):
+        ball = base.add_geom(name=f"nonholo_support_{k}", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[_POINT_RADIUS, 0, 0],
+                             pos=[x, y, robot.ground_height + _POINT_RADIUS])
+        _robot_geom(ball, 0.0, 1, tc)
     _add_motors(spec, robot, B, base)
     opt = spec.option
     opt.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
@@ -476,14 +491,18 @@ def build_mujoco_model(robot, B: np.ndarray, *, friction: float, contact_timecon
         raise RobotLoadError(f"{source.path}: MuJoCo's model has nv = {model.nv}, the robot's planar model needs "
                              f"{expected}: the two readings of the URDF disagree on its joints")
     ground_id = model.geom(GROUND_GEOM).id
-    supports = find_supports(robot)
+    supports = robot.supports
     geom_support = np.full(model.ngeom, -1, dtype=int)
     geom_support[ground_id] = -2
     for k in range(len(robot.wheels)):
         geom_support[model.geom(f"nonholo_wheel_{k}").id] = k
     level = _level_data(robot, model)
+    points = iter(range(len(robot.extra_supports)))
     for s_idx in range(len(robot.wheels), len(supports)):
-        g = _support_geom(model, level, ground_id, supports[s_idx].name)
+        if supports[s_idx].kind == "point":
+            g = model.geom(f"nonholo_support_{next(points)}").id
+        else:
+            g = _support_geom(model, level, ground_id, supports[s_idx].name)
         geom_support[g] = s_idx
         model.geom_condim[g] = 1  # an ideal caster: no friction
         model.geom_friction[g] = 0.0

@@ -21,8 +21,9 @@ def contact_summary(arrays) -> dict:
     """A friction plant's slip and the predicted vs measured contact forces."""
     from .mujoco_plant import contact_report
 
+    normal = arrays.get("normal_force")
     report = contact_report(arrays["t"], arrays["lam_controller"], arrays["contact_force"], arrays["wheel_slip"],
-                            normal_predicted=arrays.get("normal_force"),
+                            normal_predicted=None if normal is None or not normal.shape[1] else normal,
                             normal_measured=arrays.get("measured_normal_force"))
     # any other body on the ground (a chassis that sank on a soft contact, a tipped robot) is not the
     # robot the controller models
@@ -141,8 +142,10 @@ def contact_arrays(robot, loads, log, friction, B) -> dict[str, np.ndarray]:
             base = F[:, :3]
         else:
             base = np.array([robot.body_force(q, f)[:3] for q, f in zip(log.q, F)])
-    normal = loads.normal_forces_many(log.q, log.v, log.a, base)
     k = len(robot.wheels)  # the wheels come first among the supports
+    if loads is None:  # no stance: nothing to balance the motion against
+        return {"normal_force": np.full((len(log.t), 0), np.nan), "friction_use": np.full((len(log.t), k), np.nan)}
+    normal = loads.normal_forces_many(log.q, log.v, log.a, base)
     forces = wheel_forces(robot.constraints, log.lam, normal[:, :k])
     return {"normal_force": normal, "friction_use": friction_use(forces, normal[:, :k], friction)}
 
@@ -158,9 +161,10 @@ def limits_summary(controller, loads, a, friction) -> dict:
     vratio = float(np.max(speed[:, vfinite] / lim.velocity[vfinite])) if vfinite.any() and speed.size else None
     use = a["friction_use"]
     held = np.isfinite(use)
-    tip = bool((a["normal_force"] < 0).any())
+    stance = loads is not None
+    tip = bool((a["normal_force"] < 0).any()) if stance else None
     return {
-        "supports": loads.names,
+        "supports": loads.names if stance else [x.name for x in controller.robot.supports],
         "actuators": lim.names,
         "torque_limits": lim.as_json(),
         "torque_limit_units": lim.units,
@@ -170,10 +174,10 @@ def limits_summary(controller, loads, a, friction) -> dict:
         "saturated_fraction": float(np.mean(a["saturated"])),
         "velocity_limits": [None if np.isnan(x) else float(x) for x in lim.velocity],
         "peak_velocity_ratio": vratio,
-        "min_normal_force_N": float(a["normal_force"].min()),
+        "min_normal_force_N": float(a["normal_force"].min()) if stance else None,
         "peak_friction_use": float(use[held].max()) if held.any() else None,
         "friction_coefficient": float(friction),
-        "slip_predicted": bool((use > 1.0).any()),
+        "slip_predicted": bool((use > 1.0).any()) if stance else None,
         "tip_over_predicted": tip,
     }
 

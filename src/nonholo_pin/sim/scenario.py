@@ -7,6 +7,7 @@ way) and the logs become arrays and a summary with units in every name (:mod:`.r
 from __future__ import annotations
 
 import time
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -15,7 +16,7 @@ from ..control.controller import MotionForceController
 from ..control.force_reference import ConstraintForceAlongReference
 from ..control.references import check_reference
 from ..errors import NonholoError, SimulationError
-from ..model.loads import GroundLoads
+from ..model.loads import GroundLoads, ground_loads, stance_text
 from ..model.perturb import perturbed_robot
 from .faults import Faults, SampledController, SensorNoise, check_faults
 from .plant_options import KKTPlantOptions, MujocoPlantOptions, PlantOptions, check_plant_options
@@ -63,14 +64,17 @@ _MOVED = {
 
 
 def check_run(robot, reference, duration: float, dt: float, friction: float = DEFAULT_FRICTION):
-    """What :func:`run_tracking` checks before anything is built, in its order; (GroundLoads, ReferenceCheck).
+    """What :func:`run_tracking` checks before anything is built, in its order; (GroundLoads or None, ReferenceCheck).
+
+    A robot whose supports cannot carry it (a description without its casters) is warned about: its normal forces
+    are not computed (GroundLoads None), the run goes on.
 
     Raises
     ------
     SimulationError
         friction not a positive finite number, bad timing.
     VehicleError
-        The robot's supports cannot carry it, or the reference's chained form does not fit its vehicle.
+        The reference's chained form does not fit the robot's vehicle.
     TrajectoryError
         The reference breaks Assumption 1 or 2 over the horizon.
     """
@@ -78,7 +82,10 @@ def check_run(robot, reference, duration: float, dt: float, friction: float = DE
         raise SimulationError(f"friction coefficient mu must be a positive number, got {friction}; e.g. 0.8 "
                               "(rubber on concrete), 0.02 (ice)", friction=friction)
     check_timing(duration, dt)
-    loads = GroundLoads(robot)
+    loads, stance = ground_loads(robot)
+    if loads is None:
+        warnings.warn(f"{stance}. The run goes on without normal forces: no friction use, slip or tip-over is "
+                      "predicted", UserWarning, stacklevel=3)
     robot.vehicle.check_transform(reference.transform)
     return loads, check_reference(reference, duration, dt)
 
@@ -182,13 +189,16 @@ def run_tracking(robot, reference, controller=None, plant: PlantOptions | None =
     # the paper law's outputs share one array per step (MotionForceController.step); a baseline's do not
     arrays = tracking_arrays(robot, reference, paper, log, outputs, lam_d_of_t, shared_views=law is paper)
     # the supports carry the plant's masses: under model mismatch, its own balance (the plant's URDF)
-    plant_loads = loads if wiring.plant_robot is robot else GroundLoads(wiring.plant_robot)
+    plant_loads = loads if loads is None or wiring.plant_robot is robot else GroundLoads(wiring.plant_robot)
     arrays.update(contact_arrays(wiring.plant_robot, plant_loads, log, friction, paper.B))
     arrays["saturated"] = np.array([o.saturated for o in outputs], dtype=bool)
     arrays.update(log.extra)
     wall = time.perf_counter() - start
     summary = run_summary(robot, reference, paper, arrays, ref_check, duration, dt, offset, wall, sampling)
     summary.update(limits_summary(paper, loads, arrays, friction))
+    summary["stance"] = stance_text(robot, loads)
+    summary["snapped_joints"] = [{"joint": x.joint, "angle_rad": x.angle_rad} for x in robot.snapped
+                                 if x.joint is not None]
     summary.update(wiring.summary())
     summary["plant"] = log.plant
     if log.plant != "kkt":
