@@ -88,8 +88,10 @@ def test_explicit_joint_list_and_unknown_joint():
     robot = nh.load_robot("diffdrive")
     B, labels = actuation_matrix(robot, ["wheel_right_joint"])
     _check_unit_columns(robot, B, labels, ["wheel_right_joint"])
-    with pytest.raises(nh.VehicleError, match=r"'arm_joint' not found.*wheel_left_joint.*wheel_right_joint"):
+    with pytest.raises(nh.OptionError, match=r"'arm_joint' not found.*wheel_left_joint.*wheel_right_joint") as info:
         actuation_matrix(robot, ["wheel_left_joint", "arm_joint"])
+    assert (info.value.option, info.value.value) == ("actuated", "arm_joint")
+    assert info.value.known == robot.joint_names()
 
 
 # ---------------------------------------------------------------------------- ForceAllocation

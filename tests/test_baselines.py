@@ -149,9 +149,10 @@ def test_matched_gains_refuse_a_bandwidth_below_the_yaw_rate_and_a_reference_tha
     slow = nh.gains_from_poles([-0.5, -0.5], 1.0)  # b = 0.25 < omega_r = 0.5
     with pytest.raises(nh.GainError) as err:
         matched_gains(slow, 10.0, nh.Circle(radius=RADIUS, speed=V))
-    assert err.value.bandwidth == pytest.approx(0.25) and err.value.omega_ref == pytest.approx(0.5)
-    with pytest.raises(nh.GainError):
+    assert err.value.gain == "bandwidth" and err.value.value == pytest.approx(0.25)
+    with pytest.raises(nh.GainError) as err:
         matched_gains(PAPER_GAINS, 10.0, nh.SinePath(speed=-0.5))
+    assert err.value.gain == "v_ref" and err.value.value < 0
 
 
 # ------------------------------------------------------------------------ on the robot

@@ -90,14 +90,17 @@ def test_a_plant_given_by_name_or_an_old_keyword_is_refused_with_where_it_goes()
     import nonholo_pin as nh
 
     robot = nh.load_robot("diffdrive")
-    with pytest.raises(NonholoError, match="plant must be plant options"):
+    with pytest.raises(NonholoError, match="plant must be plant options") as info:
         nh.run_tracking(robot, nh.Circle(), plant="mujoco", duration=0.01)
+    assert isinstance(info.value, nh.OptionError) and (info.value.option, info.value.value) == ("plant", "mujoco")
     with pytest.raises(NonholoError, match=r"Kz goes to the controller: .*MotionForceController.*; seed goes to "
-                                           r"the faults: faults=Faults\(seed=...\)"):
+                                           r"the faults: faults=Faults\(seed=...\)") as info:
         nh.run_tracking(robot, nh.Circle(), Kz=5.0, seed=1, duration=0.01)
+    assert isinstance(info.value, nh.OptionError) and info.value.option == "Kz, seed"
     circle = nh.Circle()
-    with pytest.raises(NonholoError, match="built for another robot or reference"):
+    with pytest.raises(NonholoError, match="built for another robot or reference") as info:
         nh.run_tracking(robot, nh.Circle(), nh.MotionForceController(robot, circle), duration=0.01)
+    assert isinstance(info.value, nh.OptionError) and info.value.option == "controller"
 
 
 @pytest.mark.parametrize("extra,message", [

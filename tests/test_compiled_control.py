@@ -21,7 +21,7 @@ import nonholo_pin as nh
 from nonholo_pin.control import compiled_control
 from nonholo_pin.control.controller import ControlOutput, MotionForceController
 from nonholo_pin.control.joint_target import JointTarget
-from nonholo_pin.errors import GainError
+from nonholo_pin.errors import OptionError
 from nonholo_pin.model import kernels
 from nonholo_pin.model.frames import Frame
 from nonholo_pin.sim.scenario import initial_state
@@ -79,8 +79,9 @@ def test_a_build_older_than_its_source_is_not_used(monkeypatch):
     robot = nh.load_robot("diffdrive")
     ref = make_reference("circle", vehicle=robot.vehicle)
     assert MotionForceController(robot, ref).kernel == "python"  # auto: the Python step
-    with pytest.raises(GainError, match="reinstall the package"):
+    with pytest.raises(OptionError, match="reinstall the package") as err:
         MotionForceController(robot, ref, kernel="compiled")
+    assert (err.value.option, err.value.value) == ("kernel", "compiled")
 
 
 def _controllers(robot, ref, **kw):
@@ -287,20 +288,22 @@ def test_what_the_kernel_does_not_fit_takes_the_python_step_or_is_refused():
     xy = nh.load_robot("diffdrive", root="xyyaw")
     circle = make_reference("circle", vehicle=xy.vehicle)
     assert MotionForceController(xy, circle).kernel == "python"
-    with pytest.raises(GainError, match="XYYawRoot, not the planar root"):
+    with pytest.raises(OptionError, match="XYYawRoot, not the planar root"):
         MotionForceController(xy, circle, kernel="compiled")
     robot = nh.load_robot("diffdrive")
     circle = make_reference("circle", vehicle=robot.vehicle)
-    with pytest.raises(GainError, match="force reference"):
+    with pytest.raises(OptionError, match="force reference"):
         MotionForceController(robot, circle, force_reference=lambda t: np.zeros(robot.m), kernel="compiled")
-    with pytest.raises(GainError, match="kernel must be"):
+    with pytest.raises(OptionError, match="kernel must be") as err:
         MotionForceController(robot, circle, kernel="fast")
+    assert (err.value.option, err.value.value) == ("kernel", "fast")
     # a joint model the kernel does not rebuild (a continuous wheel about an unaligned axis)
     three = nh.load_robot(str(DATA / "three_support.urdf"))
     circle = make_reference("circle", vehicle=three.vehicle)
     assert MotionForceController(three, circle).kernel == "python"
-    with pytest.raises(GainError, match="is a JointModelRevoluteUnboundedUnaligned"):
+    with pytest.raises(OptionError, match="is a JointModelRevoluteUnboundedUnaligned") as err:
         MotionForceController(three, circle, kernel="compiled")
+    assert (err.value.option, err.value.value) == ("kernel", "compiled")
 
 
 @needs_kernel

@@ -17,7 +17,7 @@ import pytest
 
 import nonholo_pin as nh
 from nonholo_pin.control.controller import MotionForceController
-from nonholo_pin.errors import SimulationError
+from nonholo_pin.errors import OptionError, SimulationError
 from nonholo_pin.model.dynamics import constrained_forward_dynamics
 from nonholo_pin.sim.scenario import initial_state
 from nonholo_pin.control.presets import make_reference
@@ -48,8 +48,9 @@ def test_a_build_older_than_its_source_is_not_used(monkeypatch):
 
     monkeypatch.setattr(compiled_step, "_rk4_kernel", Stale)
     assert "is older than" in compiled_step.unavailable_reason()
-    with pytest.raises(SimulationError, match="reinstall the package"):
+    with pytest.raises(OptionError, match="reinstall the package") as err:
         compiled_step.constant_jacobian_rk4(pin.Model(), np.zeros((0, 0)), np.zeros((0, 0)), 10.0, False)
+    assert (err.value.option, err.value.value) == ("rk4", "compiled")
 
 
 def _model(planar_root: bool):
@@ -138,12 +139,12 @@ def test_kernel_refuses_what_it_cannot_rebuild():
     m = pin.Model()
     j = m.addJoint(0, pin.JointModelSpherical(), pin.SE3.Identity(), "ball")
     m.appendBodyToJoint(j, pin.Inertia(1.0, np.zeros(3), np.eye(3)), pin.SE3.Identity())
-    with pytest.raises(SimulationError, match="joint 'ball' is a JointModelSpherical"):
+    with pytest.raises(OptionError, match="joint 'ball' is a JointModelSpherical"):
         compiled_step.constant_jacobian_rk4(m, np.eye(3), np.eye(1, 3), 10.0, False)
     model, _ = _model(False)
-    with pytest.raises(SimulationError, match="Lie-group root must be the planar joint 1"):
+    with pytest.raises(OptionError, match="Lie-group root must be the planar joint 1"):
         compiled_step.constant_jacobian_rk4(model, np.eye(model.nv), np.eye(1, model.nv), 10.0, True)
-    with pytest.raises(SimulationError, match="must have nv"):
+    with pytest.raises(OptionError, match="must have nv"):
         compiled_step.constant_jacobian_rk4(model, np.eye(model.nv + 1), np.eye(1, model.nv), 10.0, False)
 
 
@@ -170,13 +171,15 @@ def test_plant_chooses_and_refuses_the_compiled_step():
     assert ConstrainedPlant(robot, ctrl.B).rk4 == "compiled"
     assert ConstrainedPlant(robot, ctrl.B, rk4="python").rk4 == "python"
     assert ConstrainedPlant(robot, ctrl.B, kkt="python").rk4 == "python"  # the checked solve keeps Python's step
-    with pytest.raises(SimulationError, match="rk4 must be"):
+    with pytest.raises(OptionError, match="rk4 must be") as err:
         ConstrainedPlant(robot, ctrl.B, rk4="fast")
+    assert (err.value.option, err.value.value) == ("rk4", "fast")
     car = nh.load_robot("carlike")
     car_ctrl = MotionForceController(car, make_reference("sine", vehicle=car.vehicle))
     assert ConstrainedPlant(car, car_ctrl.B).rk4 == "python"  # J depends on the steering angle
-    with pytest.raises(SimulationError, match="needs a constant constraint Jacobian"):
+    with pytest.raises(OptionError, match="needs a constant constraint Jacobian") as err:
         ConstrainedPlant(car, car_ctrl.B, rk4="compiled")
+    assert (err.value.option, err.value.value) == ("rk4", "compiled")
 
 
 @needs_kernel

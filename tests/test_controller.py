@@ -171,4 +171,4 @@ def test_a_singular_constraint_system_names_the_step_and_time():
             nh.simulate(plant, controller, q0, v0, 0.01, 1e-3)
     finally:
         del robot.constraint_jacobian
-    assert info.value.step == 0 and info.value.t == 0.0
+    assert info.value.t == 0.0 and info.value.info > 0

@@ -129,16 +129,20 @@ def test_bad_limit_input_is_refused(tmp_path):
     robot = nh.load_robot("diffdrive")
     ref = make_reference("circle")
     for mu in (0.0, -1.0, float("nan"), float("inf")):
-        with pytest.raises(nh.SimulationError, match="friction coefficient"):
+        with pytest.raises(nh.SimulationError, match="friction coefficient") as err:
             run_tracking(robot, ref, duration=0.1, friction=mu)
-    with pytest.raises(nh.GainError, match="positive"):
+        assert err.value.option == "friction" and err.value.value is mu
+    with pytest.raises(nh.OptionError, match="positive") as err:
         nh.MotionForceController(robot, ref, torque_limits=-1.0)
-    with pytest.raises(nh.GainError, match="3 torque limits given for 2 actuators"):
+    assert err.value.option == "torque_limits" and err.value.value == -1.0
+    with pytest.raises(nh.OptionError, match="3 torque limits given for 2 actuators") as err:
         nh.MotionForceController(robot, ref, torque_limits=[1.0, 2.0, 3.0])
-    with pytest.raises(nh.GainError, match="'urdf', 'none' or a number"):
+    assert err.value.value == [1.0, 2.0, 3.0]
+    with pytest.raises(nh.OptionError, match="'urdf', 'none' or a number") as err:
         nh.MotionForceController(robot, ref, torque_limits="max")
+    assert err.value.value == "max" and err.value.known == ("urdf", "none")
     empty = ActuatorLimits([], np.zeros(0), np.zeros(0), [], np.zeros(0, dtype=bool))
-    with pytest.raises(nh.GainError, match="no actuators"):
+    with pytest.raises(nh.OptionError, match="no actuators"):
         torque_limits(2.0, empty)
     res = run_cli("track", "--duration", "1", "--torque-limit=-2", "--out", str(tmp_path / "neg"))
     assert res.returncode == 2 and "positive" in res.stderr and "Traceback" not in res.stderr

@@ -338,6 +338,9 @@ def test_contact_report_closed_forms():
     assert flat["normal_force_rms_error_N"] is None
     with pytest.raises(ValueError, match="same number of samples"):
         contact_report(t[:-1], lam_p, lam_m, jv)
+    with pytest.raises(nh.OptionError, match="slip_threshold must be a positive speed") as info:
+        contact_report(t, lam_p, lam_m, jv, slip_threshold=0.0)
+    assert info.value.option == "slip_threshold" and info.value.value == 0.0
 
 
 # ------------------------------------------------------------------------------------------------ input
@@ -346,8 +349,8 @@ def test_missing_mujoco_names_the_pip_install(monkeypatch):
     for call in (mujoco_plant.require_mujoco, lambda: MujocoPlant(nh.load_robot("diffdrive"))):
         with pytest.raises(nh.NonholoError, match=r'pip install "nonholo_pin\[mujoco\]"') as info:
             call()
-        assert isinstance(info.value, mujoco_plant.MujocoUnavailableError)
-        assert info.value.fix == 'pip install "nonholo_pin[mujoco]"'
+        assert isinstance(info.value, nh.MissingExtraError) and isinstance(info.value, ImportError)
+        assert info.value.fix == 'pip install "nonholo_pin[mujoco]"' and info.value.extra == "mujoco"
 
 
 def test_urdf_mujoco_cannot_compile_names_the_element(tmp_path):
@@ -365,7 +368,8 @@ def test_urdf_mujoco_cannot_compile_names_the_element(tmp_path):
     robot = nh.load_robot(str(path))
     with pytest.raises(nh.RobotLoadError, match="flag_link") as info:
         MujocoPlant(robot)
-    assert info.value.element == "flag_link" and str(path) in str(info.value)
+    assert info.value.link == "flag_link" and info.value.joint is None and info.value.path == str(path)
+    assert str(path) in str(info.value)
 
 
 def test_divergent_run_stops_with_the_step_and_time(tmp_path, monkeypatch):
@@ -383,7 +387,7 @@ def test_divergent_run_stops_with_the_step_and_time(tmp_path, monkeypatch):
 
     with pytest.raises(nh.SimulationError, match=r"step \d+ \(t = .* s\): MuJoCo warning mjWARN_BAD") as info:
         simulate(plant, control, robot.neutral(), np.zeros(robot.nv), 1.0, 1e-3)
-    assert 10 < info.value.step < 1000 and info.value.t == pytest.approx(info.value.step * 1e-3)
+    assert 0.01 < info.value.t < 1.0 and f"(t = {info.value.t:.6g} s)" in str(info.value)
     assert info.value.info["warning"].startswith("mjWARN_BAD") and "huge value" in str(info.value)
     assert not list(tmp_path.iterdir()) and mujoco.get_mju_user_warning() is None
 
@@ -391,14 +395,18 @@ def test_divergent_run_stops_with_the_step_and_time(tmp_path, monkeypatch):
 def test_timestep_rules():
     robot = nh.load_robot("diffdrive")
     q0, v0 = robot.neutral(), np.zeros(robot.nv)
-    with pytest.raises(nh.SimulationError, match="below 2 timesteps"):
+    with pytest.raises(nh.SimulationError, match="below 2 timesteps") as info:
         MujocoPlant(robot, timestep=1e-3, contact_timeconst=1e-3)
+    assert info.value.option == "contact_timeconst" and info.value.value == 1e-3
     plant = MujocoPlant(robot, timestep=4e-4)
-    with pytest.raises(nh.SimulationError, match="not a whole multiple"):
+    with pytest.raises(nh.SimulationError, match="not a whole multiple") as info:
         simulate(plant, lambda t, q, v: np.zeros(2), q0, v0, 0.01, 1e-3)
+    assert info.value.option == "dt" and info.value.value == 1e-3
     for bad in ({"friction": 0.0}, {"friction": math.nan}, {"contact_timeconst": -1.0}, {"impratio": 0.0}):
-        with pytest.raises(nh.SimulationError):
+        with pytest.raises(nh.SimulationError) as info:
             MujocoPlant(robot, **bad)
+        (option, value), = bad.items()
+        assert info.value.option == option and (info.value.value == value or math.isnan(info.value.value))
     # timestep None takes the first dt; a dt of 2 timesteps takes 2 MuJoCo steps, the stages sampled once more
     plant = MujocoPlant(robot)
     log = simulate(plant, lambda t, q, v: np.zeros(2), q0, v0, 0.01, 1e-3)

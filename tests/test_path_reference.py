@@ -407,7 +407,8 @@ def test_cusp_is_refused_with_its_arc_length():
     out_and_back = np.array([(0, 0), (1, 0), (2, 0), (3, 0), (2, 0.05), (1, 0.05), (0, 0.05)], dtype=float)
     with pytest.raises(nh.TrajectoryError, match="doubles back") as info:
         PathReference(out_and_back, XAligned())
-    assert info.value.s == pytest.approx(3.0, abs=0.1)  # the turning point, 3 m along
+    assert info.value.value == pytest.approx(3.0, abs=0.1)  # the turning point, 3 m along
+    assert info.value.index in (2, 3)  # between waypoints 2 and 3, or 3 and 4
     assert "arc length 3" in str(info.value)
 
 
@@ -419,7 +420,7 @@ def test_stop_in_timed_poses_is_refused_with_where():
         PathReference.from_poses(poses, XAligned())
     t_stop = info.value.t
     assert 1.5 <= t_stop <= 2.0  # speed under 10 % of the mean (4 m/s) from |t - 2| < 0.37 s
-    assert info.value.s == pytest.approx(((t_stop - 2.0) ** 3 + 8.0) * math.hypot(1.0, 0.1), abs=0.05)
+    assert info.value.value < info.value.limit == pytest.approx(0.4, rel=0.05)  # 10 % of the mean speed
     still = np.c_[[0, 1, 2, 3.0], [0, 1, 1, 2.0], [0, 0, 0, 0.0]]
     with pytest.raises(nh.TrajectoryError, match="stands still") as info:
         PathReference.from_poses(still, XAligned())
@@ -441,8 +442,8 @@ def test_curvature_over_the_steering_limit_is_refused_with_where_and_how_much():
     with pytest.raises(nh.TrajectoryError, match="steering angle") as info:
         PathReference(tight, robot.vehicle.transform("x-aligned"))
     e = info.value
-    assert e.kappa_max == pytest.approx(kappa_max, rel=1e-12)
-    assert e.kappa > kappa_max and e.kappa == pytest.approx(1 / 0.2, rel=0.3)
+    assert e.limit == pytest.approx(kappa_max, rel=1e-12)
+    assert e.value > kappa_max and e.value == pytest.approx(1 / 0.2, rel=0.3) and e.t > 0.0
     assert "degrees" in str(e) and "arc length" in str(e)
     # the same path for a differential drive (no steering limit) is fine; explicit limits apply to it too
     PathReference(tight, XAligned())
@@ -457,7 +458,7 @@ def test_beyond_the_end_is_refused_and_closed_paths_run_laps():
     ref = PathReference(u_turn(), XAligned())
     with pytest.raises(nh.TrajectoryError, match=r"run for at most") as info:
         check_reference(ref, ref.duration + 1.0, 1e-3)
-    assert info.value.duration == pytest.approx(ref.duration)
+    assert info.value.limit == pytest.approx(ref.duration) and info.value.t == pytest.approx(ref.duration + 1.0, abs=1e-3)
     one = PathReference(figure_eight(), XAligned())
     three = PathReference(figure_eight(), XAligned(), laps=3)
     assert three.duration == pytest.approx(3 * one.duration)
@@ -469,10 +470,12 @@ def test_beyond_the_end_is_refused_and_closed_paths_run_laps():
 
 
 def test_wrong_transform_or_cone_is_refused():
-    with pytest.raises(nh.TrajectoryError, match="x-aligned"):
+    with pytest.raises(nh.OptionError, match="x-aligned") as info:
         PathReference(u_turn(), Heading())
-    with pytest.raises(nh.TrajectoryError, match="cone"):
+    assert (info.value.option, info.value.value) == ("transform", "heading")
+    with pytest.raises(nh.TrajectoryError, match="cone") as info:
         PathReference(u_turn(), XAligned(), cone_deg=85.0)
+    assert info.value.value == 85.0 and info.value.limit == pytest.approx(math.degrees(XAligned().max_heading))
 
 
 # ----------------------------------------------------------------------------------- bad input
@@ -494,7 +497,7 @@ def test_bad_csv_names_file_and_line(tmp_path, text, line, match):
     with pytest.raises(nh.TrajectoryError, match=match) as info:
         PathReference.from_csv(f, XAligned())
     assert str(info.value).startswith(f"{f}:{line}: ")
-    assert info.value.line == f"{f}:{line}"
+    assert info.value.path == str(f) and info.value.line == line
 
 
 def test_csv_header_comments_order_and_columns(tmp_path):
@@ -551,7 +554,7 @@ def test_csv_that_is_not_utf8_is_refused_with_file_line_and_byte(tmp_path, raw, 
     with pytest.raises(nh.TrajectoryError, match=match) as info:
         read_path_csv(f)
     line = raw[:offset].count(b"\n") + 1
-    assert info.value.offset == offset and info.value.line == f"{f}:{line}"
+    assert info.value.value == offset and info.value.path == str(f) and info.value.line == line
     assert str(info.value).startswith(f"{f}:{line}: byte {offset} (0x{raw[offset]:02x})")
     assert main(["track", "--reference", "path", "--path", str(f), "--out", str(tmp_path / "out")]) == 2
     err = capsys.readouterr().err
@@ -569,7 +572,7 @@ def test_csv_rows_that_do_not_split_name_file_line_and_the_separator(tmp_path, t
     f = write(tmp_path, text)
     with pytest.raises(nh.TrajectoryError, match=match) as info:
         read_path_csv(f)
-    assert str(info.value).startswith(f"{f}:{line}: ") and info.value.line == f"{f}:{line}"
+    assert str(info.value).startswith(f"{f}:{line}: ") and (info.value.path, info.value.line) == (str(f), line)
 
 
 def test_nan_one_point_duplicates_speed_and_times_are_refused(tmp_path):
@@ -614,9 +617,9 @@ def test_too_slow_a_speed_is_refused_before_the_run(tmp_path, capsys):
     for speed in (1e-9, 1e-5, 0.99 * floor):
         with pytest.raises(nh.TrajectoryError, match="too slow") as info:
             PathReference(u_turn(), XAligned(), speed=speed)
-        assert floor <= info.value.min_speed <= 1.05 * floor and info.value.speed == speed
+        assert floor <= info.value.limit <= 1.05 * floor and info.value.value == speed
     e = pytest.raises(nh.TrajectoryError, PathReference, u_turn(), XAligned(), speed=1e-3, cone_deg=30.0).value
-    assert e.min_speed == pytest.approx(U1_MIN / math.cos(math.radians(30.0)), rel=0.05)
+    assert e.limit == pytest.approx(U1_MIN / math.cos(math.radians(30.0)), rel=0.05)
     ref = PathReference(u_turn(), CAR, speed=1.05 * floor)
     u1_at_switches = [ref.evaluate(float(np.nextafter(ta, -np.inf)))[1][0] for ta in ref.anchor_times]
     assert len(u1_at_switches) == 3 and min(u1_at_switches) >= U1_MIN
@@ -630,7 +633,7 @@ def test_too_slow_a_speed_is_refused_before_the_run(tmp_path, capsys):
     with pytest.raises(nh.TrajectoryError, match="give the times in seconds") as info:
         PathReference.from_poses(poses, XAligned())
     first = math.hypot(f.column("x")[1], f.column("y")[1]) / (poses[1, 0] - poses[0, 0])  # 0.504 m/s, in m/ms
-    assert info.value.t == 0.0 and info.value.speed == pytest.approx(first, rel=0.02)  # too slow from the start
+    assert info.value.t == 0.0 and info.value.value == pytest.approx(first, rel=0.02)  # too slow from the start
 
 
 def test_heading_refusal_during_a_path_run_says_what_to_do_for_a_path(tmp_path, capsys):

@@ -326,10 +326,11 @@ def test_root_coordinates_names_and_bogus():
     assert isinstance(root_coordinates("planar"), PlanarRoot)
     assert isinstance(root_coordinates("xyyaw"), XYYawRoot)
     assert [root_coordinates(n).name for n in ROOTS] == ["planar", "xyyaw"]
-    with pytest.raises(nh.RobotLoadError, match=r"unknown root 'bogus'.*planar.*xyyaw"):
+    with pytest.raises(nh.OptionError, match=r"unknown root 'bogus'.*planar.*xyyaw") as err:
         root_coordinates("bogus")
-    # load_robot checks the name itself (a NonholoError, the base class of RobotLoadError)
-    with pytest.raises(nh.RobotLoadError, match=r"unknown root 'bogus'.*planar.*xyyaw"):
+    assert (err.value.option, err.value.value, err.value.known) == ("root", "bogus", ROOTS)
+    # load_robot checks the name itself, before any file is read
+    with pytest.raises(nh.OptionError, match=r"unknown root 'bogus'.*planar.*xyyaw"):
         nh.load_robot("diffdrive", root="bogus")
 
 

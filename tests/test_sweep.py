@@ -153,8 +153,9 @@ def test_unknown_parameter_missing_required_and_swept_option_in_the_base():
     with pytest.raises(errors.SweepError, match="--offsets") as info:
         sweep_cases.cross_product([], sweep_cases.parse_grid({"kz": "1,2"}))
     assert info.value.parameter == "offset"
-    with pytest.raises(errors.SweepError, match="--kz is swept"):
+    with pytest.raises(errors.SweepError, match="--kz is swept") as info:
         sweep_cases.cross_product(["--kz=3"], sweep_cases.parse_grid({"offset": "0,0,0", "kz": "1,2"}))
+    assert info.value.option == "--kz"
     with pytest.raises(errors.SweepError, match="no cases"):
         sweep_cases.check_cases([])
 
@@ -178,6 +179,7 @@ def test_swept_parameter_needs_its_track_option(monkeypatch):
     with pytest.raises(errors.SweepError, match="no option --plant-inertia-scale") as info:
         sweep_cases.check_cases(cases)
     assert info.value.option == "--plant-inertia-scale" and info.value.parameter == row.name
+    assert info.value.case == 0 and str(info.value).startswith("case 0: ")
 
 
 def test_plant_mass_scale_is_swept_through_track(tmp_path):
@@ -339,8 +341,9 @@ def test_forked_and_spawned_workers_give_the_same_rows(serial, circle_cases, tmp
     for method in ("fork", "spawn"):
         res = sweep_runner.run_sweep(cases, tmp_path / method, workers=2, settle_tol_m=SETTLE, start_method=method)
         assert without_wall(csv_rows(res.paths["results"])) == without_wall(csv_rows(out / "results.csv"))
-    with pytest.raises(errors.SweepError, match="unknown worker start method 'thread'"):
+    with pytest.raises(errors.SweepError, match="unknown worker start method 'thread'") as info:
         sweep_runner.run_sweep(cases, tmp_path / "bad", workers=2, start_method="thread")
+    assert (info.value.option, info.value.value) == ("start_method", "thread")
 
 
 @pytest.fixture
@@ -539,7 +542,7 @@ def test_a_sweep_without_dask_names_the_pip_install(tmp_path, monkeypatch):
     """Dask missing (its import fails): a clear error with the extra to install, before anything runs."""
     import builtins
 
-    from nonholo_pin.errors import SweepError
+    from nonholo_pin.errors import MissingExtraError
     from nonholo_pin.sim.cluster import dask_client
 
     real_import = builtins.__import__
@@ -550,6 +553,7 @@ def test_a_sweep_without_dask_names_the_pip_install(tmp_path, monkeypatch):
         return real_import(name, *args, **kw)
 
     monkeypatch.setattr(builtins, "__import__", no_dask)
-    with pytest.raises(SweepError, match=r'pip install "nonholo_pin\[sweep\]"'):
+    with pytest.raises(MissingExtraError, match=r'pip install "nonholo_pin\[sweep\]"') as info:
         with dask_client(1):
             pass
+    assert info.value.extra == "sweep" and info.value.fix == 'pip install "nonholo_pin[sweep]"'

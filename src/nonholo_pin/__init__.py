@@ -23,7 +23,9 @@ from .control import (
 )
 from .errors import (
     GainError,
+    MissingExtraError,
     NonholoError,
+    OptionError,
     RobotLoadError,
     SimulationError,
     StateError,
@@ -97,6 +99,7 @@ __all__ = [
     "DEFAULT_WHEELS",
     "known_robot_names",
     "NonholoError",
+    "OptionError",
     "RobotLoadError",
     "WheelError",
     "VehicleError",
@@ -105,4 +108,5 @@ __all__ = [
     "StateError",
     "SimulationError",
     "SweepError",
+    "MissingExtraError",
 ]

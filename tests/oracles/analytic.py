@@ -29,7 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from nonholo_pin.errors import NonholoError
+from nonholo_pin.errors import VehicleError
 from nonholo_pin.model.urdf_params import link_inertias, link_poses, parse_urdf, rigid_links_in_root, wheel_radius
 
 __all__ = ["DiffDriveParams", "diffdrive_params", "ClosedFormDiffDrive", "to_planar"]
@@ -77,7 +77,8 @@ def diffdrive_params(xml: str, wheel_joints: tuple[str, ...], name: str = "<urdf
     wheel_links = {urdf.joint_map[j].child for j in wheel_joints}
     unknown = set(urdf.link_map) - rigid - wheel_links
     if any(n in inertias for n in unknown):
-        raise NonholoError(f"closed-form diffdrive: links {sorted(unknown)} are neither base nor wheel")
+        raise VehicleError(f"closed-form diffdrive: links {sorted(unknown)} are neither base nor wheel",
+                           vehicle="diffdrive")
     M, S, I_O = 0.0, np.zeros(2), 0.0
     for li in inertias.values():
         M += li.mass
@@ -91,11 +92,13 @@ def diffdrive_params(xml: str, wheel_joints: tuple[str, ...], name: str = "<urdf
         li = inertias[joint.child]
         off = li.com - T[:3, 3]
         if np.linalg.norm(off - (off @ a) * a) > 1e-12:
-            raise NonholoError(f"closed-form diffdrive: wheel {j!r} has its centre of mass off its axis")
+            raise VehicleError(f"closed-form diffdrive: wheel {j!r} has its centre of mass off its axis",
+                               vehicle="diffdrive", joint=j)
         Ia = a @ li.inertia @ a
         P = np.eye(3) - np.outer(a, a)
         if np.abs(P @ li.inertia @ P - (np.trace(li.inertia) - Ia) / 2 * P).max() > 1e-12:
-            raise NonholoError(f"closed-form diffdrive: wheel {j!r} is not axisymmetric about its spin axis")
+            raise VehicleError(f"closed-form diffdrive: wheel {j!r} is not axisymmetric about its spin axis",
+                               vehicle="diffdrive", joint=j)
         centres.append(T[:2, 3])
         axes.append(a[:2])
         radii.append(wheel_radius(urdf, j, joint.axis))

@@ -31,7 +31,7 @@ def step_reference(controller, t: float, q: np.ndarray, v: np.ndarray) -> Contro
         raise StateError(
             f"t = {t:.6g} s: the state is not finite (q has {np.count_nonzero(~np.isfinite(q))}, "
             f"v has {np.count_nonzero(~np.isfinite(v))} NaN/inf entries); check the initial state, "
-            "the time step and the gains")
+            "the time step and the gains", t=float(t))
     robot, tr = controller.robot, controller.transform
     x_d, u_d, u_d_dot = controller.reference.evaluate(t)
     if not controller.sigma * float(u_d[0]) >= U1_MIN:

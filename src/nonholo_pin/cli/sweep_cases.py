@@ -79,19 +79,20 @@ def parse_values(name: str, text: str) -> list[tuple[float, ...]]:
     p = PARAMETERS[name]
     hint = f"give {p.meaning} separated by {p.separator!r}, e.g. {p.option} \"{p.example}\""
     if not text or not text.strip():
-        raise SweepError(f"{p.option}: empty list; {hint}", parameter=name)
+        raise SweepError(f"{p.option}: empty list; {hint}", parameter=name, value=text)
     values: list[tuple[float, ...]] = []
     for item in text.split(p.separator):
         parts = [s.strip() for s in item.split(",")] if p.size != 1 else [item.strip()]
         if not all(parts):
-            raise SweepError(f"{p.option}: empty item in {text!r}; {hint}", parameter=name)
+            raise SweepError(f"{p.option}: empty item in {text!r}; {hint}", parameter=name, value=text)
         try:
             value = tuple(float(s) for s in parts)
         except ValueError:
-            raise SweepError(f"{p.option}: {item.strip()!r} is not numbers; {hint}", parameter=name) from None
+            raise SweepError(f"{p.option}: {item.strip()!r} is not numbers; {hint}", parameter=name,
+                             value=item.strip()) from None
         if p.size is not None and len(value) != p.size:
             raise SweepError(f"{p.option}: {item.strip()!r} has {len(value)} numbers, a value needs {p.size}; "
-                             f"{hint}", parameter=name)
+                             f"{hint}", parameter=name, value=value)
         if value in values:
             raise SweepError(f"{p.option}: {p.text(value)} given twice; each case must be unique",
                              parameter=name, value=value)
@@ -163,7 +164,8 @@ def cross_product(base_argv: Sequence[str], grid: Mapping[str, Sequence[tuple[fl
     swept = {PARAMETERS[n].track_flag for n in names}
     clash = sorted({_flag_of(t) for t in base_argv} & swept)
     if clash:
-        raise SweepError(f"{', '.join(clash)} is swept: give it as a list of the sweep, not as a fixed option")
+        raise SweepError(f"{', '.join(clash)} is swept: give it as a list of the sweep, not as a fixed option",
+                         option=", ".join(clash))
     combos = itertools.product(*(tuple(tuple(map(float, v)) for v in grid[n]) for n in names))
     return [Case(i, dict(zip(names, combo)), tuple(case_argv(base_argv, dict(zip(names, combo)))))
             for i, combo in enumerate(combos)]
@@ -209,7 +211,7 @@ def parse_case(argv: Sequence[str]) -> argparse.Namespace:
                 raise SweepError(f"{p.option}: the track command of this nonholo_pin has no option {flag}, so "
                                  f"the sweep cannot vary {p.name}; drop {p.option} or update nonholo_pin",
                                  option=flag, parameter=p.name)
-        raise SweepError(f"track does not accept {' '.join(extra)}", extra=extra)
+        raise SweepError(f"track does not accept {' '.join(extra)}", option=_flag_of(extra[0]), value=list(extra))
     return args
 
 
@@ -233,7 +235,7 @@ def check_cases(cases: Sequence[Case]) -> list[dict]:
         try:
             options.append(_track_options(case.argv))
         except SweepError as exc:
-            raise SweepError(f"case {case.index}: {exc}", **vars(exc)) from None
+            raise SweepError(f"case {case.index}: {exc}", **{**exc.data(), "case": case.index}) from None
     return options
 
 

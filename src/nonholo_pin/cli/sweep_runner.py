@@ -104,18 +104,21 @@ def read_results(path: Path, expected: Sequence[Mapping[str, str]]) -> dict[int,
         with path.open(newline="", encoding="utf-8") as fh:
             records = list(csv.DictReader(fh))
     except (csv.Error, UnicodeDecodeError) as exc:
-        raise SweepError(f"{path} cannot be read ({exc}); delete it to run every case again") from None
+        raise SweepError(f"{path} cannot be read ({exc}); delete it to run every case again",
+                         out=str(path.parent)) from None
     for rec in records:
         rec = {k: v for k, v in rec.items() if k is not None}
         if rec.get("status") not in ("ok", "error") or any(v is None for v in rec.values()):
             continue  # an incomplete line: that case runs again
         case = rec.get("case", "")
         if not case.isdigit() or int(case) >= len(expected):
-            raise SweepError(f"{path}: row of case {case!r}, which this sweep does not have", case=case)
+            raise SweepError(f"{path}: row of case {case!r}, which this sweep does not have", case=case,
+                             out=str(path.parent))
         want = expected[int(case)]
         if any(rec.get(k) != v for k, v in want.items()):
             raise SweepError(f"{path}: case {case}'s values {[rec.get(k) for k in want]} differ from the "
-                             f"sweep's {list(want.values())}; delete the file to run every case again", case=case)
+                             f"sweep's {list(want.values())}; delete the file to run every case again",
+                             case=int(case), out=str(path.parent))
         done[int(case)] = rec
     return done
 
@@ -165,7 +168,7 @@ def check_directory(out: Path, manifest: dict, resume: bool) -> dict[int, dict[s
     done = read_results(csv_path, [c["values"] for c in manifest["cases"]])
     if not resume:
         raise SweepError(f"{out} already holds this sweep ({len(done)} of {len(manifest['cases'])} cases done); "
-                         "pass --resume to run the missing ones, or choose another --out", out=str(out), done=len(done))
+                         "pass --resume to run the missing ones, or choose another --out", out=str(out))
     return done
 
 
@@ -250,6 +253,8 @@ def run_sweep(cases: Sequence[Case], out: str | os.PathLike, *, workers: int | N
     ------
     SweepError
         Bad cases, an ``out`` of another sweep, an unreachable scheduler: before any file is written.
+    MissingExtraError
+        Workers asked for, but Dask is not installed.
     """
     cases = list(cases)
     out = Path(out)

@@ -110,10 +110,10 @@ def build_scenario(args):
     robot = load_robot(args.robot, **robot_kwargs(args))
     ref_name = args.reference or robot.vehicle.default_reference
     if getattr(args, "path", None) and ref_name != "path":
-        from ..errors import NonholoError
+        from ..errors import OptionError
 
-        raise NonholoError(f"--path is read only with --reference path (the reference is {ref_name}); add "
-                           "--reference path, or drop --path")
+        raise OptionError(f"--path is read only with --reference path (the reference is {ref_name}); add "
+                          "--reference path, or drop --path", option="--path", value=args.path)
     reference = make_reference(ref_name, speed=args.speed, radius=args.radius, amplitude=args.amplitude,
                                wavenumber=args.wavenumber, vehicle=robot.vehicle, origin=args.origin,
                                path=getattr(args, "path", None))
@@ -231,12 +231,12 @@ def law_options(args, robot, poles, joint_target) -> dict:
     if getattr(args, "lambda_d", None) is not None:
         import numpy as np
 
-        from ..errors import NonholoError
+        from ..errors import OptionError
 
         if len(args.lambda_d) != robot.m:
-            raise NonholoError(
-                f"--lambda-d needs {robot.m} values, one per constraint row ({', '.join(robot.constraint_labels)})"
-            )
+            raise OptionError(
+                f"--lambda-d needs {robot.m} values, one per constraint row ({', '.join(robot.constraint_labels)})",
+                option="--lambda-d", value=list(args.lambda_d))
         lam_d = np.array(args.lambda_d)
         force_reference = lambda t: lam_d  # noqa: E731
     return {"gains": gains_from_poles(poles, args.k1), "Kz": args.kz, "actuated": actuated,
@@ -248,10 +248,11 @@ def plant_options(args):
     from ..sim.plant_options import KKTPlantOptions, MujocoPlantOptions
 
     if args.contact_timeconst is not None and args.plant != "mujoco":
-        from ..errors import NonholoError
+        from ..errors import OptionError
 
-        raise NonholoError(f"--contact-timeconst sets MuJoCo's contacts; the {args.plant} plant has none: add "
-                           "--plant mujoco, or drop --contact-timeconst")
+        raise OptionError(f"--contact-timeconst sets MuJoCo's contacts; the {args.plant} plant has none: add "
+                          "--plant mujoco, or drop --contact-timeconst", option="--contact-timeconst",
+                          value=args.contact_timeconst)
     if args.plant == "mujoco":
         return MujocoPlantOptions(contact_timeconst=args.contact_timeconst)
     return KKTPlantOptions()
@@ -273,20 +274,22 @@ def check_writable(*paths) -> None:
     """
     import os
 
-    from ..errors import NonholoError
+    from ..errors import OptionError
 
     for path in paths:
         if path is None:
             continue
         target = Path(path)
         if target.exists() and not os.access(target, os.W_OK):
-            raise NonholoError(f"cannot write {target}: permission denied; choose another output location")
+            raise OptionError(f"cannot write {target}: permission denied; choose another output location",
+                              value=str(target))
         probe = target if target.exists() and target.is_dir() else target.parent
         while not probe.exists():
             probe = probe.parent
         if not probe.is_dir() or not os.access(probe, os.W_OK | os.X_OK):
             why = "is a file" if not probe.is_dir() else "is not writable"
-            raise NonholoError(f"cannot write {target}: {probe} {why}; choose another output location")
+            raise OptionError(f"cannot write {target}: {probe} {why}; choose another output location",
+                              value=str(target))
 
 
 def write_outputs(run, out, html=None, plots=None) -> list[Path]:

@@ -28,7 +28,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
-from ..errors import VehicleError
+from ..errors import OptionError, VehicleError
 from ..linalg import solve_general, solve_spd
 
 __all__ = ["actuation_matrix", "ForceAllocation", "SteeredAllocation", "allocate"]
@@ -62,7 +62,8 @@ def actuation_matrix(robot, joints: Sequence[str] | str | None = None) -> tuple[
         idx = []
         for n in names:
             if not model.existJointName(n):
-                raise VehicleError(f"actuated joint {n!r} not found; joints: {', '.join(robot.joint_names())}")
+                raise OptionError(f"actuated joint {n!r} not found; joints: {', '.join(robot.joint_names())}",
+                                  option="actuated", value=n, known=robot.joint_names())
             jm = model.joints[model.getJointId(n)]
             idx.extend(range(jm.idx_v, jm.idx_v + jm.nv))
     every = robot.joints.velocity_labels()

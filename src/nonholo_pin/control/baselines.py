@@ -80,7 +80,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from ..errors import GainError, NonholoError, StateError, VehicleError
+from ..errors import GainError, OptionError, StateError, VehicleError
 from ..model.chained import wrap_angle
 from ..model.dynamics import HAS_CPP_KKT, constrained_forward_dynamics, constrained_forward_dynamics_cpp, mass_matrix
 from .controller import ControlOutput, MotionForceController
@@ -220,17 +220,17 @@ def matched_gains(paper_gains, Kz, reference, *, horizon: float = 25.0, nf: int 
     v_r, omega_r, u1d = reference_speeds(reference, horizon)
     if not v_r >= MIN_SPEED:
         raise GainError(f"reference {reference.name!r}: mean forward speed {v_r:.4g} m/s; Kanayama's law is designed "
-                        "for a reference that moves forward (speed > 0)", v_ref=v_r)
+                        "for a reference that moves forward (speed > 0)", gain="v_ref", value=v_r)
     b = paper_gains.slowest_rate(u1d)
     if not b > abs(omega_r):
         raise GainError(
             f"the paper's slowest designed rate b = {b:.4g} 1/s is not above the reference's yaw rate "
             f"|omega_r| = {abs(omega_r):.4g} rad/s: Kanayama's linearisation cannot be that slow with k_y > 0; give "
-            "faster poles or k1, or a slower turn", bandwidth=b, omega_ref=omega_r)
+            "faster poles or k1, or a slower turn", gain="bandwidth", value=b)
     k = 2 + nf
     Kz = np.broadcast_to(np.asarray(Kz, dtype=float), (k,)).copy()
     if not np.all(np.isfinite(Kz)) or np.any(Kz <= 0):
-        raise GainError(f"Kz must be positive (1/s), got {Kz.tolist()}")
+        raise GainError(f"Kz must be positive (1/s), got {Kz.tolist()}", gain="Kz", value=Kz.tolist())
     return MatchedGains(bandwidth=b, kx=2.0 * b, ky=(b * b - omega_r * omega_r) / (v_r * v_r), kth=2.0 * b / v_r,
                         K4=Kz, pi_rate=Kz.copy(), v_ref=v_r, omega_ref=omega_r)
 
@@ -375,7 +375,8 @@ class FierroLewisController(KinematicBaseline):
         super().__init__(paper, gains, horizon)
         self.K4 = np.asarray(self.gains.K4, dtype=float)
         if self.K4.shape != (2 + self.nf,) or np.any(self.K4 <= 0):
-            raise GainError(f"K4 must be {2 + self.nf} positive values (1/s), got {self.K4.tolist()}")
+            raise GainError(f"K4 must be {2 + self.nf} positive values (1/s), got {self.K4.tolist()}", gain="K4",
+                            value=self.K4.tolist())
 
     def desired_acceleration(self, q, v_b, nu, nu_c, nu_c_dot) -> tuple[np.ndarray, np.ndarray]:
         """(nu'_des = nu_c' + K4 (nu_c - nu) (k,), the model's acceleration q''_des (nv,)) at the state."""
@@ -417,7 +418,8 @@ class KinematicPIDController(KinematicBaseline):
                 f"({', '.join(self.actuator_names)})",
                 controller=self.name)
         if not robot.constant:
-            raise VehicleError(f"the {self.name} baseline needs the wheels on the base (constant R)")
+            raise VehicleError(f"the {self.name} baseline needs the wheels on the base (constant R)",
+                               vehicle=robot.vehicle.name, controller=self.name)
         #: A = B^T R_b (r, k): actuator speeds phi' = A nu on the constraint manifold.
         self.A = B.T @ self._R
         # per motion direction -> per actuator: a wheel serves both vehicle velocities
@@ -477,16 +479,17 @@ def make_controller(name: str, paper: MotionForceController, **gains):
 
     Raises
     ------
-    NonholoError
-        An unknown name (the message lists the known ones), or gains given for ``"paper"``.
+    OptionError
+        An unknown name (the message lists the known ones: ``.known``), or gains given for ``"paper"``.
     VehicleError
         A baseline on a vehicle it does not exist for (car-like).
     """
     if name == "paper":
         if gains:
-            raise NonholoError(f"the paper's controller takes its gains when built, not {sorted(gains)}")
+            raise OptionError(f"the paper's controller takes its gains when built, not {sorted(gains)}",
+                              option=", ".join(sorted(gains)))
         return paper
     if name not in _BASELINES:
-        raise NonholoError(f"unknown controller {name!r}; known controllers: {', '.join(CONTROLLERS)}",
-                           controller=name, known=CONTROLLERS)
+        raise OptionError(f"unknown controller {name!r}; known controllers: {', '.join(CONTROLLERS)}",
+                          option="controller", value=name, known=CONTROLLERS)
     return _BASELINES[name](paper, **gains)

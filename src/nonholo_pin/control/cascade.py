@@ -73,20 +73,22 @@ def gains_from_poles(poles, k1: float = 1.0) -> CascadeGains:
     """
     p = np.atleast_1d(np.asarray(poles, dtype=complex))
     if not np.isfinite(k1) or k1 <= 0:
-        raise GainError(f"k1 must be a positive number (1/s), got {k1}")
+        raise GainError(f"k1 must be a positive number (1/s), got {k1}", gain="k1", value=k1)
     if p.size < 2:
-        raise GainError(f"give n - 1 >= 2 poles for a chained system of dimension n >= 3, got {p.size}")
+        raise GainError(f"give n - 1 >= 2 poles for a chained system of dimension n >= 3, got {p.size}",
+                        gain="poles", value=p.tolist())
     if not np.all(np.isfinite(p)):
-        raise GainError(f"poles must be finite, got {p.tolist()}")
+        raise GainError(f"poles must be finite, got {p.tolist()}", gain="poles", value=p.tolist())
     if np.any(p.real >= 0):
         bad = [complex(z) for z in p if z.real >= 0]
         raise GainError(
             f"poles {bad} are not in the open left half-plane: the polynomial is not Hurwitz; "
-            "give poles with negative real parts, e.g. poles (-1.5, -1.5) (CLI: --poles -1.5 -1.5)"
-        )
+            "give poles with negative real parts, e.g. poles (-1.5, -1.5) (CLI: --poles -1.5 -1.5)",
+            gain="poles", value=bad)
     coeffs = np.poly(p)
     if np.abs(coeffs.imag).max() > 1e-9 * np.abs(coeffs).max():
-        raise GainError(f"complex poles must come in conjugate pairs, got {p.tolist()}")
+        raise GainError(f"complex poles must come in conjugate pairs, got {p.tolist()}", gain="poles",
+                        value=p.tolist())
     c = coeffs.real[1:]
     return CascadeGains(k1=float(k1), c=c, poles=p if np.any(p.imag) else p.real)
 
@@ -94,7 +96,7 @@ def gains_from_poles(poles, k1: float = 1.0) -> CascadeGains:
 def gains_from_bandwidth(n: int, bandwidth: float, k1: float | None = None) -> CascadeGains:
     """All n - 1 poles at -bandwidth (s-time); k1 defaults to the bandwidth."""
     if not np.isfinite(bandwidth) or bandwidth <= 0:
-        raise GainError(f"bandwidth must be a positive number, got {bandwidth}")
+        raise GainError(f"bandwidth must be a positive number, got {bandwidth}", gain="bandwidth", value=bandwidth)
     return gains_from_poles([-bandwidth] * (n - 1), bandwidth if k1 is None else k1)
 
 

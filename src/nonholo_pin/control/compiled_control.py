@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import GainError
+from ..errors import OptionError
 from ..model import kernels
 from ..model.chained import CarXAligned, Heading, XAligned
 from ..model.roots import PlanarRoot
@@ -70,14 +70,16 @@ def control_kernel(controller):
 
     Raises
     ------
-    GainError
-        The kernel is not installed, or does not fit this controller (the message says why).
+    OptionError
+        ``kernel="compiled"`` cannot be had (``.option`` "kernel", ``.value`` "compiled"): the kernel is not
+        installed, or does not fit this controller (the message says why).
     """
     reason = unavailable_reason() or unfit_reason(controller)
     if reason is None:
         description, reason = kernels.model_arguments(controller.robot.model)
     if reason is not None:
-        raise GainError(f"the compiled control step cannot be used: {reason}; use kernel='python' or 'auto'")
+        raise OptionError(f"the compiled control step cannot be used: {reason}; use kernel='python' or 'auto'",
+                          option="kernel", value="compiled")
     robot, tr = controller.robot, controller.transform
     model = robot.model
     free_idx, free_angle = [], []
@@ -108,5 +110,6 @@ def control_kernel(controller):
 
     kernel, why = kernels.build(make, model)
     if kernel is None:
-        raise GainError(f"the compiled control step refuses this controller: {why}; use kernel='python'")
+        raise OptionError(f"the compiled control step refuses this controller: {why}; use kernel='python'",
+                          option="kernel", value="compiled")
     return kernel

@@ -14,7 +14,7 @@ from operator import sub as _sub
 import numpy as np
 import pinocchio as pin
 
-from ..errors import GainError, SimulationError, StateError, TrajectoryError
+from ..errors import GainError, OptionError, SimulationError, StateError, TrajectoryError
 from ..model.chained import wrap_angle
 from ..model.dynamics import constrained_forward_dynamics
 from ..model.limits import actuator_limits
@@ -106,7 +106,9 @@ class MotionForceController:
         The reference's chained transform does not fit the robot's vehicle (the message lists those
         that do).
     GainError
-        Bad gains, or ``kernel="compiled"`` where the compiled step cannot be used.
+        Bad gains (``.gain``, ``.value``).
+    OptionError
+        An unknown ``kernel``, or ``kernel="compiled"`` where the compiled step cannot be used.
     TrajectoryError
         u1d(0) is within U1_MIN of zero.
     """
@@ -129,7 +131,8 @@ class MotionForceController:
         kernel: str = "auto",
     ):
         if kernel not in ("auto", "compiled", "python"):
-            raise GainError(f"kernel must be 'auto', 'compiled' or 'python', got {kernel!r}")
+            raise OptionError(f"kernel must be 'auto', 'compiled' or 'python', got {kernel!r}", option="kernel",
+                              value=kernel, known=("auto", "compiled", "python"))
         robot.vehicle.check_transform(reference.transform)
         self.robot = robot
         self.reference = reference
@@ -141,15 +144,16 @@ class MotionForceController:
         if gains is None:
             gains = gains_from_poles(list(DEFAULT_POLES) + [-1.5] * (n - 3), 1.0)
         if gains.n != n:
-            raise GainError(f"gains are for a chained system of dimension {gains.n}, the reference has n = {n}")
+            raise GainError(f"gains are for a chained system of dimension {gains.n}, the reference has n = {n}",
+                            gain="gains", value=gains.n)
         self.gains = gains
         self.nf = len(robot.free_indices)
         k = 2 + self.nf
         Kz = np.broadcast_to(np.asarray(Kz, dtype=float), (k,)).copy()
         if not np.all(np.isfinite(Kz)) or np.any(Kz <= 0):
-            raise GainError(f"Kz must be positive (1/s), got {Kz.tolist()}")
+            raise GainError(f"Kz must be positive (1/s), got {Kz.tolist()}", gain="Kz", value=Kz.tolist())
         if not np.isfinite(Kq) or Kq <= 0:
-            raise GainError(f"Kq must be positive (1/s), got {Kq}")
+            raise GainError(f"Kq must be positive (1/s), got {Kq}", gain="Kq", value=Kq)
         self.Kz, self.Kq = Kz, float(Kq)
         u1d0 = float(reference.evaluate(0.0)[1][0])
         if not abs(u1d0) >= U1_MIN:
@@ -185,7 +189,7 @@ class MotionForceController:
             return
         try:
             self._kernel = compiled_control.control_kernel(self)
-        except GainError:  # not installed, does not fit, ...: "compiled" says why, "auto" takes the Python step
+        except OptionError:  # not installed, does not fit, ...: "compiled" says why, "auto" takes the Python step
             if choice == "compiled":
                 raise
             return
@@ -412,8 +416,7 @@ class MotionForceController:
         raise StateError(
             f"t = {t:.6g} s: the state is not finite (q has {np.count_nonzero(~np.isfinite(q))}, "
             f"v has {np.count_nonzero(~np.isfinite(v))} NaN/inf entries); check the initial state, "
-            "the time step and the gains"
-        )
+            "the time step and the gains", t=float(t))
 
     def _refuse_u1d(self, t: float, u1d: float):
         raise TrajectoryError(

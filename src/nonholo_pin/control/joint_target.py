@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import GainError
+from ..errors import OptionError
 
 __all__ = ["JointTarget"]
 
@@ -43,8 +43,8 @@ class JointTarget:
             return self._fn(t)
         q_d = self._hold if self._hold is not None else hold
         if q_d is None:
-            raise GainError("the free joints' hold position is not known yet: give JointTarget(hold=...) or "
-                            "build the controller with q_hold=...")
+            raise OptionError("the free joints' hold position is not known yet: give JointTarget(hold=...) or "
+                              "build the controller with q_hold=...", option="hold")
         z = np.zeros(nf)
         return q_d, z, z
 
@@ -63,7 +63,8 @@ class JointTarget:
         names = robot.free_joint_names
         unknown = sorted(set(moves) - set(names))
         if unknown:
-            raise GainError(f"joint target names {unknown} are not free joints; free joints: {', '.join(names)}")
+            raise OptionError(f"joint target names {unknown} are not free joints; free joints: {', '.join(names)}",
+                              option="moves", value=unknown, known=list(names))
         c = robot.free_positions(q_center)
         A = np.array([moves.get(n, (0.0, 0.0))[0] for n in names], dtype=float)
         w = np.array([moves.get(n, (0.0, 0.0))[1] for n in names], dtype=float)

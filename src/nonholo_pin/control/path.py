@@ -14,7 +14,7 @@ import numpy as np
 from scipy.interpolate import make_interp_spline
 from scipy.optimize import brentq
 
-from ..errors import TrajectoryError
+from ..errors import OptionError, TrajectoryError
 from ..model.chained import ChainedTransform, XAligned, wrap_angle
 from ..model.frames import Frame
 from .path_curve import (DEGREE, NATURAL_ENDS, RESAMPLE, PathCurve, chained_from_jets, chained_scalar, check_cusp, check_spacing, check_speed,
@@ -56,12 +56,12 @@ def _check_stops(curve: PathCurve, min_speed, labels: list[str], tt: np.ndarray,
         raise TrajectoryError(
             f"the recorded speed falls to {speed[j]:.3g} m/s (under {limit:.3g} m/s) {where}: a stop or reversal "
             "breaks Assumption 1 (u1d away from zero); cut it out of the recording, or re-time the path at a "
-            "constant speed", t=t, s=s, speed=float(speed[j]))
+            "constant speed", t=t, value=float(speed[j]), limit=limit)
     raise TrajectoryError(
         f"the recorded speed is {speed[j]:.3g} m/s {where}, under the {floor:.3g} m/s that keeps u1d = v cos(heading "
         f"in the frame) at or above the controller's {U1_MIN:g} m/s (Assumption 1; the heading is up to {cone_deg:g} "
         "degrees from the frame's x axis): give the times in seconds, or re-time the path at a constant speed "
-        "(speed=, --speed)", t=t, s=s, speed=float(speed[j]), min_speed=floor)
+        "(speed=, --speed)", t=t, value=float(speed[j]), limit=floor)
 
 
 def _recorded_heading_mismatch(curve: PathCurve, tt: np.ndarray, theta: np.ndarray, labels: list[str]) -> float:
@@ -74,7 +74,8 @@ def _recorded_heading_mismatch(curve: PathCurve, tt: np.ndarray, theta: np.ndarr
         raise TrajectoryError(
             f"at {labels[i]} the recorded heading {theta[i]:.4g} rad is {mismatch[i]:.3g} rad from the direction "
             "of motion: the vehicle drove backwards there; only forward driving is tracked (u1d keeps one sign), "
-            "so split the recording where it reverses", index=i, t=float(tt[i]))
+            "so split the recording where it reverses", index=i, t=float(tt[i]), value=float(mismatch[i]),
+            limit=math.pi / 2)
     return float(mismatch.max())
 
 
@@ -149,16 +150,17 @@ def _with_path_advice(transform: ChainedTransform, cone: float) -> ChainedTransf
 def _check_transform(transform: ChainedTransform) -> None:
     n = transform.n
     if n not in (3, 4):
-        raise TrajectoryError(f"PathReference builds chained forms of dimension 3 or 4 (a quintic spline carries "
-                              f"derivatives to 4th order), the {transform.name} transform has n = {n}")
+        raise OptionError(f"PathReference builds chained forms of dimension 3 or 4 (a quintic spline carries "
+                          f"derivatives to 4th order), the {transform.name} transform has n = {n}", option="transform",
+                          value=transform.name)
     probe = np.zeros(n)
     probe[0], probe[-2], probe[-1] = 0.3, 0.2, -0.7
     s = np.asarray(transform.state_from_x(probe), dtype=float)
     if not (abs(s[0] - 0.3) < 1e-12 and abs(s[1] + 0.7) < 1e-12 and abs(s[2] - math.atan(0.2)) < 1e-12):
-        raise TrajectoryError(
+        raise OptionError(
             f"PathReference needs an x-aligned chained form (x1 = x, x_(n-1) = tan th, x_n = y); the "
             f"{transform.name!r} transform is not one: use robot.vehicle.transform('x-aligned')",
-            transform=transform.name)
+            option="transform", value=transform.name)
 
 
 def _transform_for(transform: ChainedTransform | None, vehicle) -> ChainedTransform:
@@ -173,12 +175,12 @@ def _transform_for(transform: ChainedTransform | None, vehicle) -> ChainedTransf
 def _check_options(transform: ChainedTransform, laps, cone_deg) -> None:
     _check_transform(transform)
     if not (isinstance(laps, int) and laps >= 1):
-        raise TrajectoryError(f"laps must be a positive integer, got {laps!r}", laps=laps)
+        raise TrajectoryError(f"laps must be a positive integer, got {laps!r}", value=laps, limit=1)
     max_heading = math.degrees(getattr(transform, "max_heading", math.pi / 2))
     if not (math.isfinite(cone_deg) and 0 < cone_deg < max_heading):
         raise TrajectoryError(
             f"the re-anchoring cone must be between 0 and the {transform.name} transform's max heading "
-            f"{max_heading:.4g} degrees, got {cone_deg}", cone_deg=cone_deg)
+            f"{max_heading:.4g} degrees, got {cone_deg}", value=cone_deg, limit=max_heading)
 
 
 class PathReference(Reference):
@@ -238,8 +240,11 @@ class PathReference(Reference):
     Raises
     ------
     TrajectoryError
-        Bad input or an infeasible path (see the module docstring); fields hold the data
-        (``index``, ``s`` arc length m, ``t`` s, ``kappa`` 1/m, ...).
+        Bad input or an infeasible path (see the module docstring); fields hold the data (``t`` s, ``index``
+        of a waypoint, ``value`` and ``limit``: the quantity that breaks a bound and the bound, e.g. a curvature
+        in 1/m, a speed in m/s; for a cusp, ``value`` is its arc length, m).
+    OptionError
+        A chained transform that is not an x-aligned form of dimension 3 or 4 (``.option`` "transform").
     """
 
     def __init__(self, waypoints, transform: ChainedTransform | None = None, *, vehicle=None,
@@ -261,7 +266,8 @@ class PathReference(Reference):
         if distinct < 3:
             raise TrajectoryError(
                 f"a {'closed ' if closed else ''}path of {distinct} distinct waypoint{'s' if distinct != 1 else ''} is "
-                "too short for the quintic spline: give at least 3 (add points along the path)", count=distinct)
+                "too short for the quintic spline: give at least 3 (add points along the path)", value=distinct,
+                limit=3)
         d = check_spacing(P, lab, min_spacing_ratio)
         sigma, p = chord_spline(P, d, closed)
         check_cusp(p, sigma, lab)
@@ -291,7 +297,7 @@ class PathReference(Reference):
         arr = np.asarray(poses, dtype=float)
         if arr.ndim != 2 or arr.shape[1] not in (3, 4):
             raise TrajectoryError(f"timed poses must be an array of shape (N, 3) (t, x, y) or (N, 4) (t, x, y, theta), "
-                                  f"got shape {arr.shape}")
+                                  f"got shape {arr.shape}", value=arr.shape)
         cols = arr.shape[1]
         lab = waypoint_labels(labels, len(arr))
         A = waypoint_array(arr, lab, f"timed poses (t, x, y{', theta' if cols == 4 else ''})", cols).copy()
@@ -311,7 +317,7 @@ class PathReference(Reference):
             return cls(P, transform, speed=speed, closed=False, labels=lab, **kw)
         if len(A) < 3:
             raise TrajectoryError(f"a path of {len(A)} poses is too short for the quintic spline: give at least 3",
-                                  count=len(A))
+                                  value=len(A), limit=3)
         d = np.hypot(*np.diff(P, axis=0).T)
         still = d <= 1e-12
         if still.any():
@@ -320,7 +326,7 @@ class PathReference(Reference):
                 f"the vehicle stands still between {lab[i]} and {lab[i + 1]} (t = {t[i]:.6g} to {t[i + 1]:.6g} s, "
                 f"arc length {d[:i].sum():.4g} m): a stop breaks Assumption 1 (u1d away from zero); cut the stop "
                 "out of the recording or re-time the path at a constant speed",
-                index=i, t=float(t[i]), s=float(d[:i].sum()))
+                index=i, t=float(t[i]))
         tt = t - t[0]
         spline = make_interp_spline(tt, P, k=DEGREE, bc_type=NATURAL_ENDS)
         curve = PathCurve(spline, 0.0, float(tt[-1]), False)
@@ -349,7 +355,7 @@ class PathReference(Reference):
                wheelbase_m, max_curvature_per_m, name, speed, heading_mismatch=None):
         if laps > 1 and not curve.periodic:
             raise TrajectoryError(f"laps = {laps} needs a closed path (first waypoint = last, or closed=True); "
-                                  "this one is open", laps=laps)
+                                  "this one is open", value=laps)
         self.transform = _with_path_advice(transform, math.radians(cone_deg))
         self.name = name
         self.waypoints = P
@@ -399,13 +405,13 @@ class PathReference(Reference):
                     f"the car's limit is {math.degrees(phi_max):.4g} degrees (|kappa| <= tan(phi_max) / L = "
                     f"{limit:.4g} 1/m, a turn radius of at least {1.0 / limit:.4g} m); it first exceeds the limit at "
                     f"{self._where(t)}: space the waypoints of that turn wider or round it more",
-                    kappa=self.max_curvature, kappa_max=limit, t=t, s=float(curve.arc_length(np.array([t]))[0]))
+                    value=self.max_curvature, limit=limit, t=t)
         if max_curvature_per_m is not None and self.max_curvature > max_curvature_per_m:
             t = self._max_curvature_time
             raise TrajectoryError(
                 f"the path curvature {self.max_curvature:.4g} 1/m at {self._where(t)} is over the bound "
                 f"{max_curvature_per_m:g} 1/m: space the waypoints of that turn wider or round it more",
-                kappa=self.max_curvature, kappa_max=float(max_curvature_per_m), t=t)
+                value=self.max_curvature, limit=float(max_curvature_per_m), t=t)
 
     @property
     def breaks(self) -> np.ndarray:
@@ -438,7 +444,8 @@ class PathReference(Reference):
         if step.max() > self.cone / 4:  # the scan could step over a sector
             t = float(grid[int(np.argmax(step))])
             raise TrajectoryError(f"the path turns by {step.max():.3g} rad within one scan step at {self._where(t)}: "
-                                  "round that turn over more waypoints", t=t)
+                                  "round that turn over more waypoints", t=t, value=float(step.max()),
+                                  limit=self.cone / 4)
         p0 = c.derivatives(np.array([0.0]), 0)[0, 0]
         frames = [(float(p0[0]), float(p0[1]), float(wrap_angle(float(th[0]))))]
         anchors = []
@@ -471,7 +478,8 @@ class PathReference(Reference):
             raise TrajectoryError(
                 f"reference {self.name!r} is defined on [0, {self.duration:.6g}] s (the path's {self.path_length:.4g} m"
                 f"{' x ' + str(self.laps) + ' laps' if self.laps > 1 else ''}), asked at t = {bad:.6g} s: run for at "
-                f"most {self.duration:.6g} s (--duration){more}", t=float(bad), duration=self.duration)
+                f"most {self.duration:.6g} s (--duration){more}", t=float(bad),
+                limit=0.0 if t_min < -_TIME_TOL else self.duration)
 
     def evaluate(self, t):
         """(x_d, u_d, u_d') at time t (s); shapes (n,), (2,), (2,), or (n, N), (2, N), (2, N) for N times.

@@ -183,18 +183,18 @@ def waypoint_labels(labels, N: int) -> list[str]:
         return [f"waypoint {i}" for i in range(N)]
     labels = [str(s) for s in labels]
     if len(labels) != N:
-        raise TrajectoryError(f"{len(labels)} labels for {N} waypoints")
+        raise TrajectoryError(f"{len(labels)} labels for {N} waypoints", value=len(labels), limit=N)
     return labels
 
 
 def waypoint_array(points, labels: list[str] | None, what: str, columns: int) -> np.ndarray:
     P = np.asarray(points, dtype=float)
     if P.ndim != 2 or P.shape[1] != columns:
-        raise TrajectoryError(f"{what} must be an array of shape (N, {columns}), got shape {P.shape}")
+        raise TrajectoryError(f"{what} must be an array of shape (N, {columns}), got shape {P.shape}", value=P.shape)
     if P.shape[0] < 2:
         raise TrajectoryError(
             f"a path of {P.shape[0]} point{'s' if P.shape[0] != 1 else ''} cannot be tracked: give at least 3 "
-            "waypoints (a quintic spline with natural ends needs 3)", count=int(P.shape[0]))
+            "waypoints (a quintic spline with natural ends needs 3)", value=int(P.shape[0]), limit=3)
     bad = ~np.isfinite(P).all(axis=1)
     if bad.any():
         i = int(np.argmax(bad))
@@ -224,18 +224,18 @@ def check_speed(speed, cone_deg: float) -> float:
     try:
         V = float(speed)
     except (TypeError, ValueError):
-        raise TrajectoryError(f"speed must be a positive number of m/s, got {speed!r}", speed=speed) from None
+        raise TrajectoryError(f"speed must be a positive number of m/s, got {speed!r}", value=speed) from None
     if not (math.isfinite(V) and V > 0):
         raise TrajectoryError(
             f"speed must be a positive number of m/s, got {speed!r} (the path is driven forwards at V; "
-            "Assumption 1 needs u1d away from zero)", speed=V)
+            "Assumption 1 needs u1d away from zero)", value=V, limit=0.0)
     floor = u1_floor(cone_deg)
     if V < floor:
         raise TrajectoryError(
             f"speed {V:g} m/s is too slow: between re-anchorings the path's heading is up to {cone_deg:g} degrees "
             f"from the frame's x axis, so u1d = V cos(heading) falls to {V * math.cos(math.radians(cone_deg)):.3g} "
             f"m/s, under the {U1_MIN:g} m/s the controller needs (Assumption 1: u1d away from zero); give a speed "
-            f"of at least {floor:.3g} m/s", speed=V, min_speed=floor)
+            f"of at least {floor:.3g} m/s", value=V, limit=floor)
     return V
 
 
@@ -249,7 +249,7 @@ def check_spacing(P: np.ndarray, labels: list[str], ratio: float) -> np.ndarray:
         raise TrajectoryError(
             f"waypoints {labels[i]} and {labels[i + 1]} are {d[i]:.3g} m apart, under {ratio:g} times the median "
             f"spacing {np.median(d):.3g} m: remove one (near-duplicate waypoints kink the spline)",
-            index=i, spacing=float(d[i]))
+            index=i, value=float(d[i]), limit=limit)
     return d
 
 
@@ -277,7 +277,7 @@ def check_cusp(p, sigma: np.ndarray, labels: list[str]) -> None:
             f"the path doubles back (a cusp) at arc length {s:.4g} m, between {labels[i]} and {labels[i + 1]}: "
             "a drive along it would stop and reverse there, which breaks Assumption 1 (u1d away from zero, "
             "one sign); split the path at the cusp into two references, or add waypoints that round the turn",
-            s=s, index=i)
+            index=i, value=s)
 
 
 def resample_at_speed(p, sigma: np.ndarray, closed: bool, V: float):

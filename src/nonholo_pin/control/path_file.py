@@ -55,8 +55,8 @@ class PathFile:
         return [f"{self.path}:{line}" for line in self.lines]
 
 
-def _header_columns(cells: list[str], where: str) -> tuple[str, ...] | None:
-    """The canonical column names of a header row, None if the row is numeric."""
+def _header_columns(cells: list[str], path: str, line: int) -> tuple[str, ...] | None:
+    """The canonical column names of a header row (line ``line`` of ``path``), None if the row is numeric."""
     numeric = []
     for c in cells:
         try:
@@ -71,12 +71,12 @@ def _header_columns(cells: list[str], where: str) -> tuple[str, ...] | None:
         if any(numeric):  # a data row with a bad cell, not a header
             return None
         raise TrajectoryError(
-            f"{where}: header {cells} is not a path header; use x,y (waypoints, m), t,x,y or t,x,y,theta "
-            "(timed poses: s, m, m, rad), or leave the header out", line=where)
+            f"{path}:{line}: header {cells} is not a path header; use x,y (waypoints, m), t,x,y or t,x,y,theta "
+            "(timed poses: s, m, m, rad), or leave the header out", path=path, line=line)
     return names
 
 
-def _decode(raw: bytes, where: str) -> str:
+def _decode(raw: bytes, path: str) -> str:
     """The text of a path file: UTF-8, a leading byte-order mark (spreadsheet exports write one) dropped."""
     try:
         return raw.decode("utf-8-sig")
@@ -85,9 +85,9 @@ def _decode(raw: bytes, where: str) -> str:
         utf16 = raw[:2] in (codecs.BOM_UTF16_LE, codecs.BOM_UTF16_BE)
         kind = " (the file is UTF-16, as a spreadsheet's 'Unicode text' export is)" if utf16 else ""
         raise TrajectoryError(
-            f"{where}:{line}: byte {exc.start} (0x{raw[exc.start]:02x}) is not UTF-8 text{kind}: save the file as "
+            f"{path}:{line}: byte {exc.start} (0x{raw[exc.start]:02x}) is not UTF-8 text{kind}: save the file as "
             "UTF-8 CSV (in a spreadsheet: 'CSV UTF-8'), columns x, y or t, x, y[, theta]",
-            line=f"{where}:{line}", offset=exc.start) from None
+            path=path, line=line, value=exc.start) from None
 
 
 def _separator(row: str) -> str | None:
@@ -102,19 +102,21 @@ def _cells(row: str, sep: str | None) -> list[str]:
     return [c.strip() for c in next(csv.reader([row], delimiter=sep))]
 
 
-def _not_a_number(where: str, name: str, cell: str, sep: str | None) -> TrajectoryError:
+def _not_a_number(path: str, line: int, name: str, cell: str, sep: str | None) -> TrajectoryError:
     hint = "; write numbers with a decimal point" if sep == ";" and "," in cell else ""
-    return TrajectoryError(f"{where}: {name} = {cell!r} is not a number{hint}", line=where)
+    return TrajectoryError(f"{path}:{line}: {name} = {cell!r} is not a number{hint}", path=path, line=line,
+                           value=cell)
 
 
-def _one_value(where: str, cell: str, sep: str | None, columns: tuple[str, ...] | None) -> TrajectoryError:
+def _one_value(path: str, line: int, cell: str, sep: str | None, columns: tuple[str, ...] | None) -> TrajectoryError:
     """A row of one cell: columns the reader could not split (``columns``: those of the rows above)."""
     if columns is None:
         expected = ("comma-separated columns x, y (or t, x, y[, theta]); semicolons, spaces or tabs between "
                     "the columns are read too")
     else:
         expected = f"{_SEP_NAMES[sep]}-separated columns {', '.join(columns)} like the rows above"
-    return TrajectoryError(f"{where}: one value {cell!r}, expected {expected}", line=where)
+    return TrajectoryError(f"{path}:{line}: one value {cell!r}, expected {expected}", path=path, line=line,
+                           value=cell)
 
 
 def read_path_csv(path) -> PathFile:
@@ -130,15 +132,16 @@ def read_path_csv(path) -> PathFile:
     Raises
     ------
     TrajectoryError
-        Missing file, text that is not UTF-8 (``.offset``: the byte), no rows, a cell that is not a
-        number, NaN or inf, or a row whose column count differs from the first one or is not 2, 3 or
-        4; the message starts with ``file:line`` (``.line`` holds it).
+        Missing file, text that is not UTF-8 (``.value``: the byte's offset), no rows, a cell that is not a
+        number, NaN or inf (``.value``: the cell), or a row whose column count differs from the first one or
+        is not 2, 3 or 4 (``.value``: its count); the message starts with ``file:line`` (``.path`` and ``.line``
+        hold them).
     """
     p = Path(path)
     try:
         raw = p.read_bytes()
     except OSError as exc:
-        raise TrajectoryError(f"cannot read the path file {str(p)!r}: {exc.strerror or exc}", line=str(p)) from None
+        raise TrajectoryError(f"cannot read the path file {str(p)!r}: {exc.strerror or exc}", path=str(p)) from None
     text = _decode(raw, str(p))
     columns: tuple[str, ...] | None = None
     sep: str | None = ""  # "" until the first row decides
@@ -152,34 +155,35 @@ def read_path_csv(path) -> PathFile:
         cells = _cells(row, sep)
         where = f"{p}:{lineno}"
         if len(cells) == 1:
-            raise _one_value(where, cells[0], sep, columns if rows else None)
+            raise _one_value(str(p), lineno, cells[0], sep, columns if rows else None)
         if columns is None and not rows:
-            named = _header_columns(cells, where)
+            named = _header_columns(cells, str(p), lineno)
             if named is not None:
                 columns = named
                 continue
             if len(cells) not in _COLUMN_SETS:
                 raise TrajectoryError(
                     f"{where}: {len(cells)} columns; a path file has 2 (x, y), 3 (t, x, y) or 4 (t, x, y, theta) "
-                    "numeric columns", line=where)
+                    "numeric columns", path=str(p), line=lineno, value=len(cells))
             columns = _COLUMN_SETS[len(cells)]
         if len(cells) != len(columns):
             raise TrajectoryError(
                 f"{where}: {len(cells)} values, expected {len(columns)} ({', '.join(columns)}) like the rows above",
-                line=where)
+                path=str(p), line=lineno, value=len(cells), limit=len(columns))
         values = []
         for name, cell in zip(columns, cells):
             try:
                 value = float(cell)
             except ValueError:
-                raise _not_a_number(where, name, cell, sep) from None
+                raise _not_a_number(str(p), lineno, name, cell, sep) from None
             if not math.isfinite(value):
-                raise TrajectoryError(f"{where}: {name} = {cell!r}; every value must be a finite number", line=where)
+                raise TrajectoryError(f"{where}: {name} = {cell!r}; every value must be a finite number", path=str(p),
+                                      line=lineno, value=cell)
             values.append(value)
         rows.append(values)
         lines.append(lineno)
     if not rows:
-        raise TrajectoryError(f"{p}: no numeric rows; a path file has rows x,y (m) or t,x,y[,theta]", line=str(p))
+        raise TrajectoryError(f"{p}: no numeric rows; a path file has rows x,y (m) or t,x,y[,theta]", path=str(p))
     return PathFile(columns=columns, data=np.array(rows, dtype=float), lines=tuple(lines), path=str(p))
 
 

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from ..errors import NonholoError, VehicleError
+from ..errors import OptionError, VehicleError
 from .joint_target import JointTarget
 from .references import Circle, SinePath
 
@@ -39,20 +39,22 @@ def make_reference(name: str, *, speed: float | None = None, radius: float | Non
 
     Raises
     ------
-    NonholoError
-        Unknown name, or a non-positive radius.
+    OptionError
+        Unknown name (``.known``: the references), a non-positive radius, or ``"path"`` without a file.
     VehicleError
         The vehicle has no chained form for this reference (the message lists those that fit).
     """
     if name == "path":
         return _path_reference(path, speed, vehicle, origin)
     if name not in _SHIPPED:
-        raise NonholoError(f"unknown reference {name!r}; choose one of {', '.join(REFERENCES)}")
+        raise OptionError(f"unknown reference {name!r}; choose one of {', '.join(REFERENCES)}", option="reference",
+                          value=name, known=REFERENCES)
     kind, cls, params = _SHIPPED[name]
     given = {"speed": speed, "radius": radius, "amplitude": amplitude, "wavenumber": wavenumber}
     kw = {k: given[k] for k in params if given[k] is not None}
     if "radius" in kw and not kw["radius"] > 0:
-        raise NonholoError(f"circle radius must be positive (m), got {kw['radius']}")
+        raise OptionError(f"circle radius must be positive (m), got {kw['radius']}", option="radius",
+                          value=kw["radius"])
     if vehicle is not None:
         try:
             kw["transform"] = vehicle.transform(kind)
@@ -66,7 +68,8 @@ def _path_reference(path, speed, vehicle, origin):
     """A :class:`~nonholo_pin.control.path.PathReference` from a CSV file for the vehicle; ``origin`` is the
     pose of the frame the file's coordinates are given in."""
     if path is None:
-        raise NonholoError("--reference path needs --path FILE (a CSV of x, y waypoints or t, x, y[, theta] poses)")
+        raise OptionError("--reference path needs --path FILE (a CSV of x, y waypoints or t, x, y[, theta] poses)",
+                          option="path")
     from .path import PathReference
 
     return PathReference.from_csv(path, vehicle=vehicle, speed=speed, placement=tuple(float(o) for o in origin))

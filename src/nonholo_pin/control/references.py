@@ -82,7 +82,8 @@ class Reference(ABC):
             if np.shape(x) != (n,) or np.shape(u) != (2,) or np.shape(ud) != (2,):
                 raise TrajectoryError(
                     f"reference {self.name!r} at t = {t:.6g} s returned shapes {np.shape(x)}, {np.shape(u)}, "
-                    f"{np.shape(ud)}; expected ({n},), (2,), (2,) for the {self.transform.name} transform")
+                    f"{np.shape(ud)}; expected ({n},), (2,), (2,) for the {self.transform.name} transform",
+                    t=float(t))
         return tuple(np.array([r[i] for r in rows], dtype=float) for i in range(3))
 
     def pose(self, x_d: np.ndarray) -> np.ndarray:
@@ -125,7 +126,8 @@ class Circle(Reference):
         for what, value in (("radius", self.radius), ("speed", self.speed)):
             if not (math.isfinite(value) and value > 0):
                 why = " (u1d = speed / radius must stay away from zero: Assumption 1)" if what == "speed" else ""
-                raise TrajectoryError(f"circle {what} must be a positive number, got {value}{why}", **{what: value})
+                raise TrajectoryError(f"circle {what} must be a positive number, got {value}{why}", value=value,
+                                      limit=0.0)
         # the control loop's constants, once (frozen dataclass: set through object.__setattr__)
         object.__setattr__(self, "_w", (1.0 if self.ccw else -1.0) * self.speed / self.radius)
         object.__setattr__(self, "_kappa", self.radius if self.ccw else -self.radius)
@@ -306,8 +308,7 @@ def check_reference(reference, duration: float, dt: float, *, u1_min: float = U1
         i = int(np.argmax(bad))
         raise TrajectoryError(
             f"reference {name!r} is not finite at t = {times[i]:.6g} s (x_d = {X[i]}, u_d = {U[i]}, "
-            f"u_d' = {UD[i]}): Assumption 2 needs bounded x_d and derivatives"
-        )
+            f"u_d' = {UD[i]}): Assumption 2 needs bounded x_d and derivatives", t=float(times[i]))
     u1 = U[:, 0]
     sign0 = np.sign(u1[0])
     bad = (np.abs(u1) < u1_min) | (np.sign(u1) != sign0)
@@ -319,7 +320,7 @@ def check_reference(reference, duration: float, dt: float, *, u1_min: float = U1
             f"({tr.u1_hint})", t=float(times[i]), u1d=float(u1[i]))
     S = tr.state_from_x(X.T).T
     for i in np.flatnonzero(tr.singular_mask(S))[:1]:
-        raise TrajectoryError(f"reference {name!r} at t = {times[i]:.6g} s: {tr.singularity(S[i])}")
+        raise TrajectoryError(f"reference {name!r} at t = {times[i]:.6g} s: {tr.singularity(S[i])}", t=float(times[i]))
     if reference.needs_consistency_check:
         h = 1e-5
         for i in range(0, len(times), max(1, len(times) // 200)):
@@ -328,11 +329,12 @@ def check_reference(reference, duration: float, dt: float, *, u1_min: float = U1
             xm, um, _ = reference.evaluate(t - h)
             err_x = np.abs((xp - xm) / (2 * h) - _chain_rhs(X[i], U[i])).max()
             err_u = np.abs((up - um) / (2 * h) - UD[i]).max()
-            if not max(err_x, err_u) <= fd_tol * max(1.0, np.abs(U[i]).max(), np.abs(UD[i]).max()):
+            tol = fd_tol * max(1.0, np.abs(U[i]).max(), np.abs(UD[i]).max())
+            if not max(err_x, err_u) <= tol:
                 raise TrajectoryError(
                     f"reference {name!r} is not consistent with the chained form (8) at t = {t:.6g} s: "
-                    f"|x_d' - f(x_d, u_d)| = {err_x:.3g}, |d/dt u_d - u_d'| = {err_u:.3g} (finite differences)"
-                )
+                    f"|x_d' - f(x_d, u_d)| = {err_x:.3g}, |d/dt u_d - u_d'| = {err_u:.3g} (finite differences)",
+                    t=float(t), value=float(max(err_x, err_u)), limit=float(tol))
     lo, hi = float(u1.min()), float(u1.max())
     D = 0.5 * (lo + hi)
     T = 0.5 * (hi - lo) + 0.5 * (abs(D) - 0.5 * (hi - lo))  # strictly between the spread and |D|

@@ -36,7 +36,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import NonholoError
+from ..errors import OptionError
 
 __all__ = ["ChainedTransform", "XAligned", "Heading", "CarXAligned", "TRANSFORMS", "make_transform", "wrap_angle",
            "inputs_many"]
@@ -379,7 +379,8 @@ def make_transform(name: str, **params):
     try:
         return TRANSFORMS[name](**params)
     except KeyError:
-        raise NonholoError(f"unknown chained transform {name!r}; choose one of {list(TRANSFORMS)}") from None
+        raise OptionError(f"unknown chained transform {name!r}; choose one of {list(TRANSFORMS)}",
+                          option="transform", value=name, known=list(TRANSFORMS)) from None
 
 
 # ---------------------------------------------------------------- batched forms (a run's post-processing)

@@ -29,7 +29,8 @@ class Frame:
         if len(o) != 3 or not all(math.isfinite(v) for v in o):
             from ..errors import TrajectoryError
 
-            raise TrajectoryError(f"origin must be three finite numbers (x m, y m, theta rad), got {origin!r}")
+            raise TrajectoryError(f"origin must be three finite numbers (x m, y m, theta rad), got {origin!r}",
+                                  value=origin)
         self.origin = o
         self._x0, self._y0, self._th0 = o
         self._c, self._s = math.cos(o[2]), math.sin(o[2])

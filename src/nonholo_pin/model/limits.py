@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import GainError
+from ..errors import OptionError
 
 __all__ = ["ActuatorLimits", "actuator_limits", "torque_limits", "TORQUE_LIMIT_CHOICES"]
 
@@ -90,9 +90,9 @@ def torque_limits(spec, limits: ActuatorLimits) -> np.ndarray | None:
 
     Raises
     ------
-    GainError
+    OptionError
         An unknown word, a negative, zero or non-finite value, a sequence of the wrong length, or a
-        value for a robot without actuators.
+        value for a robot without actuators (``.option`` "torque_limits", ``.value`` what was given).
     """
     if spec is None or (isinstance(spec, str) and spec == "none"):
         return None
@@ -102,22 +102,26 @@ def torque_limits(spec, limits: ActuatorLimits) -> np.ndarray | None:
             try:
                 spec = float(spec)
             except ValueError:
-                raise GainError(f"torque limit must be 'urdf', 'none' or a number of N m, got {spec!r}") from None
+                raise OptionError(f"torque limit must be 'urdf', 'none' or a number of N m, got {spec!r}",
+                                  option="torque_limits", value=spec, known=("urdf", "none")) from None
         else:
             bound = np.where(np.isnan(limits.effort), np.inf, limits.effort)
             return None if not np.isfinite(bound).any() else bound
     values = np.atleast_1d(np.asarray(spec, dtype=float))
     if r == 0:
-        raise GainError("a torque limit was given, but the robot has no actuators")
+        raise OptionError("a torque limit was given, but the robot has no actuators", option="torque_limits",
+                          value=values.tolist())
     if values.size == 1:
         one = float(values[0])
         if not (math.isfinite(one) and one > 0):
-            raise GainError(f"torque limits must be positive numbers (N m), got {one}; use 'none' for no limit")
+            raise OptionError(f"torque limits must be positive numbers (N m), got {one}; use 'none' for no limit",
+                              option="torque_limits", value=one)
         urdf = np.where(np.isnan(limits.effort), np.inf, limits.effort)
         return np.where(limits.revolute, one, urdf)
     if values.shape != (r,):
-        raise GainError(f"{values.size} torque limits given for {r} actuators ({', '.join(limits.names)})")
+        raise OptionError(f"{values.size} torque limits given for {r} actuators ({', '.join(limits.names)})",
+                          option="torque_limits", value=values.tolist())
     if not np.all(np.isfinite(values)) or np.any(values <= 0):
-        raise GainError(f"torque limits must be positive numbers (N m or N), got {values.tolist()}; "
-                        "use 'none' for no limit")
+        raise OptionError(f"torque limits must be positive numbers (N m or N), got {values.tolist()}; "
+                          "use 'none' for no limit", option="torque_limits", value=values.tolist())
     return values

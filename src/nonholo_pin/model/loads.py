@@ -144,11 +144,13 @@ class GroundLoads:
         for j in range(2, self.model.njoints):
             name = self.model.names[j]
             if not rmodel.existJointName(name):
-                raise VehicleError(f"joint {name!r} of the free-flyer model is missing from the robot's model")
+                raise VehicleError(f"joint {name!r} of the free-flyer model is missing from the robot's model",
+                                   joint=name)
             jr = rmodel.joints[rmodel.getJointId(name)]
             jf = self.model.joints[j]
             if jr.nv != jf.nv:
-                raise VehicleError(f"joint {name!r}: nv {jr.nv} in the robot's model, {jf.nv} in the free-flyer one")
+                raise VehicleError(f"joint {name!r}: nv {jr.nv} in the robot's model, {jf.nv} in the free-flyer one",
+                                   joint=name)
             v_src.extend(range(jr.idx_v, jr.idx_v + jr.nv))
             v_dst.extend(range(jf.idx_v, jf.idx_v + jf.nv))
             if jr.nq == jf.nq:
@@ -159,7 +161,8 @@ class GroundLoads:
             elif jr.nq == 2 and jf.nq == 1:
                 self._cs_to_angle.append((jr.idx_q, jf.idx_q))
             else:
-                raise VehicleError(f"joint {name!r}: nq {jr.nq} in the robot's model, {jf.nq} in the free-flyer one")
+                raise VehicleError(f"joint {name!r}: nq {jr.nq} in the robot's model, {jf.nq} in the free-flyer one",
+                                   joint=name)
         self._qs, self._qd = np.array(same_q_src, dtype=int), np.array(same_q_dst, dtype=int)
         self._vs, self._vd = np.array(v_src, dtype=int), np.array(v_dst, dtype=int)
 

@@ -77,7 +77,7 @@ def find_chassis_link(xml: str) -> str:
     welded = sorted(rigid_links_in_root(urdf), key=lambda n: (-_mass(links[n]), n))
     if not welded or _mass(links[welded[0]]) <= 0:
         raise RobotLoadError(f"no link welded to the root link {top!r} carries mass: there is no chassis whose centre "
-                             "of mass could be moved")
+                             "of mass could be moved", link=top)
     return welded[0]
 
 
@@ -119,10 +119,11 @@ def perturbed_urdf(xml: str, mass_scale: float = 1.0, com_shift=(0.0, 0.0),
         name = chassis_link or find_chassis_link(xml)
         link = next((lk for lk in tree.findall("link") if lk.get("name") == name), None)
         if link is None:
-            raise RobotLoadError(f"chassis link {name!r} not found in the URDF")
+            raise RobotLoadError(f"chassis link {name!r} not found in the URDF", link=name)
         inertial = link.find("inertial")
         if inertial is None:
-            raise RobotLoadError(f"chassis link {name!r} has no <inertial>: there is no centre of mass to move")
+            raise RobotLoadError(f"chassis link {name!r} has no <inertial>: there is no centre of mass to move",
+                                 link=name)
         rot = link_poses(parse_urdf(xml))[name][:3, :3]
         shift = rot.T @ np.array([dx, dy, 0.0])  # root-frame shift in the chassis link's axes
         origin = inertial.find("origin")

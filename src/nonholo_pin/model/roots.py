@@ -45,7 +45,7 @@ from abc import ABC, abstractmethod
 import numpy as np
 import pinocchio as pin
 
-from ..errors import RobotLoadError
+from ..errors import OptionError, RobotLoadError
 
 __all__ = [
     "ROOTS",
@@ -364,4 +364,5 @@ def root_coordinates(name: str) -> RootCoordinates:
     try:
         return _ROOT_CLASSES[name]()
     except KeyError:
-        raise RobotLoadError(f"unknown root {name!r}; choose one of {ROOTS}") from None
+        raise OptionError(f"unknown root {name!r}; choose one of {ROOTS}", option="root", value=name,
+                          known=ROOTS) from None

@@ -107,7 +107,7 @@ class SteeringExpansion:
                     np.abs(mine - a).max() / max(1.0, np.abs(a).max()))
             if max(errs) > self.TOL:
                 raise VehicleError(f"the {vehicle.name}'s kinematics are not sums over the steering basis "
-                                   f"(misfit {max(errs):.2g} at phi = {phi} rad)")
+                                   f"(misfit {max(errs):.2g} at phi = {phi} rad)", vehicle=vehicle.name)
 
     def phi(self, q: np.ndarray) -> float:
         """Physical steering angle at q, rad."""

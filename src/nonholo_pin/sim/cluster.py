@@ -9,7 +9,7 @@ import os
 import sys
 from collections.abc import Callable, Iterator
 
-from ..errors import SweepError
+from ..errors import MissingExtraError, SweepError
 
 __all__ = ["dask_client", "default_start_method", "THREAD_ENV", "WORKER_START_METHODS"]
 
@@ -47,15 +47,17 @@ def dask_client(workers: int | None = None, scheduler: str | None = None, *, con
     ------
     SweepError
         The scheduler cannot be reached within ``connect_timeout_s`` (the message names it), or has no
-        worker after ``worker_timeout_s``; an unknown ``start_method`` or one this platform does not have; or
-        Dask is not installed (the message names the ``pip install``).
+        worker after ``worker_timeout_s``; an unknown ``start_method`` or one this platform does not have.
+    MissingExtraError
+        Dask is not installed (``.fix``: the ``pip install``).
     """
     try:
         import dask
         from distributed import Client, LocalCluster
     except ImportError:
-        raise SweepError('a sweep on workers needs Dask, which is not installed: pip install "nonholo_pin[sweep]" '
-                         "(or --workers 0 to run the cases one after another in this process)") from None
+        fix = 'pip install "nonholo_pin[sweep]"'
+        raise MissingExtraError(f"a sweep on workers needs Dask, which is not installed: {fix} (or --workers 0 to run "
+                                "the cases one after another in this process)", extra="sweep", fix=fix) from None
 
     if scheduler:
         try:
@@ -74,14 +76,15 @@ def dask_client(workers: int | None = None, scheduler: str | None = None, *, con
         return
     n = (os.cpu_count() or 1) if workers is None else int(workers)
     if n < 1:
-        raise SweepError(f"a local cluster needs at least one worker, got {n}")
+        raise SweepError(f"a local cluster needs at least one worker, got {n}", option="workers", value=n)
     method = default_start_method() if start_method is None else start_method
     if method not in WORKER_START_METHODS:
-        raise SweepError(f"unknown worker start method {method!r}; use one of {', '.join(WORKER_START_METHODS)}")
+        raise SweepError(f"unknown worker start method {method!r}; use one of {', '.join(WORKER_START_METHODS)}",
+                         option="start_method", value=method)
     available = multiprocessing.get_all_start_methods()
     if method not in available:
         raise SweepError(f"the worker start method {method!r} is not available on {sys.platform} (it has "
-                         f"{', '.join(available)}); pass --worker-start spawn")
+                         f"{', '.join(available)}); pass --worker-start spawn", option="start_method", value=method)
     if method == "fork" and prepare_fork is not None and not prepare_fork():
         method = "spawn"
     env = {**dask.config.get("distributed.nanny.pre-spawn-environ", {}), **THREAD_ENV}

@@ -53,7 +53,7 @@ from ..control.actuation import actuation_matrix
 from ..control.baselines import CONTROLLERS, make_controller
 from ..control.controller import MotionForceController
 from ..control.references import check_reference
-from ..errors import NonholoError, SimulationError, StateError, TrajectoryError
+from ..errors import OptionError, SimulationError, StateError, TrajectoryError
 from ..model.chained import wrap_angle
 from ..model.limits import actuator_limits, torque_limits as _torque_limits
 from .faults import Faults, check_faults
@@ -115,10 +115,12 @@ def check_controllers(controllers) -> list[str]:
     names = [controllers] if isinstance(controllers, str) else list(controllers)
     unknown = [n for n in names if n not in CONTROLLERS]
     if unknown:
-        raise NonholoError(f"unknown controller{'s' if len(unknown) > 1 else ''} {', '.join(map(repr, unknown))}; "
-                           f"known controllers: {', '.join(CONTROLLERS)}", controller=unknown[0], known=CONTROLLERS)
+        raise OptionError(f"unknown controller{'s' if len(unknown) > 1 else ''} {', '.join(map(repr, unknown))}; "
+                          f"known controllers: {', '.join(CONTROLLERS)}", option="controllers", value=unknown,
+                          known=CONTROLLERS)
     if not names:
-        raise NonholoError(f"no controller to compare; known controllers: {', '.join(CONTROLLERS)}")
+        raise OptionError(f"no controller to compare; known controllers: {', '.join(CONTROLLERS)}",
+                          option="controllers", value=names, known=CONTROLLERS)
     return list(dict.fromkeys(names))
 
 
@@ -152,7 +154,7 @@ def check_peak_target(peak_torque, equal: str, limit: tuple[float, str | None] =
 
     Raises
     ------
-    NonholoError
+    OptionError
         A target with ``equal="bandwidth"`` (it would be ignored), or one that is not a positive number.
     SimulationError
         A target above the tightest torque limit in use: the limits would clip every law below it.
@@ -160,23 +162,23 @@ def check_peak_target(peak_torque, equal: str, limit: tuple[float, str | None] =
     if peak_torque is None:
         return None
     if equal != "peak-torque":
-        raise NonholoError(f"a peak-torque target ({peak_torque} N m) is only used with equal='peak-torque' "
-                           f"(--equal peak-torque); with equal={equal!r} it would be ignored: drop it or add "
-                           "--equal peak-torque", option="peak_torque", value=peak_torque)
+        raise OptionError(f"a peak-torque target ({peak_torque} N m) is only used with equal='peak-torque' "
+                          f"(--equal peak-torque); with equal={equal!r} it would be ignored: drop it or add "
+                          "--equal peak-torque", option="peak_torque", value=peak_torque)
     try:
         target = float(peak_torque)
     except (TypeError, ValueError):
-        raise NonholoError(f"the peak-torque target must be a number of N m, got {peak_torque!r}",
-                           option="peak_torque", value=peak_torque) from None
+        raise OptionError(f"the peak-torque target must be a number of N m, got {peak_torque!r}",
+                          option="peak_torque", value=peak_torque) from None
     if not (math.isfinite(target) and target > 0):
-        raise NonholoError(f"the peak-torque target must be a positive number of N m, got {target:g}",
-                           option="peak_torque", value=target)
+        raise OptionError(f"the peak-torque target must be a positive number of N m, got {target:g}",
+                          option="peak_torque", value=target)
     bound, actuator = limit
     if target > bound:
         raise SimulationError(f"the peak-torque target {target:g} N m is above the torque limit {bound:g} N m of "
                               f"{actuator}: every law would be clipped below it; give at most {bound:g} N m, or "
                               "raise the limit (--torque-limit VALUE or none; torque_limits=)",
-                              option="peak_torque", value=target, limit=bound, actuator=actuator)
+                              option="peak_torque", value=target)
     return target
 
 
@@ -400,9 +402,9 @@ def run_comparison(robot, reference, controllers=CONTROLLERS, *, duration: float
 
     Raises
     ------
-    NonholoError
+    OptionError
         An unknown controller name (listing the known ones), an unknown ``equal``, a target that is not
-        a positive number or given with ``equal="bandwidth"``.
+        a positive number or given with ``equal="bandwidth"``, or ``controller=`` (for ``controllers=``).
     SimulationError
         A target above the tightest torque limit in use; bad timing or faults (before anything runs).
     VehicleError
@@ -410,9 +412,11 @@ def run_comparison(robot, reference, controllers=CONTROLLERS, *, duration: float
     """
     names = check_controllers(controllers)
     if equal not in EQUALS:
-        raise NonholoError(f"equal must be one of {', '.join(EQUALS)}, got {equal!r}")
+        raise OptionError(f"equal must be one of {', '.join(EQUALS)}, got {equal!r}", option="equal", value=equal,
+                          known=EQUALS)
     if "controller" in law:
-        raise NonholoError("give the laws as controllers=[...], not controller=")
+        raise OptionError("give the laws as controllers=[...], not controller=", option="controller",
+                          value=law["controller"])
     # bad input is refused here, once: what fails inside a run is then the law's doing (reported in its row)
     check_timing(duration, dt)
     check_reference(reference, duration, dt)

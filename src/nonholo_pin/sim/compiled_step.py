@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import SimulationError
+from ..errors import OptionError
 from ..model import kernels
 from ..model.kernels import JOINT_TYPES  # noqa: F401  (kept where it was first published)
 
@@ -51,17 +51,20 @@ def constant_jacobian_rk4(model, B: np.ndarray, J: np.ndarray, baumgarte: float,
 
     Raises
     ------
-    SimulationError
-        The kernel is not installed, or the model has a joint it does not rebuild (the message names it).
+    OptionError
+        ``rk4="compiled"`` cannot be had (``.option`` "rk4", ``.value`` "compiled"): the kernel is not installed,
+        or the model has a joint it does not rebuild (the message names it).
     """
     reason = unavailable_reason()
     if reason is not None:
-        raise SimulationError(reason)
+        raise OptionError(reason, option="rk4", value="compiled")
     description, why = kernels.model_arguments(model)
     if description is None:
-        raise SimulationError(f"{why}: the compiled RK4 step cannot take this model; use rk4='python'")
+        raise OptionError(f"{why}: the compiled RK4 step cannot take this model; use rk4='python'", option="rk4",
+                          value="compiled")
     kernel, why = kernels.build(lambda: _rk4_kernel.ConstantJacobianRk4(
         description, np.asarray(B, dtype=float), np.asarray(J, dtype=float), float(baumgarte), bool(lie)), model)
     if kernel is None:
-        raise SimulationError(f"the compiled RK4 step refuses this model: {why}; use rk4='python'")
+        raise OptionError(f"the compiled RK4 step refuses this model: {why}; use rk4='python'", option="rk4",
+                          value="compiled")
     return kernel

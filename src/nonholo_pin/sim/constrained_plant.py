@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pinocchio as pin
 
-from ..errors import SimulationError
+from ..errors import OptionError, SimulationError
 from ..linalg import solve_general
 from ..model.dynamics import (HAS_CPP_KKT, constrained_acceleration_cpp, constrained_forward_dynamics,
                               constrained_forward_dynamics_cpp)
@@ -65,11 +65,14 @@ class ConstrainedPlant(Plant):
 
     def __init__(self, robot, B: np.ndarray, baumgarte: float = 10.0, kkt: str = "auto", rk4: str = "auto"):
         if not np.isfinite(baumgarte) or baumgarte < 0:
-            raise SimulationError(f"baumgarte gain must be >= 0 (1/s), got {baumgarte}")
+            raise SimulationError(f"baumgarte gain must be >= 0 (1/s), got {baumgarte}", option="baumgarte",
+                                  value=baumgarte)
         if kkt not in ("auto", "cpp", "python"):
-            raise SimulationError(f"kkt must be 'auto', 'cpp' or 'python', got {kkt!r}")
+            raise OptionError(f"kkt must be 'auto', 'cpp' or 'python', got {kkt!r}", option="kkt", value=kkt,
+                              known=("auto", "cpp", "python"))
         if rk4 not in ("auto", "compiled", "python"):
-            raise SimulationError(f"rk4 must be 'auto', 'compiled' or 'python', got {rk4!r}")
+            raise OptionError(f"rk4 must be 'auto', 'compiled' or 'python', got {rk4!r}", option="rk4", value=rk4,
+                              known=("auto", "compiled", "python"))
         self.robot = robot
         self.model = robot.model
         self.data = robot.model.createData()
@@ -88,7 +91,7 @@ class ConstrainedPlant(Plant):
         if kkt == "cpp":
             try:
                 self._check_cpp(robot)
-            except SimulationError:
+            except OptionError:
                 if not auto:
                     raise
                 kkt = "python"
@@ -106,13 +109,13 @@ class ConstrainedPlant(Plant):
         if rk4 != "python" and self._constant_cpp:
             try:
                 self._kernel = constant_jacobian_rk4(self.model, self.B, self._J_const, self.kb, self._lie)
-            except SimulationError:
+            except OptionError:
                 if rk4 == "compiled":
                     raise
         elif rk4 == "compiled":
-            raise SimulationError(f"{robot.source.path}: the compiled RK4 step needs a constant constraint Jacobian "
-                                  f"and the C++ KKT solve (this plant: constant J {self._kbJ is not None}, kkt "
-                                  f"{self.kkt!r}); use rk4='auto' or 'python'")
+            raise OptionError(f"{robot.source.path}: the compiled RK4 step needs a constant constraint Jacobian "
+                              f"and the C++ KKT solve (this plant: constant J {self._kbJ is not None}, kkt "
+                              f"{self.kkt!r}); use rk4='auto' or 'python'", option="rk4", value="compiled")
 
     @property
     def rk4(self) -> str:
@@ -122,22 +125,23 @@ class ConstrainedPlant(Plant):
     def _check_cpp(self, robot) -> None:
         """Refuse the C++ KKT solve (which reports no failure) unless the rows are independent everywhere."""
         if not HAS_CPP_KKT:
-            raise SimulationError("this Pinocchio has no forwardDynamics(model, data, q, v, tau, J, gamma) "
-                                  "overload; use kkt='python'")
+            raise OptionError("this Pinocchio has no forwardDynamics(model, data, q, v, tau, J, gamma) "
+                              "overload; use kkt='python'", option="kkt", value="cpp")
         J0 = robot.constraint_jacobian(robot.neutral())
         sv = np.linalg.svd(J0, compute_uv=False)
         if sv[-1] < 1e-9 * sv[0]:
-            raise SimulationError(f"the constraint rows are dependent (singular values {sv}); the C++ KKT "
-                                  "solve cannot be used")
+            raise OptionError(f"the constraint rows are dependent (singular values {sv}); the C++ KKT "
+                              "solve cannot be used", option="kkt", value="cpp")
         ex = robot.vehicle.steering_expansion
         if ex is not None:  # the C++ solve reports no failure: the rows must be independent at EVERY angle
             lo, hi = robot.model.lowerPositionLimit[ex.idx_q], robot.model.upperPositionLimit[ex.idx_q]
             lo, hi = sorted((ex.sign * max(lo, -math.pi), ex.sign * min(hi, math.pi)))
             bound = self.steering_rank_bound(ex, lo, hi)
             if not bound > 1e-9 * sv[0]:
-                raise SimulationError(f"the constraint rows may become dependent within the steering range "
-                                      f"[{lo:.4g}, {hi:.4g}] rad (lower bound of their smallest singular value "
-                                      f"{bound:.3g}); the C++ KKT solve cannot be used, use kkt='python'")
+                raise OptionError(f"the constraint rows may become dependent within the steering range "
+                                  f"[{lo:.4g}, {hi:.4g}] rad (lower bound of their smallest singular value "
+                                  f"{bound:.3g}); the C++ KKT solve cannot be used, use kkt='python'", option="kkt",
+                                  value="cpp")
 
     name = "kkt"
 

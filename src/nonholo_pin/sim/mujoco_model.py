@@ -66,7 +66,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import NonholoError, RobotLoadError, SimulationError
+from ..errors import MissingExtraError, RobotLoadError, SimulationError
 from ..model.limits import actuator_limits
 from ..model.sources import resolve_package_uri
 from ..model.supports import find_supports
@@ -79,7 +79,6 @@ except ImportError:  # the optional extra is not installed
 __all__ = [
     "HAS_MUJOCO",
     "INSTALL_HINT",
-    "MujocoUnavailableError",
     "MujocoModel",
     "RestPose",
     "StateMap",
@@ -107,16 +106,12 @@ MUJOCO_MESH_FORMATS = (".stl", ".obj", ".msh")
 _ROBOT_BITS, _GROUND_BITS = 2, 1
 
 
-class MujocoUnavailableError(NonholoError):
-    """MuJoCo (the optional extra) is not installed."""
-
-
 def require_mujoco(available: bool | None = None) -> None:
-    """Raise :class:`MujocoUnavailableError`, naming the ``pip install`` that fixes it, when mujoco is not
-    importable (``available``: the caller's own flag, default this module's :data:`HAS_MUJOCO`)."""
+    """Raise :class:`~nonholo_pin.errors.MissingExtraError` (``.fix``: the ``pip install`` that fixes it) when
+    mujoco is not importable (``available``: the caller's own flag, default this module's :data:`HAS_MUJOCO`)."""
     if not (HAS_MUJOCO if available is None else available):
-        raise MujocoUnavailableError(f"the MuJoCo plant needs the mujoco package, which is not installed: "
-                                     f"{INSTALL_HINT}", fix=INSTALL_HINT)
+        raise MissingExtraError(f"the MuJoCo plant needs the mujoco package, which is not installed: "
+                                f"{INSTALL_HINT}", extra="mujoco", fix=INSTALL_HINT)
 
 
 # ---------------------------------------------------------------------------------------------- rotations
@@ -220,7 +215,8 @@ def convert_meshes(xml: str, source, cache_dir: str | os.PathLike | None = None)
         path = resolve_package_uri(uri, source.package_dirs, Path(source.path).parent)
         if path is None:
             raise RobotLoadError(f"{source.path}: collision mesh {uri!r} cannot be found (searched "
-                                 f"{[str(d) for d in source.package_dirs]}); pass package_dirs=[...]", uri=uri)
+                                 f"{[str(d) for d in source.package_dirs]}); pass package_dirs=[...]", uri=uri,
+                                 path=str(source.path))
         if path.suffix.lower() not in MUJOCO_MESH_FORMATS:
             path = _converted_mesh(path, cache)
         mesh.set("filename", str(Path(path).resolve()))
@@ -308,7 +304,8 @@ class MujocoModel:
     xml: str
 
 
-def _compile_error(source, exc: Exception) -> RobotLoadError:
+def _compile_error(source, exc: Exception, joints=()) -> RobotLoadError:
+    """MuJoCo's refusal to compile, the element it names in ``.joint`` (one of ``joints``) or ``.link``."""
     # MuJoCo's message: "Error: ...", then "Element name '...', id k", then notes on the spec's state
     lines = [ln.strip() for ln in str(exc).splitlines() if ln.strip()]
     keep = [ln for ln in lines[:2] if ln.startswith(("Error", "Element"))] or lines[:1]
@@ -316,8 +313,9 @@ def _compile_error(source, exc: Exception) -> RobotLoadError:
     m = re.search(r"Element name '([^']*)'", str(exc))
     element = m.group(1) if m else None
     where = f" (element {element!r})" if element else ""
+    named = {} if element is None else {"joint": element} if element in joints else {"link": element.split("#")[0]}
     return RobotLoadError(f"MuJoCo cannot compile {source.path}{where}: {msg}. Fix the URDF{' there' if element else ''}, "
-                          "or use the KKT plant (--plant kkt)", element=element, path=str(source.path))
+                          "or use the KKT plant (--plant kkt)", path=str(source.path), **named)
 
 
 def _column_coordinates(B: np.ndarray) -> list[int]:
@@ -329,7 +327,7 @@ def _column_coordinates(B: np.ndarray) -> list[int]:
         i = int(np.argmax(np.abs(col)))
         if col[i] != 1.0 or np.count_nonzero(col) != 1:
             raise SimulationError(f"the MuJoCo plant needs B with unit columns (one motor per coordinate); column {j} "
-                                  f"is {col.tolist()}", column=j)
+                                  f"is {col.tolist()}", option="B", value=col.tolist())
         idx.append(i)
     return idx
 
@@ -416,11 +414,11 @@ def build_mujoco_model(robot, B: np.ndarray, *, friction: float, contact_timecon
 
     Raises
     ------
-    MujocoUnavailableError
+    MissingExtraError
         mujoco is not installed.
     RobotLoadError
-        MuJoCo cannot compile the URDF (the element it names is in the message and ``.element``), or a
-        mesh cannot be found or converted.
+        MuJoCo cannot compile the URDF (the element it names is in the message and ``.link`` or ``.joint``),
+        or a mesh cannot be found or converted.
     SimulationError
         B without unit columns.
     """
@@ -430,7 +428,7 @@ def build_mujoco_model(robot, B: np.ndarray, *, friction: float, contact_timecon
     try:
         spec = mujoco.MjSpec.from_string(xml)
     except ValueError as exc:
-        raise _compile_error(source, exc) from None
+        raise _compile_error(source, exc, robot.joint_names()) from None
     spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE
     repaired = _repair_inertias(spec)
     for joint in spec.joints:
@@ -441,7 +439,8 @@ def build_mujoco_model(robot, B: np.ndarray, *, friction: float, contact_timecon
     tc = float(contact_timeconst)
     base = spec.body(robot.root_link)
     if base is None:
-        raise RobotLoadError(f"{source.path}: MuJoCo's reading has no body {robot.root_link!r} (the root link)")
+        raise RobotLoadError(f"{source.path}: MuJoCo's reading has no body {robot.root_link!r} (the root link)",
+                             path=str(source.path), link=robot.root_link)
     base.add_freejoint(name=ROOT_JOINT)
     # every collision geometry (named link#k, k its index among the link's <collision> elements, as
     # find_supports names them) may touch the ground with friction mu, never the robot itself
@@ -470,11 +469,11 @@ def build_mujoco_model(robot, B: np.ndarray, *, friction: float, contact_timecon
     try:
         model = spec.compile()
     except ValueError as exc:
-        raise _compile_error(source, exc) from None
+        raise _compile_error(source, exc, robot.joint_names()) from None
     expected = 6 + robot.nv - 3
     if model.nv != expected:
         raise RobotLoadError(f"{source.path}: MuJoCo's model has nv = {model.nv}, the robot's planar model needs "
-                             f"{expected}: the two readings of the URDF disagree on its joints")
+                             f"{expected}: the two readings of the URDF disagree on its joints", path=str(source.path))
     ground_id = model.geom(GROUND_GEOM).id
     supports = find_supports(robot)
     geom_support = np.full(model.ngeom, -1, dtype=int)
@@ -520,7 +519,8 @@ def _support_geom(model, data, ground: int, name: str) -> int:
         candidates = [g for g in range(model.ngeom) if model.geom(g).name.startswith(prefix)
                       and model.geom(g).name[len(prefix):].isdigit()]
     if not candidates:
-        raise RobotLoadError(f"support {name!r}: MuJoCo's reading of link {link!r} has no collision geometry")
+        raise RobotLoadError(f"support {name!r}: MuJoCo's reading of link {link!r} has no collision geometry",
+                             link=link)
     dist = [mujoco.mj_geomDistance(model, data, g, ground, 1.0, None) for g in candidates]
     return candidates[int(np.argmin(dist))]
 
@@ -552,7 +552,8 @@ class StateMap:
             name = rmodel.names[j]
             mj = model.joint(name)
             if int(mj.type[0]) not in (int(mujoco.mjtJoint.mjJNT_HINGE), int(mujoco.mjtJoint.mjJNT_SLIDE)) or jm.nv != 1:
-                raise RobotLoadError(f"joint {name!r}: only one-coordinate joints map to MuJoCo (got nq {jm.nq}, nv {jm.nv})")
+                raise RobotLoadError(f"joint {name!r}: only one-coordinate joints map to MuJoCo (got nq {jm.nq}, nv {jm.nv})",
+                                     joint=name)
             adr_q, adr_v = int(mj.qposadr[0]), int(mj.dofadr[0])
             if jm.nq == 2:  # Pinocchio's unbounded revolute: (cos, sin)
                 cs_q.append(jm.idx_q)

@@ -54,12 +54,11 @@ import os
 import numpy as np
 
 from ..control.actuation import actuation_matrix
-from ..errors import SimulationError
+from ..errors import OptionError, SimulationError
 from ..model.constraints import rolling_jacobian
 from .mujoco_model import (
     HAS_MUJOCO,
     INSTALL_HINT,
-    MujocoUnavailableError,
     RestPose,
     StateMap,
     build_mujoco_model,
@@ -68,7 +67,7 @@ from .mujoco_model import (
 from .mujoco_model import require_mujoco as _require_mujoco
 from .simulator import Plant
 
-__all__ = ["HAS_MUJOCO", "INSTALL_HINT", "MujocoUnavailableError", "require_mujoco", "MujocoPlant", "contact_report",
+__all__ = ["HAS_MUJOCO", "INSTALL_HINT", "require_mujoco", "MujocoPlant", "contact_report",
            "SLIP_THRESHOLD_M_PER_S", "WARNING_MEANINGS"]
 
 #: Contact-point speed in the ground plane (m/s) above which a wheel is said to slip. MuJoCo's soft
@@ -90,7 +89,7 @@ WARNING_MEANINGS = {
 
 
 def require_mujoco() -> None:
-    """Raise :class:`MujocoUnavailableError` (a NonholoError naming the ``pip install`` that fixes it)
+    """Raise :class:`~nonholo_pin.errors.MissingExtraError` (naming the ``pip install`` that fixes it)
     when the mujoco package cannot be imported (this module's :data:`HAS_MUJOCO`)."""
     _require_mujoco(HAS_MUJOCO)
 
@@ -119,7 +118,7 @@ class _CapturedWarnings:
 def _positive(name: str, value, hint: str) -> float:
     value = float(value)
     if not (math.isfinite(value) and value > 0):
-        raise SimulationError(f"{name} must be a positive number, got {value}; {hint}", **{name: value})
+        raise SimulationError(f"{name} must be a positive number, got {value}; {hint}", option=name, value=value)
     return value
 
 
@@ -160,8 +159,8 @@ class MujocoPlant(Plant):
 
     Raises
     ------
-    MujocoUnavailableError
-        mujoco is not installed (the message names the ``pip install``).
+    MissingExtraError
+        mujoco is not installed (the message names the ``pip install``, ``.fix`` holds it).
     RobotLoadError
         MuJoCo cannot compile the robot's URDF (the element is named).
     SimulationError
@@ -178,14 +177,17 @@ class MujocoPlant(Plant):
         self.robot = robot
         self.B = np.asarray(actuation_matrix(robot)[0] if B is None else B, dtype=float)
         if self.B.ndim != 2 or self.B.shape[0] != robot.nv:
-            raise SimulationError(f"B must have shape (nv = {robot.nv}, r), got {self.B.shape}")
+            raise SimulationError(f"B must have shape (nv = {robot.nv}, r), got {self.B.shape}", option="B",
+                                  value=self.B.shape)
         self.friction = _positive("friction", friction, "e.g. 1.0 (rubber on concrete), 0.02 (ice)")
         self.contact_timeconst = _positive("contact_timeconst", contact_timeconst, "e.g. 0.005 (s)")
         self.impratio = _positive("impratio", impratio, "e.g. 20")
         if not (float(noslip_iterations) >= 0 and float(noslip_iterations) == int(noslip_iterations)):
-            raise SimulationError(f"noslip_iterations must be a whole number >= 0, got {noslip_iterations}")
+            raise SimulationError(f"noslip_iterations must be a whole number >= 0, got {noslip_iterations}",
+                                  option="noslip_iterations", value=noslip_iterations)
         if not (math.isfinite(settle_time) and settle_time >= 0):
-            raise SimulationError(f"settle_time must be >= 0 s, got {settle_time}")
+            raise SimulationError(f"settle_time must be >= 0 s, got {settle_time}", option="settle_time",
+                                  value=settle_time)
         self.settle_time = float(settle_time)
         self.mj = build_mujoco_model(robot, self.B, friction=self.friction, contact_timeconst=self.contact_timeconst,
                                      impratio=self.impratio, noslip_iterations=int(noslip_iterations),
@@ -226,7 +228,7 @@ class MujocoPlant(Plant):
             raise SimulationError(
                 f"contact_timeconst = {self.contact_timeconst:g} s is below 2 timesteps ({2 * ts:g} s), which MuJoCo "
                 "would silently raise to 2 timesteps; lower the timestep or raise contact_timeconst",
-                contact_timeconst=self.contact_timeconst, timestep=ts)
+                option="contact_timeconst", value=self.contact_timeconst)
         self.timestep = ts
         self.model.opt.timestep = ts
 
@@ -239,7 +241,7 @@ class MujocoPlant(Plant):
         if n < 1 or abs(n * self.timestep - dt) > 1e-9 * dt:
             raise SimulationError(
                 f"dt = {dt:g} s is not a whole multiple of the MuJoCo timestep {self.timestep:g} s; use dt = k * "
-                "timestep or build the plant with timestep=None", dt=dt, timestep=self.timestep)
+                "timestep or build the plant with timestep=None", option="dt", value=dt)
         return int(n)
 
     def _projection(self, J_all: np.ndarray) -> np.ndarray:
@@ -351,10 +353,10 @@ class MujocoPlant(Plant):
             raise SimulationError(
                 f"MuJoCo warning {name}, {WARNING_MEANINGS.get(name, 'see the MuJoCo documentation')}{text}, in MuJoCo "
                 f"{what} {i} of {n}: the run diverged; lower the timestep, the gains or the torques",
-                warning=name, info={"warning": name, "mujoco_info": info})
+                info={"warning": name, "mujoco_info": info})
         if not math.isfinite(d.qacc.sum() + d.qvel.sum()):
             raise SimulationError(f"MuJoCo's velocity or acceleration became NaN/inf in MuJoCo {what} {i} of {n}: the "
-                                  "run diverged; lower the timestep, the gains or the torques", warning=None,
+                                  "run diverged; lower the timestep, the gains or the torques",
                                   info={"warning": None})
 
     def _contact_forces(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
@@ -462,7 +464,8 @@ def contact_report(t, lam_predicted, contact_force, jv, normal_predicted=None, n
         raise ValueError(f"t {t.shape}, lam_predicted {lam_p.shape}, contact_force {lam_m.shape} and jv {jv.shape} "
                          "must have the same number of samples (and the forces the same rows)")
     if not (math.isfinite(slip_threshold) and slip_threshold > 0):
-        raise ValueError(f"slip_threshold must be a positive speed in m/s, got {slip_threshold}")
+        raise OptionError(f"slip_threshold must be a positive speed in m/s, got {slip_threshold}",
+                          option="slip_threshold", value=slip_threshold)
     lateral = None
     if jv.ndim == 3:
         slip = np.linalg.norm(jv, axis=2)

@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import SimulationError
+from ..errors import OptionError
 
 __all__ = ["PlantOptions", "KKTPlantOptions", "MujocoPlantOptions"]
 
@@ -74,10 +74,10 @@ class MujocoPlantOptions(PlantOptions):
 
 
 def check_plant_options(plant) -> PlantOptions:
-    """``plant`` itself when it builds plants, else a SimulationError saying what to pass."""
+    """``plant`` itself when it builds plants, else an OptionError saying what to pass."""
     if plant is None:
         return KKTPlantOptions()
     if not isinstance(plant, PlantOptions):
-        raise SimulationError(f"plant must be plant options (KKTPlantOptions(), MujocoPlantOptions(...)), got "
-                              f"{plant!r}")
+        raise OptionError(f"plant must be plant options (KKTPlantOptions(), MujocoPlantOptions(...)), got "
+                          f"{plant!r}", option="plant", value=plant)
     return plant

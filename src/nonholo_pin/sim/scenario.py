@@ -14,7 +14,7 @@ import numpy as np
 from ..control.controller import MotionForceController
 from ..control.force_reference import ConstraintForceAlongReference
 from ..control.references import check_reference
-from ..errors import NonholoError, SimulationError
+from ..errors import OptionError, SimulationError
 from ..model.loads import GroundLoads
 from ..model.perturb import perturbed_robot
 from .faults import Faults, SampledController, SensorNoise, check_faults
@@ -76,7 +76,7 @@ def check_run(robot, reference, duration: float, dt: float, friction: float = DE
     """
     if not (np.isfinite(friction) and friction > 0):
         raise SimulationError(f"friction coefficient mu must be a positive number, got {friction}; e.g. 0.8 "
-                              "(rubber on concrete), 0.02 (ice)", friction=friction)
+                              "(rubber on concrete), 0.02 (ice)", option="friction", value=friction)
     check_timing(duration, dt)
     loads = GroundLoads(robot)
     robot.vehicle.check_transform(reference.transform)
@@ -135,9 +135,9 @@ def run_tracking(robot, reference, controller=None, plant: PlantOptions | None =
         The robot's supports cannot carry it (fewer than three, or all on one line).
     SimulationError
         friction not a positive finite number, bad timing or faults, a diverging state.
-    NonholoError
-        A controller built for another robot or reference, or a keyword of the former signature (the message
-        says where it went).
+    OptionError
+        A controller built for another robot or reference, a keyword of the former signature (the message
+        says where it went), or a ``plant`` that is not plant options.
 
     Examples
     --------
@@ -150,7 +150,8 @@ def run_tracking(robot, reference, controller=None, plant: PlantOptions | None =
     """
     if moved:
         where = "; ".join(f"{k} goes to {_MOVED.get(k, 'nowhere: run_tracking has no such option')}" for k in moved)
-        raise NonholoError(f"run_tracking takes built objects and option dataclasses: {where}")
+        raise OptionError(f"run_tracking takes built objects and option dataclasses: {where}",
+                          option=", ".join(moved))
     loads, ref_check = check_run(robot, reference, duration, dt, friction)
     plant = check_plant_options(plant)
     if q0 is None:
@@ -160,8 +161,8 @@ def run_tracking(robot, reference, controller=None, plant: PlantOptions | None =
     law = MotionForceController(robot, reference, torque_limits="urdf") if controller is None else controller
     paper = law.paper
     if paper.robot is not robot or paper.reference is not reference:
-        raise NonholoError("the controller was built for another robot or reference than the run's; build it with "
-                           "the robot and reference given to run_tracking")
+        raise OptionError("the controller was built for another robot or reference than the run's; build it with "
+                          "the robot and reference given to run_tracking", option="controller", value=law.name)
     for c in (paper, law):  # free joints held where the run starts, unless the caller set them
         if c.nf and c.hold_position is None:
             c.hold_position = robot.free_positions(np.asarray(q0, dtype=float)).copy()

@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import SimulationError
+from ..errors import OptionError, SimulationError
 
 from .plant import Plant
 
@@ -42,11 +42,14 @@ class SimulationLog:
 def check_timing(duration: float, dt: float) -> int:
     """Number of steps N = duration / dt; refuses non-positive, non-finite or mismatched values."""
     if not (np.isfinite(dt) and dt > 0):
-        raise SimulationError(f"time step dt must be a positive number of seconds, got {dt}; try --dt 0.001")
+        raise SimulationError(f"time step dt must be a positive number of seconds, got {dt}; try --dt 0.001",
+                              option="dt", value=dt)
     if not (np.isfinite(duration) and duration > 0):
-        raise SimulationError(f"duration must be a positive number of seconds, got {duration}; try --duration 25")
+        raise SimulationError(f"duration must be a positive number of seconds, got {duration}; try --duration 25",
+                              option="duration", value=duration)
     if dt > duration:
-        raise SimulationError(f"time step dt = {dt} s is longer than the duration {duration} s")
+        raise SimulationError(f"time step dt = {dt} s is longer than the duration {duration} s", option="dt",
+                              value=dt)
     return int(round(duration / dt))
 
 
@@ -70,7 +73,7 @@ def _first_nonfinite(Q: np.ndarray, V: np.ndarray, lo: int, hi: int, q=None, v=N
 def _state_error(k: int, dt: float) -> SimulationError:
     t = k * dt
     return SimulationError(f"step {k} (t = {t:.6g} s): the state became NaN/inf; reduce dt or the gains",
-                           step=k, t=float(t))
+                           t=float(t))
 
 
 def simulate(plant: Plant, controller, q0, v0, duration: float, dt: float, progress=None,
@@ -96,16 +99,21 @@ def simulate(plant: Plant, controller, q0, v0, duration: float, dt: float, progr
     Raises
     ------
     SimulationError
-        Bad timing, or a state that stops being finite (the step index and time are named).
+        Bad timing (``.option``, ``.value``), or a state that stops being finite (the step index and time are
+        named; ``.t`` holds the time).
+    OptionError
+        An unknown ``sampling``.
     """
     N = check_timing(duration, dt)
     if sampling not in SAMPLINGS:
-        raise SimulationError(f"sampling must be one of {SAMPLINGS}, got {sampling!r}")
+        raise OptionError(f"sampling must be one of {SAMPLINGS}, got {sampling!r}", option="sampling", value=sampling,
+                          known=SAMPLINGS)
     torque_at = None if sampling == "zoh" else (stage_controller or controller)
     q, v = np.array(q0, dtype=float), np.array(v0, dtype=float)
     nq, nv, m = plant.robot.model.nq, plant.robot.model.nv, plant.robot.m
     if q.shape != (nq,) or v.shape != (nv,):
-        raise SimulationError(f"initial state has shapes {q.shape}, {v.shape}; the model needs ({nq},), ({nv},)")
+        raise SimulationError(f"initial state has shapes {q.shape}, {v.shape}; the model needs ({nq},), ({nv},)",
+                              option="q0" if q.shape != (nq,) else "v0", value=q.shape if q.shape != (nq,) else v.shape)
     r = plant.B.shape[1]
     T = np.arange(N + 1) * dt
     Q, V = np.empty((N + 1, nq)), np.empty((N + 1, nv))
@@ -132,7 +140,7 @@ def simulate(plant: Plant, controller, q0, v0, duration: float, dt: float, progr
             if k and (bad := _first_nonfinite(Q, V, checked, k, q, v)) is not None:
                 raise _state_error(bad, dt)
             raise SimulationError(f"step {k} (t = {t:.6g} s): controller returned tau = {tau} (need {r} finite values)",
-                                  step=k, t=float(t))
+                                  t=float(t))
         Q[k], V[k], TAU[k] = q, v, tau
         try:
             # the last step is taken too: it gives (a, lambda) at the final state
@@ -140,10 +148,7 @@ def simulate(plant: Plant, controller, q0, v0, duration: float, dt: float, progr
         except SimulationError as exc:
             if (bad := _first_nonfinite(Q, V, checked, k + 1)) is not None:  # the plant failed on a NaN state
                 raise _state_error(bad, dt) from None
-            if getattr(exc, "step", None) is not None:
-                raise
-            raise SimulationError(f"step {k} (t = {t:.6g} s): {exc}", step=k, t=float(t),
-                                  info=getattr(exc, "info", None)) from None
+            raise SimulationError(f"step {k} (t = {t:.6g} s): {exc}", **{**exc.data(), "t": float(t)}) from None
         if fields:
             for name, value in zip(fields, plant.extra()):
                 extra[name].append(value)

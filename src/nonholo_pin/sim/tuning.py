@@ -35,7 +35,7 @@ import numpy as np
 
 from ..control.cascade import gains_from_poles
 from ..control.controller import DEFAULT_KZ, DEFAULT_POLES, MotionForceController
-from ..errors import GainError, SimulationError, StateError, TrajectoryError
+from ..errors import GainError, OptionError, SimulationError, StateError, TrajectoryError
 from .scenario import DEFAULT_FRICTION, TrackingRun, run_tracking
 
 __all__ = ["TuneResult", "tune_gains", "settling_time"]
@@ -134,18 +134,23 @@ def tune_gains(robot, reference, *, offset=(0.0, 0.5, 0.3), duration: float = 30
     Raises
     ------
     GainError
-        No scale in [1/64, 8] fits (the message gives the least saturated candidate).
+        No scale in [1/64, 8] fits (the message gives the least saturated candidate, ``.value`` its scale), or
+        a bad ``kz`` or ``kz_ratios``.
+    OptionError
+        A settling tolerance that is not a positive number.
     """
     n = reference.transform.n
     base = np.asarray(list(DEFAULT_POLES) + [-1.5] * (n - 3) if poles is None else poles, dtype=float)
     if not (math.isfinite(settle_tol_m) and settle_tol_m > 0):
-        raise GainError(f"the settling tolerance must be a positive number of metres, got {settle_tol_m}")
+        raise OptionError(f"the settling tolerance must be a positive number of metres, got {settle_tol_m}",
+                          option="settle_tol_m", value=settle_tol_m)
     gains_from_poles(base, k1)  # refuse bad base gains before any run
     if not (math.isfinite(kz) and kz > 0):
-        raise GainError(f"kz must be positive (1/s), got {kz}")
+        raise GainError(f"kz must be positive (1/s), got {kz}", gain="kz", value=kz)
     ratios = [float(r) for r in kz_ratios]
     if not ratios or not all(math.isfinite(r) and r > 0 for r in ratios):
-        raise GainError(f"kz_ratios must be positive numbers, got {list(kz_ratios)}")
+        raise GainError(f"kz_ratios must be positive numbers, got {list(kz_ratios)}", gain="kz_ratios",
+                        value=list(kz_ratios))
     tried: dict[tuple[float, float], dict] = {}
     best: dict = {"key": None, "row": None, "run": None}
     expected = len(ratios) * (max_steps + bisections + 1)
@@ -198,5 +203,5 @@ def tune_gains(robot, reference, *, offset=(0.0, 0.5, 0.3), duration: float = 30
         raise GainError(
             f"no gain scale in [1/64, 8] keeps the run within the limits from this start (closest: scale "
             f"{least['scale']:g}, Kz {least['kz']:g}: {what}); start nearer the reference, use a slower reference, "
-            "or raise the limits (--torque-limit)")
+            "or raise the limits (--torque-limit)", gain="scale", value=least["scale"])
     return TuneResult(candidates=rows, best=rows.index(best["row"]), run=best["run"])
