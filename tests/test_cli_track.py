@@ -129,11 +129,11 @@ def test_track_a_custom_car_urdf_with_explicit_options(tmp_path):
 @pytest.mark.parametrize(
     "args,message",
     [
-        (["--robot", "tiago", "--vehicle", "carlike"], "cannot form a carlike: it needs exactly one steered wheel, found 0"),
+        (["--robot", "tiago", "--vehicle", "carlike"], "cannot form a carlike: a carlike needs exactly one steered wheel, found 0"),
         (["--robot", "carlike", "--steering", "no_such_joint"], "steering joint 'no_such_joint' not found"),
         (["--robot", "carlike", "--reference", "circle"], "References that fit a carlike: sine"),
         (["--robot", "carlike", "--vehicle", "diffdrive", "--wheels", "wheel_left_joint,front_wheel_joint"],
-         "cannot form a diffdrive: it needs exactly two wheels on the base (a coaxial pair), found 1"),
+         "cannot form a diffdrive: a diffdrive needs exactly two wheels on the base (a coaxial pair), found 1"),
         (["--robot", "diffdrive", "--vehicle", "carlike", "--wheels", "wheel_left_joint,wheel_right_joint,caster_joint"],
          "wheel joint 'caster_joint'"),
     ],
@@ -172,4 +172,4 @@ def test_track_a_users_urdf_with_nothing_named(tmp_path, name, vehicle, n):
     assert "fixed    rl_spin_joint" in info.stdout
     if vehicle == "carlike":
         assert "steered  fork_spin_joint" in info.stdout and "fork_yaw_joint" in info.stdout
-        assert "not diffdrive: it has no steered wheel" in info.stdout
+        assert "not diffdrive: a diffdrive has no steered wheel, but 1 was found (fork_spin_joint)" in info.stdout

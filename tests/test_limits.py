@@ -151,8 +151,9 @@ def test_bad_limit_input_is_refused(tmp_path):
     assert res.returncode == 2 and "friction coefficient" in res.stderr and not (tmp_path / "mu").exists()
 
 
-def test_a_robot_that_cannot_stand_is_refused(tmp_path):
-    """Two wheels and no caster: all supports on one line, no stable stance."""
+def test_a_robot_that_cannot_stand_runs_without_normal_forces_and_says_why(tmp_path):
+    """Two wheels and no caster: all supports on one line, no stable stance: the run goes on, its normal-force
+    fields null and its stance saying why."""
     text = (ROOT / "urdf" / "diffdrive.urdf").read_text()
     tree = ET.fromstring(text)
     for tag in ("link", "joint"):
@@ -162,7 +163,11 @@ def test_a_robot_that_cannot_stand_is_refused(tmp_path):
     path = tmp_path / "segway.urdf"
     path.write_text(ET.tostring(tree, encoding="unicode"))
     res = run_cli("track", "--robot", str(path), "--duration", "1", "--out", str(tmp_path / "out"))
-    assert res.returncode == 2 and "no stable stance" in res.stderr and "Traceback" not in res.stderr
+    assert res.returncode == 0 and "Traceback" not in res.stderr
+    assert res.stderr.count("warning: no stable stance: 2 support(s) found") == 1
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert summary["stance"].startswith("no stable stance: 2 support(s) found")
+    assert summary["min_normal_force_N"] is None and summary["tip_over_predicted"] is None
 
 
 def test_info_shows_the_limits():

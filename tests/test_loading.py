@@ -93,8 +93,10 @@ def test_unresolvable_package_uri(tmp_path):
     assert "no_such_pkg" in text
     f = tmp_path / "meshy.urdf"
     f.write_text(text)
-    with pytest.raises(nh.RobotLoadError, match=r"package://no_such_pkg/meshes/caster\.stl.*package_dirs"):
-        nh.load_robot(f)
+    robot = nh.load_robot(f)  # a visual mesh is not needed: it is reported, not refused
+    (mesh,) = robot.source.missing()
+    assert (mesh.uri, mesh.kind, mesh.link) == ("package://no_such_pkg/meshes/caster.stl", "visual", "caster_link")
+    assert mesh.where == "package 'no_such_pkg' not found"
 
 
 def test_package_uri_resolves_with_package_dirs(tmp_path):

@@ -134,7 +134,8 @@ def test_read_urdf_resolves_meshes_relative_to_the_file_not_the_cwd(tmp_path, mo
     f = _mesh_urdf(tmp_path / "robot" / "r.urdf", "meshes/m.stl")
     monkeypatch.chdir(tmp_path)  # meshes/m.stl does not exist from here
     src = read_urdf(f)
-    assert src.path == f and src.xml == f.read_text()
+    assert src.path == f and src.xml == f.read_text().split("?>", 1)[1]  # the text without its XML declaration
+    assert [m.path for m in src.meshes] == [tmp_path / "robot" / "meshes" / "m.stl"]
 
 
 def test_read_urdf_accepts_str_pathlike_and_xml_extension(tmp_path):
@@ -160,10 +161,12 @@ def test_package_uri_found_through_ros_package_path(tmp_path, monkeypatch):
     _write(far / "pkg_x" / "m.stl", "solid\nendsolid\n")
     f = _mesh_urdf(tmp_path / "r.urdf", "package://pkg_x/m.stl")
     monkeypatch.delenv("ROS_PACKAGE_PATH", raising=False)
-    with pytest.raises(nh.RobotLoadError, match="package://pkg_x/m.stl"):
-        read_urdf(f)
+    (mesh,) = read_urdf(f).meshes
+    assert mesh.path is None and mesh.where == "package 'pkg_x' not found"
     monkeypatch.setenv("ROS_PACKAGE_PATH", os.pathsep.join([str(tmp_path / "nothing_here"), str(far)]))
-    assert Path(far) in read_urdf(f).package_dirs
+    src = read_urdf(f)
+    assert Path(far) in src.package_dirs
+    assert src.meshes[0].path == far / "pkg_x" / "m.stl" and src.meshes[0].where.endswith("(ROS_PACKAGE_PATH)")
 
 
 def test_explicit_package_dirs_come_first(tmp_path):
@@ -216,8 +219,9 @@ def test_unresolvable_mesh_names_the_urdf_and_the_uri(tmp_path, kind):
         "absolute": str(tmp_path / "meshes" / "nope.stl"),
     }[kind]
     f = _mesh_urdf(tmp_path / "r.urdf", uri)
-    with pytest.raises(nh.RobotLoadError, match=re.escape(f"{f}: mesh {uri!r} cannot be resolved")):
-        read_urdf(f)
+    src = read_urdf(f)  # a missing mesh is said where it is needed, not refused when read
+    assert [(m.uri, m.path) for m in src.missing()] == [(uri, None)]
+    assert src.missing()[0].where == f"no file {tmp_path / 'meshes' / 'nope.stl'}"
 
 
 def test_load_robot_passes_read_errors_through(tmp_path):

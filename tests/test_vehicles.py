@@ -564,7 +564,7 @@ def test_four_steered_wheels_are_refused(tmp_path):
         nh.load_robot(path)
     assert "0 fixed" in info.value.found and "4 steered" in info.value.found
     assert all(w in info.value.found for w in wheels)
-    with pytest.raises(nh.VehicleError, match=r"cannot form a carlike: it needs a rear axle of two wheels") as info:
+    with pytest.raises(nh.VehicleError, match=r"cannot form a carlike: a carlike needs a rear axle of two wheels") as info:
         nh.load_robot(path, vehicle="carlike")
     assert all(w in info.value.found for w in wheels)
 

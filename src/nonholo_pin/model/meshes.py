@@ -20,15 +20,15 @@ def mesh_vertices(path: str) -> np.ndarray:
     try:
         loaded = trimesh.load(path, process=False)
     except Exception as exc:  # trimesh raises assorted types for unreadable files
-        raise RobotLoadError(f"cannot read mesh {path}: {exc}") from exc
+        raise RobotLoadError(f"cannot read mesh {path}: {exc}", path=path) from exc
     units = getattr(loaded, "units", None)
     if isinstance(loaded, trimesh.Scene):
         if not loaded.geometry:
-            raise RobotLoadError(f"mesh {path} holds no geometry")
+            raise RobotLoadError(f"mesh {path} holds no geometry", path=path)
         loaded = loaded.to_geometry() if hasattr(loaded, "to_geometry") else loaded.dump(concatenate=True)
     vertices = np.asarray(getattr(loaded, "vertices", np.zeros((0, 3))), dtype=float)
     if len(vertices) == 0:
-        raise RobotLoadError(f"mesh {path} has no vertices")
+        raise RobotLoadError(f"mesh {path} has no vertices", path=path)
     if units and Path(path).suffix.lower() == ".dae":
         vertices = vertices * trimesh.units.unit_conversion(units, "meters")
     vertices = vertices.copy()

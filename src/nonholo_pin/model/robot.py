@@ -34,7 +34,7 @@ from collections.abc import Sequence
 import numpy as np
 import pinocchio as pin
 
-from ..errors import NonholoError, VehicleError, WheelError
+from ..errors import OptionError, VehicleError, WheelError
 from . import dynamics
 from .dynamics import rnea_many
 from .constraints import RollingConstraints
@@ -455,8 +455,8 @@ def load_robot(
     root_coordinates(root)  # an unknown root is refused before any file is read
     for what, value in (("wheels", wheels), ("steering", steering)):
         if isinstance(value, str):
-            raise NonholoError(f"{what} must be a list of joint names, got the string {value!r}; "
-                               f"write {what}=[{value!r}]")
+            raise OptionError(f"{what} must be a list of joint names, got the string {value!r}; "
+                              f"write {what}=[{value!r}]", option=what, value=value)
     extra = [_support_point(p) for p in supports]
     src = read_urdf(source, package_dirs, xacro_args)
     xml, snapped = snap_rotations(src.xml)
@@ -518,9 +518,11 @@ def _support_point(p) -> tuple[float, float]:
     try:
         x, y = (float(c) for c in p)
     except (TypeError, ValueError):
-        raise NonholoError(f"a support is a point (x, y) in metres in the base frame, got {p!r}") from None
+        raise OptionError(f"a support is a point (x, y) in metres in the base frame, got {p!r}", option="supports",
+                          value=p) from None
     if not (math.isfinite(x) and math.isfinite(y)):
-        raise NonholoError(f"a support's coordinates must be finite numbers of metres, got ({x}, {y})")
+        raise OptionError(f"a support's coordinates must be finite numbers of metres, got ({x}, {y})",
+                          option="supports", value=(x, y))
     return x, y
 
 
@@ -530,12 +532,14 @@ def _layout(src, urdf, names, wheel_radius, steering):
     if wheel_radius is not None:
         if names is None:
             if not np.isscalar(wheel_radius):
-                raise NonholoError("a list of wheel radii needs the wheels named (wheels=[...], --wheels)")
+                raise OptionError("a list of wheel radii needs the wheels named (wheels=[...], --wheels)",
+                                  option="wheel_radius", value=wheel_radius)
             layout0 = detect_wheels(urdf, steering=steering, resolve=src.resolve)
             radii = {w.joint: float(wheel_radius) for w in layout0.rolling + layout0.casters}
         else:
             per = [wheel_radius] * len(names) if np.isscalar(wheel_radius) else list(wheel_radius)
             if len(per) != len(names):
-                raise NonholoError(f"{len(per)} wheel radii given for {len(names)} wheels {list(names)}")
+                raise OptionError(f"{len(per)} wheel radii given for {len(names)} wheels {list(names)}",
+                                  option="wheel_radius", value=per)
             radii = dict(zip(names, map(float, per)))
     return detect_wheels(urdf, names=names, radii=radii, steering=steering, resolve=src.resolve), radii

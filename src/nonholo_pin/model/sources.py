@@ -17,7 +17,7 @@ import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
-from ..errors import RobotLoadError
+from ..errors import MissingExtraError, RobotLoadError
 from .packages import PackageSearch
 from .xacro_source import expand_xacro, is_xacro, parse_xacro_args
 
@@ -142,14 +142,14 @@ def _named_robot_path(name: str) -> Path:
     if name in EXAMPLE_ROBOT_DATA_ROBOTS:
         root = example_robot_data_dir()
         if root is None:
-            raise RobotLoadError(
+            raise MissingExtraError(
                 f"robot {name!r} comes from example-robot-data, which is not installed: "
-                "run `pip install example-robot-data`."
+                "run `pip install example-robot-data`.", extra="example-robot-data", fix="pip install example-robot-data"
             )
         return root / EXAMPLE_ROBOT_DATA_ROBOTS[name]
     raise RobotLoadError(
         f"unknown robot name {name!r}; known robots: {', '.join(known_robot_names())}. "
-        "Or pass the path of a .urdf file."
+        "Or pass the path of a .urdf or .xacro file.", path=name
     )
 
 

@@ -48,6 +48,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import OptionError
 from .meshes import mesh_vertices
 from .urdf_params import link_poses, parse_urdf, rigid_links_in_root
 
@@ -170,7 +171,7 @@ def find_supports(robot, tol: float = SUPPORT_TOL) -> list[Support]:
         A collision mesh that cannot be read (one that cannot be found is warned about and left out).
     """
     if not (tol > 0 and math.isfinite(tol)):
-        raise ValueError(f"tol must be a positive number of metres, got {tol}")
+        raise OptionError(f"tol must be a positive number of metres, got {tol}", option="tol", value=tol)
     h = float(robot.ground_height)
     out = [
         Support(w.joint_name, np.array([w.centre_base[0], w.centre_base[1], w.centre_base[2] - w.radius]),

@@ -26,7 +26,8 @@ def parse_urdf(xml: str, name: str = "<urdf>") -> yourdfpy.URDF:
         ET.fromstring(xml.encode("utf-8"))
     except ET.ParseError as exc:
         line, col = exc.position
-        raise RobotLoadError(f"malformed XML in {name}, line {line}, column {col}: {exc}") from None
+        raise RobotLoadError(f"malformed XML in {name}, line {line}, column {col}: {exc}", path=name, line=line,
+                             column=col) from None
     log = logging.getLogger("yourdfpy")
     level = log.level
     log.setLevel(logging.CRITICAL)  # its log lines would repeat, out of context, the error raised below
@@ -39,7 +40,7 @@ def parse_urdf(xml: str, name: str = "<urdf>") -> yourdfpy.URDF:
             load_collision_meshes=False,
         )
     except Exception as exc:  # yourdfpy raises assorted types for bad files
-        raise RobotLoadError(f"yourdfpy cannot parse {name}: {exc}") from exc
+        raise RobotLoadError(f"yourdfpy cannot parse {name}: {exc}", path=name) from exc
     finally:
         log.setLevel(level)
 
@@ -73,8 +74,8 @@ def wheel_radius(urdf: yourdfpy.URDF, joint_name: str, spin_axis_in_child: np.nd
                 return float(g.sphere.radius)
     raise WheelError(
         f"wheel joint {joint_name!r}: link {link.name!r} has no cylinder geometry along its spin axis "
-        f"{np.round(a, 3).tolist()} (nor a sphere) to read the radius from; pass wheel_radius=<metres>."
-    )
+        f"{np.round(a, 3).tolist()} (nor a sphere) to read the radius from; pass wheel_radius=<metres>.",
+        joint=joint_name)
 
 
 @dataclass(frozen=True)

@@ -14,7 +14,7 @@ from typing import ClassVar
 import numpy as np
 import pinocchio as pin
 
-from ..errors import VehicleError
+from ..errors import OptionError, VehicleError
 from ..linalg import solve_spd
 from .chained import CarXAligned, ChainedTransform, Heading, XAligned
 from .constraints import RollingConstraints
@@ -333,7 +333,8 @@ class DifferentialDrive(Vehicle):
         if len(layout.fixed) != 2:
             return f"needs exactly two wheels on the base (a coaxial pair), found {len(layout.fixed)}"
         if layout.steered:
-            return (f"has no steered wheel, but {len(layout.steered)} were found "
+            n = len(layout.steered)
+            return (f"has no steered wheel, but {n} {'was' if n == 1 else 'were'} found "
                     f"({', '.join(w.joint for w in layout.steered)})")
         return _coaxial_reason(*layout.fixed)
 
@@ -567,7 +568,8 @@ def select_vehicle(layout: WheelLayout, name: str | None = None) -> type[Vehicle
         raise VehicleError(f"the wheels do not share one ground plane (contact heights {heights}; spread "
                            f"{spread:.3g} m > {GROUND_TOL:g} m); {hint}", found=layout.found())
     if name is not None and name not in Vehicle.registry:
-        raise VehicleError(f"unknown vehicle class {name!r}; known: {', '.join(Vehicle.registry)}")
+        raise OptionError(f"unknown vehicle class {name!r}; known: {', '.join(Vehicle.registry)}", option="vehicle",
+                          value=name, known=list(Vehicle.registry))
     base = None if layout.named else unsupported_base(layout)
     if base is not None:
         what, why = base

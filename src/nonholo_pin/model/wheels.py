@@ -171,21 +171,21 @@ def find_wheels(
         if jm.nv != 1 or np.linalg.norm(col[3:]) < 0.5 or np.linalg.norm(col[:3]) > 1e-9:
             raise WheelError(
                 f"wheel joint {name!r} ({jm.shortname()}) is not a single revolute joint; a wheel spins "
-                "about one axis: name the wheel's revolute or continuous joint."
+                "about one axis: name the wheel's revolute or continuous joint.", joint=name
             )
         a = col[3:] / np.linalg.norm(col[3:])
         if abs(a[2]) > HORIZONTAL_TOL:
             raise WheelError(
                 f"wheel joint {name!r}: spin axis {np.round(a, 4).tolist()} (base frame, neutral configuration) "
                 f"is not horizontal (z component {a[2]:.3g}); a wheel rolling on the ground plane needs a "
-                "horizontal axis: check the joint's <axis> and the rpy of its <origin>."
+                "horizontal axis: check the joint's <axis> and the rpy of its <origin>.", joint=name
             )
         axis_local = placement.rotation.T @ a
         if radius is None and urdf_radius is None:
             raise WheelError(f"wheel joint {name!r}: no radius given; pass wheel_radius=<metres>", joint=name)
         r = urdf_radius(name, axis_local) if radius is None else float(radius)
         if not np.isfinite(r) or r <= 0:
-            raise WheelError(f"wheel joint {name!r}: radius must be a positive number of metres, got {r}")
+            raise WheelError(f"wheel joint {name!r}: radius must be a positive number of metres, got {r}", joint=name)
         e_long = np.array([a[1], -a[0], 0.0])
         sign = np.sign(e_long[0]) if abs(e_long[0]) > 1e-9 else np.sign(e_long[1])
         wheels.append(
