@@ -28,10 +28,10 @@ import numpy as np
 
 import nonholo_pin as nh
 from nonholo_pin.control.baselines import CONTROLLERS, make_controller
+from nonholo_pin.control.presets import joint_preset, make_reference
 from nonholo_pin.errors import SimulationError, StateError, TrajectoryError
 from nonholo_pin.outputs.comparison import markdown_table
 from nonholo_pin.sim.compare import run_comparison, tracking_errors
-from nonholo_pin.control.presets import joint_preset, make_reference
 from nonholo_pin.sim.scenario import run_tracking
 from nonholo_pin.sim.tuning import settling_time
 

@@ -27,10 +27,10 @@ import numpy as np
 
 import nonholo_pin as nh
 from nonholo_pin.control.actuation import actuation_matrix
-from nonholo_pin.sim.mujoco_plant import MujocoPlant
 from nonholo_pin.control.presets import joint_preset, make_reference
-from nonholo_pin.sim.scenario import run_tracking
 from nonholo_pin.sim.constrained_plant import ConstrainedPlant
+from nonholo_pin.sim.mujoco_plant import MujocoPlant
+from nonholo_pin.sim.scenario import run_tracking
 from nonholo_pin.sim.simulator import simulate
 
 THREE = str(Path(__file__).resolve().parents[1] / "tests" / "data" / "three_support.urdf")

@@ -5,14 +5,14 @@
 The controller step is MotionForceController.step (chained transform, virtual law, one RNEA, force
 split) as the controller takes it by default (``kernel="auto"``: the compiled step of
 nonholo_pin.control.compiled_control where it is installed and fits the robot), and its Python step
-(``_step_python``) beside it; the simulation step is one RK4 step of the constrained plant (four KKT solves) as the plant takes
+(``python_step``) beside it; the simulation step is one RK4 step of the constrained plant (four KKT solves) as the plant takes
 it by default (``rk4="auto"``: the compiled step of nonholo_pin.sim.compiled_step where it is installed and
 J is constant), its Python step (``rk4="python"``) with the plant's own KKT solver (``kkt="auto"``) and,
 side by side, with the checked Python Schur-complement solve (``kkt="python"``, the tests' oracle where the
 C++ one is used; for a steered robot, whose default is the Python solve, the C++ one its rank certificate
 allows, ``kkt="cpp"``). Each fast path is timed against
 the implementation it replaced, kept in the library as the tests' oracle
-(``MotionForceController._step_reference``, ``ConstrainedPlant.rk4_step_reference`` and
+(``tests/oracles/control_step.step_reference``, ``ConstrainedPlant.rk4_step_reference`` and
 ``ConstrainedPlant.acceleration``): "previous" columns. "its Pinocchio calls only" is what an RK4 step with
 the C++ KKT cannot do without: four times ``integrate``, ``crba``, ``nonLinearEffects`` and
 ``forwardDynamics(f, J, gamma)``, with nothing between them; the rest of the step's cost is Python. The
@@ -27,16 +27,21 @@ from __future__ import annotations
 
 import argparse
 import platform
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 
 import nonholo_pin as nh
 from nonholo_pin.control.controller import MotionForceController
-from nonholo_pin.sim.scenario import initial_state, run_tracking
 from nonholo_pin.control.presets import make_reference
 from nonholo_pin.sim.constrained_plant import ConstrainedPlant
+from nonholo_pin.sim.scenario import initial_state, run_tracking
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the tests' oracles: the reference steps
+from tests.oracles.control_step import step_reference  # noqa: E402
 
 
 def interleaved_median_us(fns: dict, repeat: int, inner: int = 100) -> dict[str, float]:
@@ -121,11 +126,11 @@ def table(name: str, repeat: int) -> None:
     # (label, new, previous or None), in the table's order
     ops = [
         ("pin.rnea (baseline)", lambda: pin.rnea(model, data, q, v, a), None),
-        (f"controller step ({ctrl.kernel})", lambda: ctrl.step(1.0, q, v), lambda: ctrl._step_reference(1.0, q, v)),
+        (f"controller step ({ctrl.kernel})", lambda: ctrl.step(1.0, q, v), lambda: step_reference(ctrl, 1.0, q, v)),
     ]
     if ctrl.kernel == "compiled":  # the Python step it replaces
-        ops.append(("controller step (Python)", lambda: ctrl._step_python(1.0, q, v),
-                    lambda: ctrl._step_reference(1.0, q, v)))
+        ops.append(("controller step (Python)", lambda: ctrl.python_step(1.0, q, v),
+                    lambda: step_reference(ctrl, 1.0, q, v)))
     ops.append((f"simulation step (RK4, {plant.kkt} KKT)" if plant.rk4 == "python" else "simulation step (RK4, compiled)",
                 lambda: plant.rk4_step(q, v, tau, 1e-3), lambda: plant.rk4_step_reference(q, v, tau, 1e-3)))
     if plant.rk4 == "compiled":  # the Python step it replaces, on the same C++ KKT

@@ -36,9 +36,9 @@ import tempfile
 import time
 from pathlib import Path
 
+from nonholo_pin.cli.sweep_cases import cross_product, parse_grid
 from nonholo_pin.cli.sweep_runner import RESULTS_FILE, WALL_TIME_FIELDS, run_sweep
 from nonholo_pin.sim.cluster import THREAD_ENV, dask_client, default_start_method
-from nonholo_pin.cli.sweep_cases import cross_product, parse_grid
 
 OFFSETS = "0,0.5,0.3;0,-0.5,-0.3;0.3,0.3,0;-0.3,0,0.5"
 KZ = "10,5"

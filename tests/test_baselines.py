@@ -24,8 +24,8 @@ from nonholo_pin.control.baselines import (
     robot_frame_error,
 )
 from nonholo_pin.control.controller import MotionForceController
-from nonholo_pin.sim.scenario import initial_state
 from nonholo_pin.sim.constrained_plant import ConstrainedPlant
+from nonholo_pin.sim.scenario import initial_state
 from nonholo_pin.sim.simulator import simulate
 
 V, RADIUS = 0.5, 1.0

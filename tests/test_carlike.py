@@ -10,9 +10,9 @@ import pinocchio as pin
 import pytest
 
 import nonholo_pin as nh
-from nonholo_pin.model.chained import CarXAligned
 from nonholo_pin.control.force_reference import ConstraintForceAlongReference
 from nonholo_pin.control.references import SinePath, check_reference
+from nonholo_pin.model.chained import CarXAligned
 from nonholo_pin.sim.scenario import run_tracking
 
 from .test_chained import chain_rhs

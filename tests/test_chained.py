@@ -7,6 +7,7 @@ import pinocchio as pin
 import pytest
 
 from nonholo_pin.model.chained import Heading, XAligned
+
 from .oracles.projection import chained_null_space, chained_null_space_dot_u
 
 TRANSFORMS = [XAligned(), Heading()]

@@ -121,11 +121,11 @@ def test_an_output_location_that_cannot_be_written_is_refused_before_the_run(tmp
 
 def test_a_write_that_fails_late_leaves_nothing_behind(tmp_path, monkeypatch):
     """The replay fails after run.npz and summary.json were written: they are removed again."""
+    import nonholo_pin as nh
     import nonholo_pin.outputs.replay as replay
     from nonholo_pin.cli.track import write_outputs
     from nonholo_pin.control.presets import make_reference
     from nonholo_pin.sim.scenario import run_tracking
-    import nonholo_pin as nh
 
     def refuse(run, path, **kw):
         raise OSError(28, "No space left on device", str(path))

@@ -5,9 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from .oracles.analytic import ClosedFormDiffDrive, diffdrive_params, to_planar
-
 from .conftest import N_SAMPLES, advance, rel_err
+from .oracles.analytic import ClosedFormDiffDrive, diffdrive_params, to_planar
 
 TOL = 1e-9
 

@@ -13,12 +13,18 @@ import numpy as np
 import pytest
 
 import nonholo_pin as nh
-from nonholo_pin.control.baselines import make_controller
-from nonholo_pin.cli.options import add_robot_options as _add_robot_options
 from nonholo_pin.cli.compare import add_compare_parser
-from nonholo_pin.control.baselines import CONTROLLERS
-from nonholo_pin.sim.compare import (COLUMNS, EXTRA_COLUMNS, PEAK_SEARCH_RUNS, SETTLE_TOL_M, _scale_for_peak,
-                                     run_comparison, smallest_torque_limit)
+from nonholo_pin.cli.options import add_robot_options as _add_robot_options
+from nonholo_pin.control.baselines import CONTROLLERS, make_controller
+from nonholo_pin.sim.compare import (
+    COLUMNS,
+    EXTRA_COLUMNS,
+    PEAK_SEARCH_RUNS,
+    SETTLE_TOL_M,
+    _scale_for_peak,
+    run_comparison,
+    smallest_torque_limit,
+)
 
 
 @pytest.fixture(scope="module")
@@ -261,8 +267,8 @@ def test_tracking_errors_against_the_runs_own_and_a_held_law(robot):
     """Nominal: the reference evaluated at every t gives the run's own position and heading errors (1e-12). A law
     at 50 Hz holds its logged x_d for 20 steps, but the run's errors are taken against the reference at the plant's
     instants too: both agree at every step, and the held x_d lags the reference in between."""
-    from nonholo_pin.sim.scenario import run_tracking
     from nonholo_pin.sim.compare import tracking_errors
+    from nonholo_pin.sim.scenario import run_tracking
 
     ref = nh.Circle()
     a = run_tracking(robot, ref, duration=1.0).arrays

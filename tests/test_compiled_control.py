@@ -1,9 +1,9 @@
 """The compiled control step (nonholo_pin.control.compiled_control) against the Python step it replaces and the
 reference implementation kept as the oracle, at states drawn at random and on closed-loop runs.
 
-Independent source: ``MotionForceController._step_reference`` (arrays through the generic builders: the
+Independent source: ``tests/oracles/control_step.step_reference`` (arrays through the generic builders: the
 transforms' array methods, ``Frame.to_local``, ``virtual_control``, the ForceAllocation's solve) and, for the
-Python fast path, ``_step_python``. Tolerance 1e-12 relative per output (|a - b| <= 1e-12 max(1, |b|)); measured
+Python fast path, ``python_step``. Tolerance 1e-12 relative per output (|a - b| <= 1e-12 max(1, |b|)); measured
 when written: 4e-16 and below. The recorded closed-loop states of test_fast_paths go through the same
 comparison there (``step`` is the compiled step on the robots it fits).
 """
@@ -21,15 +21,14 @@ import nonholo_pin as nh
 from nonholo_pin.control import compiled_control
 from nonholo_pin.control.controller import ControlOutput, MotionForceController
 from nonholo_pin.control.joint_target import JointTarget
+from nonholo_pin.control.presets import joint_preset, make_reference
 from nonholo_pin.errors import OptionError
 from nonholo_pin.model import kernels
 from nonholo_pin.model.frames import Frame
 from nonholo_pin.sim.scenario import initial_state
-from nonholo_pin.control.presets import joint_preset, make_reference
-
-from .oracles.control_step import step_reference
 
 from .conftest import check_installed_where_required, needs_compiled
+from .oracles.control_step import step_reference
 
 TOL = 1e-12
 DATA = Path(__file__).parent / "data"

@@ -17,12 +17,12 @@ import pytest
 
 import nonholo_pin as nh
 from nonholo_pin.control.controller import MotionForceController
+from nonholo_pin.control.presets import make_reference
 from nonholo_pin.errors import OptionError, SimulationError
 from nonholo_pin.model.dynamics import constrained_forward_dynamics
-from nonholo_pin.sim.scenario import initial_state
-from nonholo_pin.control.presets import make_reference
 from nonholo_pin.sim import compiled_step
 from nonholo_pin.sim.constrained_plant import ConstrainedPlant
+from nonholo_pin.sim.scenario import initial_state
 from nonholo_pin.sim.simulator import simulate
 
 from .conftest import check_installed_where_required, needs_compiled

@@ -6,11 +6,11 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from .oracles.analytic import ClosedFormDiffDrive, diffdrive_params, to_planar
 from nonholo_pin.model.constraints import independent_rows
 from nonholo_pin.model.sources import read_urdf
 
 from .conftest import N_SAMPLES, advance
+from .oracles.analytic import ClosedFormDiffDrive, diffdrive_params, to_planar
 
 
 def _states(robot, seed, on_manifold):

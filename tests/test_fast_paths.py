@@ -1,7 +1,7 @@
 """The hot paths against the implementations they replaced, and their pieces against independent sources.
 
 Recorded states: closed-loop runs driven by the kept reference implementation
-(``MotionForceController._step_reference`` on ``ConstrainedPlant.rk4_step_reference``), diffdrive circle and
+(``tests/oracles/control_step.step_reference`` on ``ConstrainedPlant.rk4_step_reference``), diffdrive circle and
 sine (both roots), carlike sine, tiago_no_hand circle with its arm preset, one run with tight torque limits
 (the URDF's torque limits: saturated steps) and one with a reference that re-anchors. On every recorded
 state the fast ``MotionForceController.step`` must give the same ControlOutput, and the fast
@@ -26,13 +26,13 @@ import pytest
 import nonholo_pin as nh
 from nonholo_pin.control.actuation import SteeredAllocation, allocate
 from nonholo_pin.control.controller import ControlOutput, MotionForceController
+from nonholo_pin.control.presets import joint_preset, make_reference
 from nonholo_pin.model.dynamics import constrained_acceleration_cpp, constrained_forward_dynamics
 from nonholo_pin.model.frames import Frame
 from nonholo_pin.model.steering import steering_basis
-from nonholo_pin.sim.scenario import initial_state
-from nonholo_pin.control.presets import joint_preset, make_reference
 from nonholo_pin.sim import compiled_step
 from nonholo_pin.sim.constrained_plant import ConstrainedPlant
+from nonholo_pin.sim.scenario import initial_state
 
 from .oracles.control_step import step_reference
 

@@ -14,8 +14,8 @@ import yourdfpy
 import nonholo_pin as nh
 from nonholo_pin.control.baselines import make_controller
 from nonholo_pin.model.perturb import find_chassis_link, perturbed_robot, perturbed_urdf
-from nonholo_pin.sim.scenario import run_tracking
 from nonholo_pin.sim.faults import SampledController, SensorNoise, check_faults
+from nonholo_pin.sim.scenario import run_tracking
 
 
 def _load(xml: str) -> yourdfpy.URDF:

@@ -14,9 +14,9 @@ import numpy as np
 import pytest
 
 import nonholo_pin as nh
+from nonholo_pin.control.presets import joint_preset, make_reference
 from nonholo_pin.model.limits import ActuatorLimits, torque_limits
 from nonholo_pin.model.sources import read_urdf
-from nonholo_pin.control.presets import joint_preset, make_reference
 from nonholo_pin.sim.scenario import run_tracking
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -252,8 +252,9 @@ def test_a_base_actuator_pushing_above_the_ground_shifts_load_forward():
     """At rest, an actuator on the base coordinate pushes forward with F at the base origin, h = 0.1 m above
     the ground; the ground's friction holds it. Moments about the ground point below the base origin:
     sum x_i N_i = m g x_com + h F (the push pitches the robot nose down); sum N = m g."""
-    from nonholo_pin.model.loads import GroundLoads
     import pinocchio as pin
+
+    from nonholo_pin.model.loads import GroundLoads
 
     robot = nh.load_robot("diffdrive")
     loads = GroundLoads(robot)

@@ -17,14 +17,14 @@ import pytest
 
 import nonholo_pin as nh
 from nonholo_pin.control.actuation import actuation_matrix
+from nonholo_pin.control.presets import joint_preset, make_reference
 from nonholo_pin.model.loads import GroundLoads
 from nonholo_pin.model.roots import planar_to_xyyaw
 from nonholo_pin.sim import mujoco_model, mujoco_plant
+from nonholo_pin.sim.constrained_plant import ConstrainedPlant
 from nonholo_pin.sim.mujoco_model import RestPose
 from nonholo_pin.sim.mujoco_plant import MujocoPlant, contact_report
 from nonholo_pin.sim.scenario import initial_state
-from nonholo_pin.control.presets import joint_preset, make_reference
-from nonholo_pin.sim.constrained_plant import ConstrainedPlant
 from nonholo_pin.sim.simulator import simulate
 
 mujoco = pytest.importorskip("mujoco")

@@ -6,18 +6,18 @@ import fcntl
 import os
 import pty
 import struct
-import termios
 import subprocess
 import sys
+import termios
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 import nonholo_pin as nh
+from nonholo_pin.control.presets import make_reference
 from nonholo_pin.outputs.plots import PLOT_FILES, write_plots
 from nonholo_pin.outputs.replay import REPLAY_FPS, write_replay_html
-from nonholo_pin.control.presets import make_reference
 from nonholo_pin.sim.scenario import run_tracking
 
 CHROMIUM = Path("/usr/bin/chromium")

@@ -16,11 +16,11 @@ import numpy as np
 import pytest
 
 import nonholo_pin as nh
+from nonholo_pin.control.controller import MotionForceController
 from nonholo_pin.control.path import SWITCH_TOL, PathReference, path_curve
 from nonholo_pin.control.path_file import read_path_csv
-from nonholo_pin.control.controller import MotionForceController
-from nonholo_pin.model.chained import CarXAligned, Heading, XAligned, wrap_angle
 from nonholo_pin.control.references import check_reference
+from nonholo_pin.model.chained import CarXAligned, Heading, XAligned, wrap_angle
 from nonholo_pin.sim.scenario import run_tracking
 
 from .test_chained import chain_rhs

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 import nonholo_pin as nh
-from nonholo_pin.model.chained import CarXAligned, Heading, XAligned
 from nonholo_pin.control.references import Circle, SinePath, UserReference, check_reference
+from nonholo_pin.model.chained import CarXAligned, Heading, XAligned
 
 from .test_chained import chain_rhs
 

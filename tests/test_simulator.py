@@ -8,8 +8,8 @@ import pytest
 
 import nonholo_pin as nh
 from nonholo_pin.control.actuation import actuation_matrix
-from nonholo_pin.sim.constrained_plant import ConstrainedPlant
 from nonholo_pin.model.dynamics import constrained_forward_dynamics
+from nonholo_pin.sim.constrained_plant import ConstrainedPlant
 from nonholo_pin.sim.simulator import simulate
 
 
@@ -136,8 +136,8 @@ def test_a_controller_error_on_a_finite_state_is_raised_as_it_is():
 def test_a_state_gone_nan_under_the_paper_law_is_named_by_the_loop():
     """The paper law refuses a non-finite state (StateError); the loop reports it as the state going NaN at
     that step, as it does for any controller."""
-    from nonholo_pin.sim.scenario import initial_state
     from nonholo_pin.control.presets import make_reference
+    from nonholo_pin.sim.scenario import initial_state
 
     robot = nh.load_robot("diffdrive")
     ref = make_reference("circle", vehicle=robot.vehicle)
@@ -151,8 +151,8 @@ def test_a_state_gone_nan_under_the_paper_law_is_named_by_the_loop():
 def test_constraint_velocity_of_a_whole_run_equals_the_per_state_one(name):
     """ConstrainedPlant.constraint_velocity_many (one product for a constant J; row by row otherwise) against
     J(q) v from the robot's own Jacobian at each logged state."""
-    from nonholo_pin.sim.scenario import initial_state
     from nonholo_pin.control.presets import make_reference
+    from nonholo_pin.sim.scenario import initial_state
 
     robot = nh.load_robot(name)
     ref = make_reference(robot.vehicle.default_reference, vehicle=robot.vehicle)
@@ -186,8 +186,8 @@ def test_progress_is_reported_a_thousand_times_at_most_and_after_the_last_step()
 def test_the_cpp_and_python_kkt_plants_give_the_same_closed_loop(name, root, expected):
     """The C++ KKT (forwardDynamics' J/gamma overload) where J has a constant rank, our checked solve
     elsewhere; forced either way, the two plants give the same run (2 s, default controller)."""
-    from nonholo_pin.sim.scenario import initial_state
     from nonholo_pin.control.presets import make_reference
+    from nonholo_pin.sim.scenario import initial_state
 
     robot = nh.load_robot(name, root=root)
     ref = make_reference(robot.vehicle.default_reference, vehicle=robot.vehicle)

@@ -26,12 +26,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from nonholo_pin import errors
+from nonholo_pin.cli import sweep_cases, sweep_runner
 from nonholo_pin.cli.options import add_robot_options as _add_robot_options
 from nonholo_pin.cli.sweep import add_sweep_parser, base_argv
 from nonholo_pin.errors import NonholoError
-from nonholo_pin.cli import sweep_cases
-from nonholo_pin.cli import sweep_runner
-from nonholo_pin import errors
 from nonholo_pin.outputs import sweep_figure
 from nonholo_pin.sim import cluster
 

@@ -7,9 +7,9 @@ import pytest
 
 import nonholo_pin as nh
 from nonholo_pin.control.presets import joint_preset, make_reference
-from nonholo_pin.sim.scenario import run_tracking
 from nonholo_pin.model.sources import read_urdf
 from nonholo_pin.model.urdf_params import link_inertias, parse_urdf
+from nonholo_pin.sim.scenario import run_tracking
 
 
 def composite_base_block(urdf, positions: dict, pose) -> np.ndarray:

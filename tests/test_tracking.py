@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 import nonholo_pin as nh
-from nonholo_pin.model.chained import wrap_angle
 from nonholo_pin.control.references import Circle, SinePath
+from nonholo_pin.model.chained import wrap_angle
 from nonholo_pin.sim.scenario import run_tracking
 
 OFFSET = (0.0, 0.5, 0.3)  # 0.5 m lateral, 0.3 rad heading, at rest

@@ -34,8 +34,18 @@ from .errors import (
     VehicleError,
     WheelError,
 )
-from .model import CarLike, CarXAligned, ChainedTransform, DifferentialDrive, Frame, Heading, Robot, Vehicle, XAligned
-from .model import load_robot
+from .model import (
+    CarLike,
+    CarXAligned,
+    ChainedTransform,
+    DifferentialDrive,
+    Frame,
+    Heading,
+    Robot,
+    Vehicle,
+    XAligned,
+    load_robot,
+)
 from .model.robot import DEFAULT_WHEELS
 from .model.sources import known_robot_names
 from .sim import (

@@ -4,7 +4,7 @@ The scenario and plant options are track's own (:func:`nonholo_pin.cli.track.add
 :func:`~nonholo_pin.cli.track.add_plant_options`), taken as the text given and passed on unchanged to
 every case's track argv (an option not given is not passed, so the case gets track's default); the
 swept options come from the table
-:data:`nonholo_pin.sim.sweep.PARAMETERS`. See :mod:`nonholo_pin.sim.sweep` for the cases, the
+:data:`nonholo_pin.cli.sweep_cases.PARAMETERS`. See docs/sweeps.md for the cases, the
 determinism, the atomic rows and resume.
 """
 

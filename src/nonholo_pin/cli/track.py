@@ -104,8 +104,8 @@ def add_run_options(p: argparse.ArgumentParser) -> None:
 
 def build_scenario(args):
     """(robot, reference, q_joints, joint_target, poles) from the scenario options."""
-    from ..model.robot import load_robot
     from ..control.presets import joint_preset, make_reference
+    from ..model.robot import load_robot
 
     robot = load_robot(args.robot, **robot_kwargs(args))
     ref_name = args.reference or robot.vehicle.default_reference

@@ -1,8 +1,8 @@
 // The compiled control step of MotionForceController for constant structure (control/compiled_control.py
 // loads it; hatch_build.py compiles it at install time, header-only against Pinocchio, Eigen and pybind11).
 //
-// Why compiled: MotionForceController._step_python spends most of its time in Python's small calls around
-// its one RNEA (DESIGN.md section 8); this is its arithmetic in one call, on a planar root (body-frame
+// Why compiled: MotionForceController.python_step spends most of its time in Python's small calls around
+// its one RNEA (docs/performance.md); this is its arithmetic in one call, on a planar root (body-frame
 // velocity) without a force objective, for two structures:
 //   constant: nu = P v, v' = R nu', [tau; lambda] = K w, with the unicycle's heading or x-aligned chained
 //     form (n = 3) and any free joints;
@@ -170,7 +170,7 @@ struct ControlKernel {
       const RowMap A(buf.data(), model.nv, a_cols), RtW(buf.data() + off_rtw, k, model.nv);
       GR.leftCols(k).noalias() = RtW * A.leftCols(k);
       GR.col(k).noalias() = RtW * v;
-      // Cramer's rule, as SteeringExpansion._solve_projection (k = 2); near singular: the Python step
+      // Cramer's rule, as SteeringExpansion.solve_projection (k = 2); near singular: the Python step
       const double g00 = GR(0, 0), g01 = GR(0, 1), g11 = GR(1, 1), r0 = GR(0, 2), r1 = GR(1, 2);
       const double det = g00 * g11 - g01 * g01;
       if (!(det > 1e-10 * g00 * g11)) return py::none();

@@ -1,26 +1,5 @@
-"""Actuation B and the split of B tau = w - J^T lambda_d into motion and force rows (DESIGN.md section 5).
-
-Given w = rnea(q, q', q''_des), the law is one line, B tau = w - J^T lambda_d, met in the order:
-
-1. motion rows exactly:  R^T B tau = R^T w  (R^T J^T = 0 removes lambda_d; R2 = R Omega1 spans the
-   same columns, so R2^T and R^T rows are the same equations);
-2. force rows as far as B allows: tau = tau_0 + N xi with N a basis of null(R^T B), and xi minimising
-   |lambda(tau) - lambda_d| in newtons, where, once the motion rows hold, w - B tau lies in the range
-   of J^T and the constrained dynamics give exactly  lambda = (J J^T)^-1 J (w - B tau).
-
-Cases: wheel torques only (rank R^T B = r = n - m: N empty, lambda follows from the motion); fully
-actuated (r = n: lambda = lambda_d exactly); in between (least squares, residual reported).
-Everything is in body-frame base coordinates. Where R and J are constant (wheels on the base)
-:class:`ForceAllocation` computes every matrix once; steered vehicles call :func:`allocate` every step,
-or, without lambda_d, :class:`SteeredAllocation`: with k + m = nv the columns of R and J^T together span
-R^nv, so for unit actuator columns (B^T B = I) the split is the one square system
-
-    [B B^T R, J^T] [mu; lambda] = w,    tau = B^T R mu,
-
-(its first block row, projected on R^T, is the motion rows M tau = R^T w with tau = M^T mu in the range
-of M^T, i.e. the minimum-norm tau :func:`allocate` returns; the rest is J^T lambda = w - B tau, whose
-solution is (J J^T)^-1 J (w - B tau)). Its matrix is a sum over the steering basis
-(:class:`nonholo_pin.model.vehicles.SteeringExpansion`): one product and one LU per step.
+"""Actuation B and the split of B tau = w - J^T lambda_d into motion rows (exact) and force rows (as far as B
+allows). See docs/controller.md ("Force split") and docs/method.md ("The force objective").
 """
 
 from __future__ import annotations
@@ -28,6 +7,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
+
 from ..errors import OptionError, VehicleError
 from ..linalg import solve_general, solve_spd
 

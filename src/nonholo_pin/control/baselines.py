@@ -1,74 +1,7 @@
-"""Baseline tracking laws to compare the paper's against (DESIGN.md section 13), behind one interface.
-
-Every law here has ``step(t, q, v) -> ControlOutput`` and ``__call__(t, q, v) -> tau`` and is built
-from the paper's :class:`~nonholo_pin.control.controller.MotionForceController` (robot, reference and
-its frame, B, actuator limits and torque bounds, free-joint target), so all of them drive the same
-plant with the same actuators and the same clipping. :func:`make_controller` picks one by name.
-
-Kinematic law (Kanayama et al. 1990). The error in the robot frame, with s = (x, y, th) the vehicle
-state and s_r the reference's (both in the reference's frame),
-
-    e1 =  cos th (x_r - x) + sin th (y_r - y),  e2 = -sin th (x_r - x) + cos th (y_r - y),  e3 = th_r - th,
-
-moves along the unicycle (v, omega) and the reference (v_r, omega_r) as
-
-    e1' = omega e2 - v + v_r cos e3,   e2' = -omega e1 + v_r sin e3,   e3' = omega_r - omega,
-
-and the law is  v_c = v_r cos e3 + k_x e1,  omega_c = omega_r + v_r (k_y e2 + k_th sin e3). Its time
-derivative nu_c' is analytic: it uses v_r', omega_r' (from the chained reference's u_d') and e' above
-with the ACTUAL (v, omega). The reference's (v_r, omega_r) are the chained reference mapped back,
-nu_r = Omega1(s_r) u_d, nu_r' = Omega1 u_d' + Omega1' u_d. Free joints (an arm) get the paper's
-joint-space law, qf_c' = qf_d' - Kq (qf - qf_d), with the same target and hold position.
-
-``fierro-lewis`` (Fierro & Lewis 1997): computed torque on the reduced dynamics
-M_bar nu' + V_bar nu + G_bar = B_bar tau (M_bar = R^T D R, V_bar nu = R^T (D R' nu + C v),
-B_bar = R^T B, R the null space, nu the velocities of the vehicle and free joints), with the
-auxiliary velocity error driven by nu' = nu_c' + K4 (nu_c - nu), so nu - nu_c decays as exp(-K4 t)
-on the exact model. As in the paper's law, Pinocchio supplies M_bar and V_bar through R in one
-inverse-dynamics pass, B_bar tau = R^T rnea(q, v, R nu'_des + R' nu), and the paper's force split
-(motion rows exactly; no force objective: lambda_d is not used) turns it into tau.
-
-``kinematic-pid``: the same kinematic law as actuator-speed set points, phi_c' = (B^T R) nu_c (wheel
-spin rates, free-joint rates), each actuator's torque from a PI loop on its own speed error with
-no model in the loop: tau_i = Kp_i e_i + Ki_i int e_i, e = phi_c' - B^T v. What a ROS user gets from
-a diff-drive velocity controller over torque-driven motors. Discrete integrator (the law runs at
-its sample instants): I_k = I_(k-1) + (t_k - t_(k-1)) e_k; clamping anti-windup (an actuator clipped
-to its bound does not integrate an error that pushes it further out), as ROS's control_toolbox
-PID's integral clamp does. ``step`` advances the integrator; ``__call__`` (the simulator's RK4
-stages with ``sampling="stage"``) evaluates the law at t without advancing it. Needs one actuator
-per motion direction (the default actuation: driven wheels and free joints).
-
-Fair gains (:func:`matched_gains`), "equal linearised bandwidth". The paper's kinematic level is,
-about the reference, a cascade with the eigenvalues -k1 and p_j |u1d| (p_j its poles in s-time):
-its slowest designed decay rate is b = min(k1, min_j |Re p_j| |u1d|) (the summary's
-``designed_slowest_rate_per_s``). Kanayama's law linearised about a reference of constant (v_r,
-omega_r) (a circle, or a straight line: LTI error dynamics) has
-
-    e' = A e,  A = [[-k_x, omega_r, 0], [-omega_r, 0, v_r], [0, -v_r k_y, -v_r k_th]],
-    det(sI - A) = (s + k_x)(s^2 + v_r k_th s + v_r^2 k_y) + omega_r^2 (s + v_r k_th).
-
-The rule takes the classic linear-design choice (Siciliano et al., Robotics, 2009, sec. 11.6.1:
-k1 = k3 = 2 zeta a, k2 = (a^2 - omega_d^2) / v_d) with zeta = 1 and a = b, i.e.
-k_x = 2b, k_th = 2b / v_r, k_y = (b^2 - omega_r^2) / v_r^2, which factors it as (s + 2b)(s + b)^2:
-the same slowest rate b as the paper (the paper's exact spectrum {-k1, p_j |u1d|} is not reachable
-on a circle: with omega_r = 0.5 rad/s, {-1, -0.75, -0.75} has no solution with positive gains).
-(v_r, omega_r) are the reference's mean forward speed and yaw rate over ``horizon`` (25 s, or a
-path's whole duration if shorter), |u1d| its mean. It needs b > |omega_r| (k_y > 0) and v_r > 0
-(the law is for forward motion); else GainError.
-The velocity level gets the paper's rate: K4 = Kz (first order, like z' = -Kz z); the PI loops
-put the poles of each actuator's loop on the nominal decoupled inertia M_ii (the diagonal of the
-reduced mass matrix in actuator coordinates at the first state, computed once: M_ii e'' + Kp_i e'
-+ Ki_i e = 0) at -Kz, double: Kp_i = 2 Kz M_ii, Ki_i = Kz^2 M_ii. The coupling between the wheels
-(off-diagonal M_ij) is ignored by design, as a per-wheel tuning would.
-
-The car-like vehicle has no Kanayama law (its inputs are the speed and the steering RATE; its yaw
-rate v tan(phi) / L is a state), so both baselines refuse it (VehicleError).
-
-Logged (:class:`ControlOutput`): x, x_d, y from the reference's chained transform (for comparison
-with the paper's); u = nu (measured vehicle and free-joint velocities), u_c = nu_c, z = nu - nu_c
-(physical velocities, not chained inputs as in the paper's output); lam the constraint force the
-constrained dynamics produce under the applied tau (Fierro-Lewis: the force split's; PI: one KKT
-solve, for logging only).
+"""Baseline tracking laws to compare the paper's with, behind the controller's interface: Kanayama's kinematic law lifted
+by Fierro-Lewis computed torque, and the kinematic law with a wheel-speed PI. Each is built on the paper's
+:class:`~nonholo_pin.control.controller.MotionForceController` (robot, reference, actuators, limits). See
+docs/baselines.md.
 """
 
 from __future__ import annotations

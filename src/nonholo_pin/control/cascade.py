@@ -1,17 +1,5 @@
-"""Cascaded kinematic design: the virtual controller u_c and its time derivative (DESIGN.md section 4).
-
-With y = x - x_d the tracking error (10) splits into
-
-    Sigma1:  y1' = u1 - u1d                          u_c1 = u1d - k1 y1,  k1 > 0
-    Sigma2:  y2' = u2 - u2d,
-             y_i' = u1d y_(i-1) + x_(i-1) (u1 - u1d)  u_c2 = u2d - |u1d| sum_{j=2..n} c_j sigma^j y_j
-
-with sigma = sign(u1d) (constant under Assumption 1). In the time scale s' = |u1d| and with
-w_i = sigma^i y_i, Sigma2 at y1 = 0 is the LTI chain dw2/ds = -sum c_j w_j, dw_i/ds = w_(i-1), whose
-characteristic polynomial is s^(n-1) + c_2 s^(n-2) + ... + c_n. Choosing it Hurwitz makes Sigma2
-uniformly exponentially stable in t (rate >= min|Re p| (|D| - T)); the interconnection
-x_(i-1) (u1 - u1d) vanishes with y1 and grows linearly in x, so the cascade is globally
-K-exponentially stable. u_c' is analytic: it uses u1d', u2d' and y' from (10) with the actual u.
+"""Cascaded kinematic design: the virtual controller u_c of Sigma1 and Sigma2 and its time derivative, analytic. See
+docs/method.md ("The cascaded virtual law").
 """
 
 from __future__ import annotations

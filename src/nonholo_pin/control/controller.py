@@ -202,7 +202,7 @@ class MotionForceController:
             slice(r + m + v.start, r + m + v.stop) for v in plan.views)
 
     @property
-    def paper(self) -> "MotionForceController":
+    def paper(self) -> MotionForceController:
         """The paper's law this controller is: itself (a baseline's ``paper`` is the law it was built on)."""
         return self
 

@@ -49,7 +49,7 @@ class JointTarget:
         return q_d, z, z
 
     @classmethod
-    def sinusoids(cls, robot, q_center: np.ndarray, moves: dict[str, tuple[float, float]]) -> "JointTarget":
+    def sinusoids(cls, robot, q_center: np.ndarray, moves: dict[str, tuple[float, float]]) -> JointTarget:
         """q_d,j(t) = c_j + A_j sin(w_j t) for the named free joints, c_j for the others.
 
         Parameters

@@ -17,8 +17,23 @@ from scipy.optimize import brentq
 from ..errors import OptionError, TrajectoryError
 from ..model.chained import ChainedTransform, XAligned, wrap_angle
 from ..model.frames import Frame
-from .path_curve import (DEGREE, NATURAL_ENDS, RESAMPLE, PathCurve, chained_from_jets, chained_scalar, check_cusp, check_spacing, check_speed,
-                         chord_spline, place_points, resample_at_speed, u1_floor, waypoint_array, waypoint_labels)
+from .path_curve import (
+    DEGREE,
+    NATURAL_ENDS,
+    RESAMPLE,
+    PathCurve,
+    chained_from_jets,
+    chained_scalar,
+    check_cusp,
+    check_spacing,
+    check_speed,
+    chord_spline,
+    place_points,
+    resample_at_speed,
+    u1_floor,
+    waypoint_array,
+    waypoint_labels,
+)
 from .path_file import read_path_csv
 from .references import U1_MIN, Reference
 
@@ -283,7 +298,7 @@ class PathReference(Reference):
                    laps: int = 1, cone_deg: float = DEFAULT_CONE_DEG, max_steering_rad: float | None = None,
                    wheelbase_m: float | None = None, max_curvature_per_m: float | None = None,
                    min_spacing_ratio: float = 0.01, labels=None, placement=(0.0, 0.0, 0.0),
-                   name: str = "path") -> "PathReference":
+                   name: str = "path") -> PathReference:
         """A reference from timed poses (t s, x m, y m[, theta rad]), shape (N, 3) or (N, 4).
 
         The curve is the natural quintic through (t_i - t_0, x_i, y_i); its speed is the recorded one.
@@ -339,7 +354,7 @@ class PathReference(Reference):
 
     @classmethod
     def from_csv(cls, path, transform: ChainedTransform | None = None, speed: float | None = None, *, vehicle=None,
-                 **kw) -> "PathReference":
+                 **kw) -> PathReference:
         """A reference from a path CSV (:func:`read_path_csv`): waypoints (x, y) at ``speed``, or timed
         poses (t, x, y[, theta]) at their times (re-timed at ``speed`` if it is given). Messages name the
         file and line. ``kw`` go to the constructor or :meth:`from_poses`."""

@@ -1,31 +1,8 @@
-"""Chained-form transforms (eq. 8): x = Psi(s), nu = Omega1(s) u   (DESIGN.md section 3).
+"""Chained-form transforms (the paper's eq. (8)): x = Psi(s), nu = Omega1(s) u, x1' = u1, x2' = u2, x_i' = x_(i-1) u1.
 
-``s`` is the vehicle state the transform reads: (x m, y m, th rad) of the vehicle frame for a
-unicycle-like base. ``nu`` are the vehicle's physical velocities (forward speed v m/s, yaw rate
-omega rad/s). Under the transform the kinematics become
-
-    x1' = u1,  x2' = u2,  x_i' = x_(i-1) u1  (i = 3..n).
-
-With R(q) the robot's null-space map (q' = R nu, nu = (v, omega, free joint rates)), the paper's
-R2 = R Omega1 maps u to q', and d/dt(R2) u = R' Omega1 u + R Omega1' u; the Omega1' u part is
-:meth:`omega1_dot_u` here (analytic), R' nu is the robot's.
-
-Transforms for the differential drive (n = 3):
-
-``XAligned``   x = (x, tan th, y),  u = (v cos th, omega / cos^2 th); singular at |th| = pi/2.
-``Heading``    x = (th, x cos th + y sin th, x sin th - y cos th),  u = (omega, v - x3 omega); global,
-               needs a reference that keeps turning (u1d = omega_d away from zero).
-
-Car-like (n = 4): ``CarXAligned``, see its docstring. Every transform is a
-:class:`ChainedTransform`; a vehicle class says which ones fit it (:mod:`nonholo_pin.model.vehicles`).
-The state s is always expressed in the frame of the reference being tracked
-(:class:`nonholo_pin.model.frames.Frame`).
-
-Hot path. The control step calls :meth:`ChainedTransform.chained_floats` (x and u in one pass) and
-:meth:`ChainedTransform.nu_dot_floats` on plain floats (s a tuple): at n = 3..4 every numpy call costs
-more than the arithmetic. Their defaults go through the array methods, so a new transform needs only
-those; the shipped transforms override them with the same formulas in scalars, and the array methods
-stay the reference the tests compare the scalar ones with.
+Each transform's math lives here in three forms: its array methods, its plain-float hot-path methods and the
+batched :func:`inputs_many`; docs/method.md ("Chained forms") and docs/changing-the-law.md ("The chained
+transforms") say which test binds them.
 """
 
 from __future__ import annotations

@@ -1,33 +1,5 @@
-"""Rolling-without-slipping constraints J(q) q' = 0 and their drift (d/dt J) q'  (DESIGN.md section 2).
-
-A wheel's material point at the contact has zero velocity. With c the wheel centre, w its angular
-velocity and p = -r e_z (world) the offset from c to the contact,
-
-    v_contact = v_c + w x p.
-
-Each wheel gives two rows, its contact velocity along e_long = s (a x e_z) and along e_lat = s a, with
-a the spin axis in the world and s the wheel's ``row_sign``. Rows are unit vectors, so the matching
-multipliers lambda are the ground's friction forces on the wheel, in newtons.
-
-Drift. The contact point slides along the rim, so (d/dt J) q' is not the classical acceleration of a
-material point: with a_c, alpha the centre's classical linear and angular accelerations at q'' = 0,
-
-    (J' q')_i = e_i . (a_c + alpha x p) + e_i' . v_contact,   a' = w x a,
-
-and no w x (w x p) term. The last term vanishes on the constraint manifold, not off it. (DESIGN.md
-writes it (w x e_i) . v_contact; with a' = w x a the derivative of e_long = a x e_z is (w x a) x e_z,
-which differs from w x e_long by spin * e_z, whose product with v_contact is zero for motion in the
-ground plane. The form here is the exact derivative and is what the finite-difference tests check.)
-The generic builders (:func:`rolling_jacobian`, :func:`rolling_drift`) are the reference;
-:class:`RollingConstraints` holds them side by side with the fast path that uses the structure:
-with the wheels fixed to the base J is constant in body-frame base coordinates and (d/dt J) v_b = 0;
-a wheel on a steering joint (vertical axis through its centre) has rows that rotate with the
-physical steering angle phi and move no contact point, so
-
-    long(phi) = cos phi L0 + sin phi T0 + S,   lat(phi) = -sin phi L0 + cos phi T0
-
-(L0, T0: its rows at phi = 0 without the spin column S), and their time derivative is phi' times
-the rows turned by 90 degrees. Both are exact; tests compare them with the generic builders.
+"""Rolling-without-slipping constraints J(q) q' = 0 and their drift (d/dt J) q': the generic builder from frame
+Jacobians and the constant-structure fast path side by side. See docs/model.md ("Rolling constraints").
 """
 
 from __future__ import annotations

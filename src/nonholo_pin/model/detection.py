@@ -1,20 +1,5 @@
-"""Wheels, steered wheels and casters found from a URDF's geometry (DESIGN.md section 9).
-
-Read with yourdfpy at the zero configuration, in the root link's frame (z up, the ground plane
-horizontal):
-
-- a **wheel** is a revolute or continuous joint whose child link carries a cylinder whose axis is
-  the joint axis, or a sphere, centred on that axis (collision geometry first, visual second), with
-  the axis horizontal;
-- it is **fixed** when only fixed joints lie between its parent link and the root link;
-- it is **steered** when it hangs below a revolute joint with a vertical axis that passes through the
-  wheel's centre (a tricycle fork: steering turns its rolling directions and moves no contact point),
-  that joint being on the base;
-- it is a **caster** when that vertical swivel misses the wheel's centre (trail): passive, it adds no
-  constraint the base must obey, so its joints are locked in the model (it is a support only).
-
-Anything else with wheel geometry is listed in :attr:`WheelLayout.ignored` with the reason. No joint
-or link name is looked at.
+"""Wheels, steered wheels and casters found from a URDF's geometry; no joint or link name is looked at. See
+docs/model.md ("Wheels from geometry").
 """
 
 from __future__ import annotations

@@ -123,7 +123,7 @@ def constrained_forward_dynamics_cpp(
     """The same KKT solve as :func:`constrained_forward_dynamics`, in Pinocchio's C++.
 
     ``pin.forwardDynamics(model, data, q, v, f, J, gamma, 0.0)`` solves J a + gamma = 0,
-    D a + h = f + J^T lambda (DESIGN.md section 6; multipliers in ``data.lambda_c``, same sign). It
+    D a + h = f + J^T lambda (docs/simulation.md, "The ideal plant"; multipliers in ``data.lambda_c``, same sign). It
     reports no failure: with dependent rows it returns one of the many multipliers silently, so use
     it only where J's full row rank is known (a constant J checked once: :class:`ConstrainedPlant`);
     the Python solve, which checks its Cholesky factor, is the reference the tests compare it with.

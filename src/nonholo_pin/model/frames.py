@@ -1,13 +1,5 @@
-"""Planar frames: a vehicle state seen from the frame a reference is defined in (DESIGN.md section 9).
-
-Chained coordinates are not invariant under planar rigid motions (the heading form depends on where
-the world origin is, the x-aligned form on which way world x points), so they are taken in the
-reference's own frame, whose pose in the world is ``origin = (x0 m, y0 m, theta0 rad)``:
-
-    p_local = Rot(theta0)^T (p - (x0, y0)),   th_local = th - theta0,
-
-the steering angle (a joint angle) unchanged. The vehicle's velocities nu (forward speed, yaw rate,
-steering rate) are the same in every frame.
+"""Planar frames: a vehicle state seen from the frame a reference is defined in, so that the chained coordinates do
+not depend on where the task sits. See docs/method.md ("Frame invariance").
 """
 
 from __future__ import annotations

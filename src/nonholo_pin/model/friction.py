@@ -1,11 +1,5 @@
-"""Friction use of each wheel: |tangential contact force| / (mu N), from lambda and the normal forces.
-
-lambda's rows are the wheels' contact-velocity directions (unit vectors), so lambda_k is the ground's
-force on the wheel along row k, in newtons (DESIGN.md section 5). Where a dependent row was dropped
-(two coaxial wheels share their lateral row), the kept row's multiplier carries the SUM of both
-wheels' forces along it; it is split in proportion to the two wheels' normal forces (DESIGN.md
-section 10: equal lateral friction use across the axle; the rigid model cannot say how the ground
-shares it). Friction use > 1 predicts slip; a normal force <= 0 (the wheel lifts) makes it infinite.
+"""Friction use of each wheel, |tangential contact force| / (mu N), from lambda and the normal forces. See
+docs/model.md ("Friction use").
 """
 
 from __future__ import annotations

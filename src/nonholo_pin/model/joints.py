@@ -1,7 +1,5 @@
-"""Where each joint sits in (q, v): base, wheel spins, steering, and the free joints (an arm, a head).
-
-Free joints are every joint after the root that is neither a wheel spin nor a steering joint; their
-rates are appended to the vehicle's inputs nu with an identity block in R (DESIGN.md section 2).
+"""Where each joint sits in (q, v): base, wheel spins, steering, and the free joints (an arm, a head), whose rates are
+appended to the vehicle's inputs nu with an identity block in R. See docs/model.md ("The robot").
 """
 
 from __future__ import annotations

@@ -1,43 +1,5 @@
-"""Normal forces at the supports from the spatial Newton-Euler balance of the robot (DESIGN.md section 10).
-
-The planar model has no vertical dynamics, so the normal forces come from a second Pinocchio model of
-the same URDF text (``robot.locked_xml``: casters' joints fixed) on a free-flyer root. The robot moves
-in the plane: base frame at its URDF height (free-flyer base at z = 0, ground at z = h =
-``robot.ground_height`` in the base frame), no roll, no pitch, heading irrelevant (every quantity
-below is in base axes, and gravity is vertical). With the body-frame base velocity
-v_b = (vx, vy, omega) and acceleration a_b = d/dt v_b (``robot.root_coordinates``, either root):
-
-    q_ff = (0, 0, 0, quaternion 1, joints),   v_ff = (vx, vy, 0, 0, 0, omega, joint rates),
-    a_ff = (ax, ay, 0, 0, 0, omega', joint accelerations)          (LOCAL free-flyer coordinates)
-
-and one ``pin.rnea`` gives tau_ff[:6] = (f, m_O): the wrench the ground must supply so that the robot
-follows that motion, at the base origin O, base axes (linear first). About the ground point
-G = (0, 0, h) under O:
-
-    F = f,    M_G = m_O + (O - G) x f = (m_Ox + h f_y,  m_Oy - h f_x,  m_Oz).
-
-Supports i at (x_i, y_i, h) push with N_i e_z plus a tangential force at ground level; about G the
-tangential forces add no roll or pitch moment, so
-
-    F_z = sum N_i,     M_Gx = sum y_i N_i,     M_Gy = -sum x_i N_i,
-
-i.e. A^T N = w with A = [1, x_i, y_i] (ns x 3) and w = (sum N, sum x N, sum y N) = (F_z, -M_Gy,
-M_Gx). Three supports not on one line: A is square and invertible, N = A^-T w exactly. More: the
-rigid body on equal springs (vertical deflection linear in x, y, so N_i = a + b x_i + c y_i = A c),
-which with A^T N = w gives
-
-    N = A (A^T A)^-1 w = K (F_z, M_Gx, M_Gy),      K = A (A^T A)^-1 P   (ns x 3),
-
-with P the signed permutation taking (F_z, M_Gx, M_Gy) to w. This N is unique (the minimum-norm N
-meeting the balance) and equal to the exact one for three supports. K is
-computed once; a step costs one RNEA and a (ns x 3) product. N_i < 0 means support i would have to
-pull: it lifts, the robot tips (reported by the caller, not refused here); fewer than three supports,
-or all on one line, cannot carry the robot at all and are refused.
-
-The wrench includes everything Pinocchio's RNEA does: gravity, the centripetal and Euler forces of
-every link, and gyroscopic moments (a spinning wheel's angular momentum turned by the yaw rate gives
-a roll moment I_spin * omega_spin * omega). Vertical motion the planar model cannot express (a
-suspension, a bump) is outside it.
+"""Normal forces at the supports from the spatial Newton-Euler balance of the robot on a free-flyer model, split by
+equal springs over more than three supports. See docs/model.md ("Normal forces").
 """
 
 from __future__ import annotations

@@ -1,25 +1,5 @@
-"""A loaded wheeled robot: the Pinocchio model composed with its root, wheels, constraints and vehicle.
-
-Each concept has one home and the robot only composes them:
-
-- root coordinates (:mod:`.roots`): planar Lie group or x-y-yaw, the only place that branches on it;
-- wheels, steered wheels and casters found from the geometry (:mod:`.detection`, :mod:`.wheels`);
-- the rolling constraints J, drift, generic and fast paths (:mod:`.constraints`);
-- the vehicle class: R, R' nu, nu from v, its chained transforms, its recognition (:mod:`.vehicles`);
-- the index layout of base, spins, steering and free joints (:mod:`.joints`).
-
-Batched read-outs (a logged run, N instants at once): :meth:`Robot.vehicle_poses`,
-:meth:`Robot.configurations_from_states`, :meth:`Robot.free_positions_many`,
-:meth:`Robot.set_free_positions_many` and :func:`rnea_many` do on (N, .) arrays what the per-state
-methods do on one row, with the same arithmetic (numpy's elementwise cos, sin and atan2 in place of
-``math``'s, which may differ from them in the last bit). The root's part is the only one that depends
-on the root choice; it lives in the table ``_BATCHED_ROOTS`` next to :mod:`.roots` strategies (a root
-class not in it is read row by row through its own methods).
-
-All methods take and return the model's own coordinates: for ``root="planar"``, q is a Lie-group
-element (x, y, cos th, sin th, ...) and v = (vx_body, vy_body, omega, joint rates); for
-``root="xyyaw"``, q = (x, y, th, joint angles) and v = q'. Casters (wheels on a swivel with trail)
-carry no constraint: their joints are made fixed in the model's URDF text (they are supports).
+"""A loaded wheeled robot: the Pinocchio model composed with its root, wheels, constraints and vehicle, and
+:func:`load_robot`. See docs/model.md ("The robot").
 """
 
 from __future__ import annotations
@@ -34,9 +14,9 @@ import pinocchio as pin
 
 from ..errors import NonholoError, VehicleError, WheelError
 from . import dynamics
-from .dynamics import rnea_many
 from .constraints import RollingConstraints
 from .detection import WheelLayout, detect_wheels
+from .dynamics import rnea_many
 from .joints import JointLayout
 from .roots import PlanarRoot, XYYawRoot, root_coordinates, root_link_name
 from .sources import UrdfSource, read_urdf
@@ -46,8 +26,8 @@ from .wheels import find_steering, find_wheels
 
 __all__ = ["Robot", "load_robot", "rnea_many", "DEFAULT_WHEELS"]
 
-#: The wheel joints of the shipped diffdrive and tiago (kept for existing code; wheels are now found
-#: from the geometry, so nothing needs this name any more).
+#: The wheel joints of the shipped diffdrive and tiago (wheels are found from the geometry; the names are
+#: given for code that names them, e.g. ``load_robot(..., wheels=DEFAULT_WHEELS)``).
 DEFAULT_WHEELS = ("wheel_left_joint", "wheel_right_joint")
 
 
@@ -357,7 +337,7 @@ class Robot:
         return self.root_coordinates.jacobian(q, self.constraints.jacobian_body(q))
 
     def constraint_drift(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
-        """(d/dt J) v, shape (m,), m/s^2: the gamma of DESIGN.md section 6 without Baumgarte."""
+        """(d/dt J) v, shape (m,), m/s^2: the plant's gamma without Baumgarte's term (docs/simulation.md)."""
         rc = self.root_coordinates
         drift_b = self._no_drift if self.constant else self.constraints.drift_body(q, rc.body_velocity(q, v))
         return rc.drift(q, v, self.constraints.jacobian_body(q), drift_b)

@@ -1,39 +1,6 @@
-"""The two root-joint choices and the map between their coordinates.
-
-``"planar"``
-    One ``JointModelPlanar``: q = (x, y, cos th, sin th, joints...), nq = nv + 1 + (continuous
-    joints), and v = (vx, vy, omega, joint rates...) with (vx, vy) the base origin's velocity in the
-    BODY frame. Continuous URDF joints stay Pinocchio's unbounded revolute (cos, sin) pairs.
-``"xyyaw"``
-    Textbook coordinates q = (x, y, th, joint angles...) with v = q'. The root is three one-DoF
-    joints PX -> PY -> RZ (added to the URDF text as massless links and joints rather than by
-    ``model.addJoint``, so that the geometry models for the replay build from the very same text;
-    never as a ``JointModelComposite``, whose Coriolis matrix is wrong in pin 4.1), and continuous
-    joints become plain revolute joints so that every coordinate is an angle or a length.
-
-Mapping (both models list the same joints after the root, in the same order):
-
-    q_xyyaw = (x, y, atan2(s, c), [atan2(s_j, c_j) for continuous j, q_j otherwise])
-    v_xyyaw = (Rot(th) (vx, vy), omega, joint rates)      i.e.  v_xyyaw = T(th) v_planar
-
-with Rot(th) the planar rotation; T is block-diagonal (Rot(th), 1, I).
-
-RK4 on the planar root (:meth:`RootCoordinates.base_tangent_rate`). A stage at q0 (+) delta moves delta at
-delta' = Jr(delta)^-1 v, Jr the right Jacobian of SE(2)'s exponential (``pin.dIntegrate``, ARG1). With
-delta = (rho, theta) it has the closed form
-
-    theta' = omega,   rho' = (h / sin h) Rot(h) ((vx, vy) - omega [[g, -b], [b, g]] rho),   h = theta / 2,
-    g = (theta - sin theta) / theta^2,   b = (1 - cos theta) / theta^2,
-
-(Jr = [[A, A_theta], [0, 1]] with A = (sin theta / theta) I + ((1 - cos theta) / theta) [[0, 1], [-1, 0]],
-whose inverse is the scaled half-angle rotation above), with g by its Taylor series below |theta| = 1, where
-theta - sin theta cancels; it replaces a 3 x 3 solve with ``dIntegrate``'s matrix at every stage.
-The other joints commute (unbounded revolute joints are SO(2)), so only the root's block is corrected.
-
-:class:`RootCoordinates` is the strategy the rest of the library uses: every place that depends on
-the root choice (pose read-out, body-frame maps, the rotation of J's base columns, whether RK4 needs
-a Lie-group correction) is a method of :class:`PlanarRoot` or :class:`XYYawRoot`, and
-:func:`root_coordinates` is the only branch on the root's name.
+"""The two root-joint choices, planar (Lie group, body-frame velocity) and x-y-yaw (v = q'), and the map between
+their coordinates: the only place that branches on the root. See docs/method.md ("Coordinates") and
+docs/model.md ("Roots").
 """
 
 from __future__ import annotations

@@ -166,7 +166,7 @@ class SteeringExpansion:
         stacks = [A.reshape(n_b, -1), RtW.reshape(n_b, -1)] + [np.asarray(st).reshape(n_b, -1) for st, _ in extra]
         return np.hstack(stacks)
 
-    def snapshot(self, extra=()) -> "SteeringSnapshot":
+    def snapshot(self, extra=()) -> SteeringSnapshot:
         """Buffers for R_b, R_b^T W, E and ``extra`` sums over the basis, refilled per angle (hot paths)."""
         return SteeringSnapshot(self, extra)
 

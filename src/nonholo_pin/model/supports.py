@@ -1,43 +1,5 @@
-"""Ground supports found from the geometry: the points where the robot rests on the ground plane.
-
-A **support** is a point of the ground plane z = h (h = ``robot.ground_height``, the rolling wheels'
-contact height in the base frame) through which the ground pushes the robot up (DESIGN.md section 10).
-Everything is read at the neutral configuration, in the base (root link) frame:
-
-- every **rolling wheel** (``robot.wheels``, in that order) touches the ground at
-  ``centre_base - radius * e_z``. A steered wheel's contact lies on its vertical steering axis
-  (the axis passes through the wheel's centre, DESIGN.md section 9), so that point holds at every
-  steering angle; a fixed wheel's contact is fixed in the base.
-- every other **collision geometry** of a link rigidly attached to the base (reached from the root
-  link through fixed joints only, in ``robot.locked_xml``, where casters' swivel and wheel joints are
-  already fixed) whose lowest point lies within ``tol`` of the ground plane: ball casters, fixed
-  caster wheels (tiago's), skids, a chassis resting on the ground. Its candidate points are
-
-  ========  ===============================================================================
-  sphere    its bottom point c - r e_z
-  box       its 8 corners
-  cylinder  ``n`` points on each of its two rim circles, the angles measured from the rim's
-            lowest direction u = unit(-e_z + (e_z . a) a) (a: the cylinder's axis) so that the
-            lowest rim point is sampled exactly and the samples are symmetric about it
-            (a vertical axis: any u; the rim is level)
-  mesh      its vertices, times the URDF ``scale``, read with trimesh (STL, DAE, OBJ, ...; a DAE
-            ``<unit meter=...>`` is applied), from the file the URI resolves to (no download)
-  ========  ===============================================================================
-
-  and the support is the centroid of the points within ``tol`` of the lowest one, projected onto
-  the ground plane (z set to h): a flat box bottom gives its face centre, a level cylinder lying on
-  its side the middle of its bottom line, a sphere its bottom point.
-
-Choices. The lowest point is compared with the ground plane, not with zero: tiago's root frame is on
-the ground, the shipped robots' is at the axle. Geometry on links that move (an arm, a head, the
-torso on its prismatic joint) is never a support: in the planar model nothing but the base touches
-the ground. A rigid geometry reaching more than ``tol`` below the ground plane means the robot
-cannot rest on its wheels as modelled: it is warned about and left out (the wheels define the
-plane). The wheel links' own geometry is skipped (their contact is the wheel's).
-
-Names: a wheel contact is named by its wheel joint; any other support by its link, with ``#k``
-appended (k = the geometry's index among that link's ``<collision>`` elements) when the link has
-more than one touching geometry.
+"""Ground supports found from the geometry: the points of the ground plane through which the ground carries the robot
+(wheel contacts, then touching rigid collision geometry). See docs/model.md ("Wheels from geometry").
 """
 
 from __future__ import annotations

@@ -92,7 +92,7 @@ class Vehicle(ABC):
     transforms: ClassVar[tuple[str, ...]]
     #: The shipped reference the CLI tracks by default.
     default_reference: ClassVar[str]
-    registry: ClassVar[dict[str, type["Vehicle"]]] = {}
+    registry: ClassVar[dict[str, type[Vehicle]]] = {}
 
     def __init_subclass__(cls, **kwargs):
         super().__init_subclass__(**kwargs)
@@ -171,7 +171,7 @@ class Vehicle(ABC):
     @classmethod
     @abstractmethod
     def from_layout(cls, layout: WheelLayout, root: RootCoordinates, joints: JointLayout,
-                    constraints: RollingConstraints, steering: dict[str, SteeringJoint]) -> "Vehicle":
+                    constraints: RollingConstraints, steering: dict[str, SteeringJoint]) -> Vehicle:
         """Build the vehicle from a layout :meth:`mismatch` accepted (constraints in :meth:`ordered` order)."""
 
     # ------------------------------------------------------------------ data of the class

@@ -3,12 +3,12 @@
 // module links no Pinocchio library and does not depend on the installed pin's version).
 //
 // Why compiled: ConstrainedPlant._rk4_constant spends most of its time in Python's small calls between
-// Pinocchio's (DESIGN.md section 8); this is its arithmetic in one call. The model is rebuilt here from the
+// Pinocchio's (docs/performance.md); this is its arithmetic in one call. The model is rebuilt here from the
 // Python model's description (model/_rebuilt_model.hpp).
 //
 // Stage solve: D a + h = B tau + J^T lambda, J a + gamma = 0, gamma = k_b J v (constant J: no drift), by the
 // tree-structured Cholesky factor of D (pinocchio::cholesky, O(nv) solves) and the Schur complement
-// J D^-1 J^T (DESIGN.md section 6). The planar root's stage rates k = Jr(delta)^-1 v use
+// J D^-1 J^T (docs/simulation.md). The planar root's stage rates k = Jr(delta)^-1 v use
 // pinocchio::dIntegrate, as ConstrainedPlant.rk4_step_reference does.
 #include "model/_rebuilt_model.hpp"
 #include <pinocchio/algorithm/cholesky.hpp>

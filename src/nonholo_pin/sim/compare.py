@@ -1,43 +1,6 @@
-"""Several tracking laws on the same plant from the same start: one row of measured numbers each.
-
-Each controller (:data:`nonholo_pin.control.baselines.CONTROLLERS`) runs through
-:func:`~nonholo_pin.sim.scenario.run_tracking` with the same robot, reference, start, plant, limits and
-faults. Two ways to make the comparison fair (``equal``):
-
-``"bandwidth"``  every law at the paper's linearised closed-loop bandwidth (the rule of
-                 :func:`nonholo_pin.control.baselines.matched_gains`): the paper's gains as given, the
-                 baselines' derived from them.
-``"peak-torque"`` every law's velocity-level gain (the paper's Kz, Fierro-Lewis's K4, the PI loops'
-                 pole; the kinematic gains stay at equal bandwidth) scaled by the factor that makes its
-                 peak |tau| over the run, unclipped, equal a common target: ``peak_torque`` (N m), by
-                 default the smallest unclipped peak among the laws at equal bandwidth (the others are
-                 slowed to it, so none saturates below the limits), capped at the tightest revolute
-                 torque limit in use. The factor is found by a secant
-                 search on log(peak) vs log(scale) on runs without torque limits (at most
-                 ``PEAK_SEARCH_RUNS`` runs, to ``PEAK_TOL`` = 1 %); the reported run then keeps the
-                 user's limits. A law whose reported peak is not within 1 % of the target (its peak
-                 does not go that low at any gain, the search ran out of runs, or the limits clip it)
-                 is reported with the status ``target not met (peak X N m)``, its row still measured.
-                 A target <= 0 or above the smallest revolute actuator's torque limit in use (it could
-                 only be met unclipped) is refused before anything runs, as is a target given with
-                 ``equal="bandwidth"`` (it would be ignored).
-
-Row columns (:data:`COLUMNS`): final position and heading errors (against the reference evaluated at
-each instant: :func:`tracking_errors`); settling time, the last time the
-position error exceeds 1 cm (None: it ends above); rms position error; peak torque (revolute
-actuators); control effort, the integral of |tau|^2 over the run (tau is held over each step, so the
-sum of |tau_k|^2 dt is exact); the largest |lambda - lambda_d| over the last quarter of the run
-(N; lambda the simulator's constraint force, lambda_d the given ``force_reference``), or None when
-no force reference is given (the run's lambda_d is then only the constraint force along the
-reference, a motion quantity, not a force anyone asked for); and the step cost, the median wall
-time of one call of the law's ``step`` on 200 states recorded in the run (a measurement reported,
-never asserted). Extra columns: the gain scale, the saturated fraction and
-the status (``ok``, ``target not met (peak X N m)``, or why the run stopped: a diverging law is
-reported, not raised).
-
-The scenario (:func:`scenario_record`: robot, reference, duration, dt, offset, plant, friction, every
-fault, the equal mode and the peak-torque target) is kept in :attr:`Comparison.scenario` and written
-into the header of ``comparison.md`` and into ``comparison.json``.
+"""Several tracking laws on the same plant from the same start, at equal linearised bandwidth or equal peak torque:
+one row of measured numbers each. See docs/baselines.md ("Equal bandwidth", "Equal peak torque", "Comparison
+rows").
 """
 
 from __future__ import annotations
@@ -55,7 +18,8 @@ from ..control.controller import MotionForceController
 from ..control.references import check_reference
 from ..errors import OptionError, SimulationError, StateError, TrajectoryError
 from ..model.chained import wrap_angle
-from ..model.limits import actuator_limits, torque_limits as _torque_limits
+from ..model.limits import actuator_limits
+from ..model.limits import torque_limits as _torque_limits
 from .faults import Faults, check_faults
 from .plant_options import check_plant_options
 from .scenario import DEFAULT_FRICTION, run_tracking

@@ -1,12 +1,7 @@
-"""The compiled RK4 step of a constant-J plant: ``_rk4_kernel``, built at install time by hatch_build.py.
-
-:meth:`ConstrainedPlant._rk4_constant <nonholo_pin.sim.simulator.ConstrainedPlant._rk4_constant>` in one C++
-call (DESIGN.md section 8: its cost is Python's small calls between Pinocchio's, not Pinocchio). The kernel
-owns a copy of the model, rebuilt from the Python model's description (:mod:`nonholo_pin.model.kernels`): a model
-changed after the plant was made is not seen by it.
-
-It exists only where the wheel was built with a C++ compiler; :func:`unavailable_reason` says why not
-otherwise, and the plant then takes its Python step (the same RK4 step, rounded differently).
+"""The compiled RK4 step of a constant-J plant: ``_rk4_kernel``, built at install time by hatch_build.py;
+:meth:`~nonholo_pin.sim.constrained_plant.ConstrainedPlant.rk4_step` in one C++ call. Where the wheel was built
+without a compiler, :func:`unavailable_reason` says why and the plant takes its Python step. See
+docs/performance.md ("Compiled kernels").
 """
 
 from __future__ import annotations
@@ -17,7 +12,6 @@ import numpy as np
 
 from ..errors import OptionError
 from ..model import kernels
-from ..model.kernels import JOINT_TYPES  # noqa: F401  (kept where it was first published)
 
 _rk4_kernel, _IMPORT_ERROR = kernels.import_kernel(f"{__package__}._rk4_kernel")
 _SOURCE = Path(__file__).with_name("_rk4_kernel.cpp")
@@ -34,7 +28,7 @@ def constant_jacobian_rk4(model, B: np.ndarray, J: np.ndarray, baumgarte: float,
     Parameters
     ----------
     model : pinocchio.Model
-        Joints of the types in :data:`JOINT_TYPES`; with ``lie``, joint 1 is the planar root.
+        Joints of the types in :data:`nonholo_pin.model.kernels.JOINT_TYPES`; with ``lie``, joint 1 is the planar root.
     B : ndarray, shape (nv, r)
         Actuation matrix.
     J : ndarray, shape (m, nv)

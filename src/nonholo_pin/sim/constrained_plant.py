@@ -9,10 +9,13 @@ import pinocchio as pin
 
 from ..errors import OptionError, SimulationError
 from ..linalg import solve_general
-from ..model.dynamics import (HAS_CPP_KKT, constrained_acceleration_cpp, constrained_forward_dynamics,
-                              constrained_forward_dynamics_cpp)
+from ..model.dynamics import (
+    HAS_CPP_KKT,
+    constrained_acceleration_cpp,
+    constrained_forward_dynamics,
+    constrained_forward_dynamics_cpp,
+)
 from .compiled_step import constant_jacobian_rk4
-
 from .plant import Plant
 
 __all__ = ["ConstrainedPlant"]
@@ -59,8 +62,8 @@ class ConstrainedPlant(Plant):
     the same RK4 step, rounded differently; with a constant J and the C++ solve the stages call Pinocchio
     inline (:meth:`_rk4_constant`, the same operations in the same order), or, where it is installed, all of
     :meth:`_rk4_constant` is one compiled call (``rk4``; the same step to rounding, about 1e-14).
-    :meth:`rk4_step_reference` is the step as it was
-    (:meth:`acceleration` and ``pin.dIntegrate`` at every stage), the oracle the tests compare with.
+    :meth:`rk4_step_reference` is the textbook form (:meth:`acceleration` and ``pin.dIntegrate`` at every stage),
+    the oracle the tests compare with.
     """
 
     def __init__(self, robot, B: np.ndarray, baumgarte: float = 10.0, kkt: str = "auto", rk4: str = "auto"):
@@ -357,8 +360,8 @@ class ConstrainedPlant(Plant):
         return self.rk4_step_reference(q, v, tau, dt, a1, torque_at, t)
 
     def rk4_step_reference(self, q, v, tau, dt, a1=None, torque_at=None, t: float = 0.0):
-        """:meth:`rk4_step` as it was before its hot path: :meth:`acceleration` and ``pin.dIntegrate`` at every
-        stage (the oracle of the tests, and the path of stage-sampled torques)."""
+        """:meth:`rk4_step` in its textbook form: :meth:`acceleration` and ``pin.dIntegrate`` at every stage (the
+        oracle of the tests, and the path of stage-sampled torques)."""
         model = self.model
         tau_at = (lambda c, qq, vv: tau) if torque_at is None else (lambda c, qq, vv: torque_at(t + c * dt, qq, vv))
         if a1 is None:

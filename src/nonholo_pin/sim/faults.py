@@ -1,23 +1,5 @@
-"""Faults between the plant and the law: a slower digital controller, and noisy sensors (DESIGN.md section 13).
-
-Model mismatch (the plant's URDF perturbed) lives in :mod:`nonholo_pin.model.perturb`; this module
-holds what acts on the loop's signals, and the one check of every fault option.
-
-``SampledController`` — the law sampled at ``rate_hz`` while the plant steps at 1/dt: at the step
-instants t_k = k dt with k a multiple of N = 1 / (rate_hz dt) the law runs on the state it is given;
-in between its last output is held (zero-order hold: the torque, and the logged quantities with it).
-N must be a whole number >= 1: a rate above 1/dt, or one that does not divide it, is refused (a
-hold that drifts against the plant's grid would be a different fault). Which steps sample is read
-from t (k = round(t / dt)), not from a call count, so a held output is the same whatever else calls.
-
-``SensorNoise`` — what the controller measures: the state plus independent Gaussian noise, drawn
-from ``numpy.random.default_rng(seed)`` in a fixed order (one draw of 3 + nv standard normals per
-call), so a seed reproduces a run bit for bit. Position noise (std sp, m) on the root link's x and
-y in the world, heading noise (sh, rad) on its heading, velocity noise (sv) on every velocity
-coordinate (the model's own: body-frame base velocity m/s and yaw rate rad/s for a planar root,
-joint rates rad/s or m/s). The noisy pose is written back through the root's own coordinates, so q
-stays on the Lie group (cos^2 + sin^2 = 1 for a planar root). All levels zero: ``measure`` returns
-its arguments unchanged and draws nothing.
+"""Faults between the plant and the law (a slower digital controller, noisy sensors) and the one check of every fault
+option. See docs/simulation.md ("Faults").
 """
 
 from __future__ import annotations

@@ -1,56 +1,6 @@
-"""A MuJoCo model of a loaded robot, built from its own URDF by MuJoCo's compiler, and the state map.
-
-MuJoCo has no nonholonomic constraint: its wheels roll because friction holds them (DESIGN.md
-section 11). What is built, from ``robot.locked_xml`` (the text of the Pinocchio model: casters'
-joints already fixed):
-
-- the URDF read by ``mujoco.MjSpec.from_string`` (MuJoCo's own URDF reader: static links fused,
-  visuals discarded); ``<visual>`` elements are removed first (MuJoCo drops them anyway, and their
-  meshes need not be readable), collision mesh URIs are resolved to absolute paths (``package://``
-  as the robot was loaded), and meshes MuJoCo cannot decode (Collada) are converted to STL with
-  trimesh (the file's unit applied), cached by content hash (:func:`mesh_cache_dir`); nothing is
-  downloaded;
-- inertias from the URDF only (``inertiafromgeom`` off), so that MuJoCo's mass matrix is
-  Pinocchio's. An inertia no rigid body can have (not positive definite, or breaking the triangle
-  inequality; MuJoCo refuses it) is replaced by the isotropic inertia of the same trace, with a
-  warning naming the link (tiago's 1e-6 kg antennas: a change of 1e-7 kg m^2);
-- the joints' URDF damping, friction and armature set to zero: neither the controller's model nor
-  the KKT plant has them, and this plant must differ from that one by its contacts only. Joint
-  position limits stay as MuJoCo reads them (the KKT plant has none; a run that reaches one is no
-  longer comparable);
-- a free joint at the root link; a ground plane z = 0 in the world; the base frame starts at
-  z = -``robot.ground_height`` (where the wheels touch the plane);
-- every rolling wheel collides as a SPHERE of the wheel radius centred at the wheel centre (the
-  joint origin), friction mu, condim 3 (no torsional or rolling friction). A cylinder touches the
-  plane at two rim points and acts as a wide tyre that resists turning: the closed loop diverges
-  (prototype, DESIGN.md section 11). The wheel link's own collision geometry does not collide;
-- every other support (:func:`nonholo_pin.model.supports.find_supports`: ball casters, fixed
-  caster wheels, skids) collides with its own geometry and no friction (condim 1): an ideal caster,
-  which the planar model also assumes. The geoms are named ``link#k`` (k: the index among the link's
-  ``<collision>`` elements, as find_supports counts them); a support named by its link alone is that
-  link's geom nearest the ground at the level neutral pose (``mj_geomDistance``);
-- every other collision geometry collides with the ground only (friction mu), never with the robot
-  itself (the Pinocchio model has no self-collision): a chassis that touches the ground is then
-  visible as a stray contact rather than sinking through the floor;
-- the robot's geoms carry ``priority`` 1, so that their friction, condim and solref (tc, 1) apply to
-  their contacts with the ground unmixed with the plane's;
-- one motor per column of B, ctrl = tau: a joint motor for a joint coordinate, its control range the
-  URDF effort limit (unlimited where the URDF gives none); a base coordinate (``actuated="all"``):
-  a site motor at the base origin along the body axes (planar root) or the world axes (x-y-yaw
-  root, ``refsite`` at the world origin);
-- options: elliptic friction cones, ``impratio``, ``noslip_iterations``, gravity from the
-  Pinocchio model, automatic reset on NaN disabled (a divergence must stop the run, not restart
-  it silently). The timestep is set by the plant.
-
-State map (:class:`StateMap`). MuJoCo's free joint has qpos = (p, quaternion w x y z), qvel = (p'
-in the world, angular velocity in the BODY frame). The robot's planar base pose is (x, y, th) with
-th the heading of the body x axis in the ground plane, th = atan2(R_10, R_00) (the yaw of a
-Z-Y-X decomposition R = Rz(th) Ry(pitch) Rx(roll)), its velocity the base origin's (x', y') and
-the vertical angular velocity omega = (R w_body)_z. The height, roll and pitch the planar model
-has no room for are a :class:`RestPose` (the settled pose on the soft contacts). Joints map by
-name; Pinocchio's (cos, sin) pairs of continuous joints to MuJoCo's angles. Accelerations:
-qacc of the free joint is (p'', w_body'), and omega' = (R w_body')_z exactly (R' w_body = R
-[w_body]x w_body = 0).
+"""A MuJoCo model of a loaded robot, built from its own URDF by MuJoCo's compiler (wheels as spheres, frictionless
+casters, soft contacts), and the map between its state and the robot model's. See docs/simulation.md ("MuJoCo
+plant").
 """
 
 from __future__ import annotations
@@ -143,7 +93,7 @@ class RestPose:
     pitch: float = 0.0
 
     @classmethod
-    def level(cls, robot) -> "RestPose":
+    def level(cls, robot) -> RestPose:
         """The base at its URDF height over the plane z = 0, level (rigid contact)."""
         return cls(-float(robot.ground_height))
 

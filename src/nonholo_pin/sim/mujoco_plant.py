@@ -1,49 +1,5 @@
-"""MuJoCo as an independent contact plant: the robot rolls on friction, not on ideal constraints.
-
-:class:`MujocoPlant` implements :class:`nonholo_pin.sim.simulator.Plant` on the model of
-:mod:`.mujoco_model` (wheels as spheres, frictionless casters, soft contacts; DESIGN.md section 11).
-One plant step of dt runs dt / timestep MuJoCo steps (MuJoCo's semi-implicit Euler); the torque is
-held over them (or, with ``torque_at``, sampled again at every MuJoCo step).
-
-What a step reports, at the state the step started from (what MuJoCo's first ``mj_step`` computed
-before integrating):
-
-- a: MuJoCo's qacc mapped to the robot model's coordinates (:class:`.mujoco_model.StateMap`);
-- lambda, logged as ``contact_force`` (m,) N: the ground's force on each wheel, F_k =
-  ``mj_contactForce`` rotated to the world (the contact frame's rows are its normal, pointing from
-  the plane to the wheel, and its two tangents), projected on the controller's constraint rows.
-  With e_long,k, e_lat,k the rows' horizontal unit directions (the wheel axis a in the world:
-  e_long = s (a_y, -a_x, 0), e_lat = s a, s the wheel's row sign) and c = (F_k . e_i) over all 2w
-  rows, the generalized contact force is J_all^T c; lambda solves J^T lambda = J_all^T c, i.e.
-  lambda = (J J^T)^-1 J J_all^T c. Where a dependent row was dropped (the right wheel's lateral row
-  of a differential drive) lambda carries the sum over the axle, as the controller's lambda does.
-  Same order and signs as the KKT plant's multipliers (the ground's force on the robot);
-- ``measured_normal_force`` (supports,) N: the vertical component of the ground's force on each
-  support, in ``GroundLoads(robot).names`` order (wheels first);
-- ``wheel_slip`` (w, 2) m/s: each wheel's contact-point velocity along (e_long, e_lat), i.e.
-  J_all(q) v on the mapped state (the rows of a rigid wheel that does not slip are zero);
-- ``stray_contact_force`` () N: the largest normal force of a contact that is no support's (a
-  chassis touching the ground; zero in a normal run).
-
-Divergence: after every MuJoCo step, a non-finite qacc or qvel, or a warning counter that
-increased (``data.warning``: bad qacc, bad qvel, contact buffer full, ...) raises
-:class:`SimulationError` naming it, with MuJoCo's own text (captured while the plant steps, instead
-of MuJoCo's default of printing it and appending it to MUJOCO_LOG.TXT in the working directory);
-:func:`nonholo_pin.sim.simulator.simulate` adds the step and time.
-
-Start. :meth:`MujocoPlant.reset` first lets the robot settle on its soft contacts at rest (its
-joints held where q puts them, its base free to sink and tilt; ``settle_time``), then sets the
-planar state over that rest height and tilt: a run does not begin with the robot dropping onto the
-floor. The settle is simulated at the plant's own timestep (the equilibrium the run will see), so
-with ``timestep=None`` the plant takes the dt of its first step and defers the settle and the write
-of the state to that step; :meth:`state` returns the requested state until then.
-
-Choices. The contact time constant tc (solref (tc, 1), critically damped) sets MuJoCo's contact
-softness: its friction rows drive the contact-point velocity to zero with a rate ~1/tc and ignore
-the constraint drift, so a wheel on a turn creeps sideways at about omega V tc / 2 and a controller
-without integral action keeps a matching steady offset (DESIGN.md section 11: 5.9e-4 m/s and 1.6 mm
-on the 1 m circle at 0.5 m/s, tc = 5 ms). MuJoCo clamps tc to at least 2 timesteps (``refsafe``);
-the plant refuses tc < 2 timestep instead of running a stiffness nobody asked for.
+"""MuJoCo as an independent contact plant: the robot rolls on friction, not on ideal constraints; its contact forces
+projected on the rolling rows and its slip logged. See docs/simulation.md ("MuJoCo plant").
 """
 
 from __future__ import annotations

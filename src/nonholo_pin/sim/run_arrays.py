@@ -1,6 +1,6 @@
 """A run's logged arrays and its summary, from the simulation log and the control outputs, on whole columns.
 
-The per-sample forms these replaced are the tests' oracles (tests/oracles); docs/simulation.md ("Post-processing").
+Their per-sample forms are the tests' oracles (tests/oracles); docs/simulation.md ("Post-processing").
 """
 
 from __future__ import annotations

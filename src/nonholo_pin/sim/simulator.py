@@ -9,7 +9,6 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import OptionError, SimulationError
-
 from .plant import Plant
 
 __all__ = ["SimulationLog", "simulate", "check_timing", "SAMPLINGS"]

@@ -1,29 +1,5 @@
-"""Gains that fit the robot: the fastest convergence that never saturates, slips or tips over.
-
-One scale s multiplies every gain of the law: the cascade's poles (s-time), k1 and Kz. Scaling all
-three keeps the shape of the closed-loop response (its designed rates scale with s) and the torque
-the law asks for grows with s, so the runs that fit the limits are (in practice) those below some
-s*. One scale alone is often too blunt: from rest far off the reference, the first torques are
-about M Kz |u_c(0)|, dominated by Kz, while the convergence rate is set by the cascade (k1 and the
-poles times |u1d|). So the search also tries a few ratios r of Kz to the scaled base (Kz = r s Kz0,
-``kz_ratios``, default 1, 1/2, 1/4): lowering Kz buys a faster cascade within the same limits. For
-each ratio, from the user's own start and reference:
-
-1. s = 1 (the given gains); then up by factors of 2 while the run fits, or down by halves until one
-   fits (at most ``max_steps`` runs each way; s within [1/64, 8]);
-2. ``bisections`` bisections (geometric) between the largest scale that fits and the smallest that
-   does not;
-
-and of all the runs that fit, the fastest: the smallest settling time (the last time the position
-error exceeds ``settle_tol_m``), ties broken by the final position error.
-
-A candidate whose run stops (a state near a singularity of the chained form, a diverging state: too
-strong gains) does not fit; its error is kept in its row. Only the best run so far is kept in memory.
-
-"Fits" means: no step saturated (the controller's bounds are the URDF's, so z' = -Kz z holds at every
-step and the exponential guarantee is kept), no predicted slip (friction use <= 1) and no predicted
-tip-over (every normal force > 0). Every candidate is a whole run of ``duration``: slip and tip-over
-can happen late.
+"""Gains that fit the robot: one scale on every gain of the law, searched for the fastest run that never saturates,
+slips or tips over. See docs/simulation.md ("Tuning").
 """
 
 from __future__ import annotations
