@@ -48,7 +48,8 @@ def closed_loop(robot, reference, plant, duration, offset, friction=1.0, tc=None
     """The CLI's pipeline (run_tracking) on the named plant: (run, wall time s)."""
     q_joints, _ = joint_preset(robot)
     start = time.perf_counter()
-    run = run_tracking(robot, reference, duration=duration, offset=offset, q_joints=q_joints, friction=friction, plant=nh.MujocoPlantOptions(contact_timeconst=tc))
+    run = run_tracking(robot, reference, duration=duration, offset=offset, q_joints=q_joints, friction=friction,
+                       plant=nh.MujocoPlantOptions(contact_timeconst=tc))
     return run, time.perf_counter() - start
 
 

@@ -5,7 +5,8 @@
 The controller step is MotionForceController.step (chained transform, virtual law, one RNEA, force
 split) as the controller takes it by default (``kernel="auto"``: the compiled step of
 nonholo_pin.control.compiled_control where it is installed and fits the robot), and its Python step
-(``python_step``) beside it; the simulation step is one RK4 step of the constrained plant (four KKT solves) as the plant takes
+(``python_step``) beside it;
+the simulation step is one RK4 step of the constrained plant (four KKT solves) as the plant takes
 it by default (``rk4="auto"``: the compiled step of nonholo_pin.sim.compiled_step where it is installed and
 J is constant), its Python step (``rk4="python"``) with the plant's own KKT solver (``kkt="auto"``) and,
 side by side, with the checked Python Schur-complement solve (``kkt="python"``, the tests' oracle where the
@@ -19,7 +20,8 @@ the C++ KKT cannot do without: four times ``integrate``, ``crba``, ``nonLinearEf
 rnea call on the same model is the baseline every ratio is taken against. The operations are
 interleaved batch by batch (the machine may be shared) and each figure is the median over the
 batches. ``--run`` adds the whole diffdrive circle (25 s, ``run_tracking`` as ``nonholo-pin track``
-runs it, three times, interleaved with the same run on the Python controller step and on both Python steps): its real-time factor by wall
+runs it, three times, interleaved with the same run on the Python controller step and on both Python steps):
+its real-time factor by wall
 clock and by the process's CPU time (the latter does not count the time other jobs hold the cores).
 """
 
@@ -131,7 +133,8 @@ def table(name: str, repeat: int) -> None:
     if ctrl.kernel == "compiled":  # the Python step it replaces
         ops.append(("controller step (Python)", lambda: ctrl.python_step(1.0, q, v),
                     lambda: step_reference(ctrl, 1.0, q, v)))
-    ops.append((f"simulation step (RK4, {plant.kkt} KKT)" if plant.rk4 == "python" else "simulation step (RK4, compiled)",
+    ops.append((f"simulation step (RK4, {plant.kkt} KKT)" if plant.rk4 == "python"
+                else "simulation step (RK4, compiled)",
                 lambda: plant.rk4_step(q, v, tau, 1e-3), lambda: plant.rk4_step_reference(q, v, tau, 1e-3)))
     if plant.rk4 == "compiled":  # the Python step it replaces, on the same C++ KKT
         ops.append((f"simulation step (RK4, Python, {plant.kkt} KKT)", lambda: python_step.rk4_step(q, v, tau, 1e-3),

@@ -19,7 +19,8 @@ Timed, in this order, each into its own directory:
    ratios use is the mean of 1 and 5, taken on both sides of the parallel runs.
 
 Target (issue 11): the sweep within 1.3x of half the serial time. The rows of 2, 3 and 5 are checked
-equal to the serial rows of 1, and so are those of 4 (wall-time fields excluded). The machine may be shared: the five runs are
+equal to the serial rows of 1, and so are those of 4 (wall-time fields excluded).
+The machine may be shared: the five runs are
 measured ``--repeat`` times, one line each with the load average before it.
 """
 
@@ -150,7 +151,8 @@ def main() -> None:
     print(f"{len(cases)} cases (diffdrive circle, 4 offsets x 2 Kz, {args.duration:g} s each, dt 1 ms), "
           f"{args.workers} workers, {os.cpu_count()} cores, Python {platform.python_version()}")
     print(f"| repeat | load average before | serial: before, after, mean [s] | sweep, cluster start included "
-          f"({default_start_method()}) [s] | ratio | the same, spawned workers [s] | ratio | sweep on a running cluster "
+          f"({default_start_method()}) [s] | ratio | the same, spawned workers [s] | ratio | "
+          "sweep on a running cluster "
           "[s] | ratio | cluster start + workers' imports [s] | plain processes, no Dask [s] | ratio |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     ratios = []
@@ -165,7 +167,8 @@ def main() -> None:
               flush=True)
     median = [statistics.median(r[i] for r in ratios) for i in (0, 1, 2, 3)]
     print(f"ratio = wall time / (serial / workers), target <= 1.3; median ratios {median[0]:.2f} (cluster start "
-          f"included, {default_start_method()}), {median[3]:.2f} (spawned workers), {median[1]:.2f} (running cluster), {median[2]:.2f} (plain processes: the machine's own); every "
+          f"included, {default_start_method()}), {median[3]:.2f} (spawned workers), {median[1]:.2f} (running cluster), "
+          f"{median[2]:.2f} (plain processes: the machine's own); every "
           f"sweep's rows equal the serial rows (wall-time fields excluded); outputs in {tmp}")
 
 

@@ -15,7 +15,8 @@ duration = float(sys.argv[1]) if len(sys.argv) > 1 else 20.0
 robot = nh.load_robot("diffdrive")
 circle = nh.Circle()
 for label, limits in (("ideal", None), ("bounded", "urdf")):
-    s = nh.run_tracking(robot, circle, nh.MotionForceController(robot, circle, torque_limits=limits), duration=duration).summary
+    s = nh.run_tracking(robot, circle, nh.MotionForceController(robot, circle, torque_limits=limits),
+                        duration=duration).summary
     print(f"{label:<8} peak |tau|/limit {s['peak_torque_ratio']:.2f}  saturated {100 * s['saturated_fraction']:.1f} %  "
           f"min normal force {s['min_normal_force_N']:.1f} N  final error {s['final_position_error_m']:.2e} m")
 result = nh.tune_gains(robot, circle, duration=duration, kz_ratios=(1.0, 0.5), settle_tol_m=0.05)

@@ -37,7 +37,8 @@ def switches(reference, a):
 
 def track(robot, reference, label):
     T = reference.duration if duration is None else min(duration, reference.duration)
-    run = nh.run_tracking(robot, reference, nh.MotionForceController(robot, reference, torque_limits=None), duration=T, dt=2e-3, offset=(0.0, 0.1, 0.1))
+    run = nh.run_tracking(robot, reference, nh.MotionForceController(robot, reference, torque_limits=None),
+                          duration=T, dt=2e-3, offset=(0.0, 0.1, 0.1))
     a, p = run.arrays, reference.summary()
     last = a["position_error"][int(0.75 * (len(a["t"]) - 1)):]
     print(f"{label:<28} {robot.vehicle.name:<9} {p['path_length_m']:6.2f} m  {T:5.1f} s  anchors {p['anchors']}  "

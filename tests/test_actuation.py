@@ -226,7 +226,8 @@ def test_allocate_with_singular_J_JT_raises_with_info_and_time():
 @pytest.mark.parametrize(
     "solve,error,extra_columns",
     [
-        (lambda R, J, B, rng: allocate(R, J, B, rng.normal(size=N_DOF), rng.normal(size=3), t=1.5), nh.SimulationError, 1),
+        (lambda R, J, B, rng: allocate(R, J, B, rng.normal(size=N_DOF), rng.normal(size=3), t=1.5),
+         nh.SimulationError, 1),
         (lambda R, J, B, rng: ForceAllocation(R, J, B), nh.VehicleError, 0),
     ],
     ids=["allocate", "ForceAllocation"],

@@ -65,7 +65,8 @@ def test_robot_null_space_is_the_car_kinematics(car):
         v = car.null_space(q) @ nu
         assert np.abs(car.constraint_jacobian(q) @ v).max() <= 1e-12
         s = car.vehicle_state(q)
-        fd = (car.vehicle_state(pin.integrate(car.model, q, h * v)) - car.vehicle_state(pin.integrate(car.model, q, -h * v))) / (2 * h)
+        fd = (car.vehicle_state(pin.integrate(car.model, q, h * v))
+              - car.vehicle_state(pin.integrate(car.model, q, -h * v))) / (2 * h)
         assert fd == pytest.approx(car_kinematics(s, nu), abs=1e-7)
 
 
@@ -119,7 +120,8 @@ def test_sharp_car_reference_is_refused_at_the_steering_limit():
 @pytest.fixture(scope="module")
 def car_run(car_reference):
     robot = nh.load_robot("carlike")
-    return run_tracking(robot, car_reference, nh.MotionForceController(robot, car_reference, torque_limits=None), duration=25.0, dt=1e-3, offset=(0.0, 0.5, 0.3))
+    return run_tracking(robot, car_reference, nh.MotionForceController(robot, car_reference, torque_limits=None),
+                        duration=25.0, dt=1e-3, offset=(0.0, 0.5, 0.3))
 
 
 def test_car_converges_from_an_offset(car_run):
@@ -156,7 +158,9 @@ def test_least_squares_force_channel(car_reference):
     probe = MotionForceController(robot, car_reference)
     q0 = robot.configuration_from_state(car_reference.transform.state_from_x(car_reference.evaluate(0.0)[0]))
     holder["ref"] = ConstraintForceAlongReference(probe, q0)
-    run = run_tracking(robot, car_reference, nh.MotionForceController(robot, car_reference, force_reference=lam_d, torque_limits=None), duration=10.0, dt=1e-3, offset=(0.0, 0.2, 0.1))
+    run = run_tracking(robot, car_reference,
+                       nh.MotionForceController(robot, car_reference, force_reference=lam_d, torque_limits=None),
+                       duration=10.0, dt=1e-3, offset=(0.0, 0.2, 0.1))
     assert run.summary["force_case"] == "least-squares"
     a = run.arrays
     B = run.controller.B
@@ -203,7 +207,8 @@ def test_precomputed_and_per_step_force_splits_agree():
 def test_steering_axis_off_the_wheel_centre_is_refused(tmp_path):
     text = (Path(__file__).resolve().parents[1] / "urdf" / "carlike.urdf").read_text()
     text = text.replace('<parent link="steering_link"/>\n    <child link="front_wheel_link"/>\n    <origin xyz="0 0 0"',
-                        '<parent link="steering_link"/>\n    <child link="front_wheel_link"/>\n    <origin xyz="0.05 0 0"')
+                        '<parent link="steering_link"/>\n    <child link="front_wheel_link"/>\n'
+                        '    <origin xyz="0.05 0 0"')
     assert 'origin xyz="0.05 0 0"' in text
     f = tmp_path / "offset_fork.urdf"
     f.write_text(text)

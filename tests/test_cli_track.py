@@ -129,12 +129,14 @@ def test_track_a_custom_car_urdf_with_explicit_options(tmp_path):
 @pytest.mark.parametrize(
     "args,message",
     [
-        (["--robot", "tiago", "--vehicle", "carlike"], "cannot form a carlike: it needs exactly one steered wheel, found 0"),
+        (["--robot", "tiago", "--vehicle", "carlike"],
+         "cannot form a carlike: it needs exactly one steered wheel, found 0"),
         (["--robot", "carlike", "--steering", "no_such_joint"], "steering joint 'no_such_joint' not found"),
         (["--robot", "carlike", "--reference", "circle"], "References that fit a carlike: sine"),
         (["--robot", "carlike", "--vehicle", "diffdrive", "--wheels", "wheel_left_joint,front_wheel_joint"],
          "cannot form a diffdrive: it needs exactly two wheels on the base (a coaxial pair), found 1"),
-        (["--robot", "diffdrive", "--vehicle", "carlike", "--wheels", "wheel_left_joint,wheel_right_joint,caster_joint"],
+        (["--robot", "diffdrive", "--vehicle", "carlike", "--wheels",
+          "wheel_left_joint,wheel_right_joint,caster_joint"],
          "wheel joint 'caster_joint'"),
     ],
     ids=["tiago-as-car", "missing-steering", "car-circle", "diffdrive-from-car-wheels", "fixed-joint-wheel"],

@@ -80,7 +80,8 @@ def test_D_dot_minus_2C_is_skew(diffdrive):
     h = 1e-6
     worst = 0.0
     for q, v in _samples(diffdrive, 5):
-        D_dot = (diffdrive.mass_matrix(advance(diffdrive, q, h * v)) - diffdrive.mass_matrix(advance(diffdrive, q, -h * v))) / (2 * h)
+        D_dot = (diffdrive.mass_matrix(advance(diffdrive, q, h * v))
+                 - diffdrive.mass_matrix(advance(diffdrive, q, -h * v))) / (2 * h)
         N = D_dot - 2 * diffdrive.coriolis_matrix(q, v)
         worst = max(worst, np.abs(N + N.T).max() / max(np.abs(D_dot).max(), 1.0))
     assert worst <= 1e-7, worst

@@ -141,7 +141,11 @@ def test_force_error_only_with_a_force_reference(robot):
     rows = run_comparison(robot, ref, ["paper", "kinematic-pid"], duration=0.4, timing_samples=3,
                           force_reference=lambda t: lam_d).rows
     for row in rows:
-        a = nh.run_tracking(robot, ref, make_controller(row["controller"], nh.MotionForceController(robot, ref, force_reference=lambda t: lam_d, torque_limits="urdf")), duration=0.4).arrays
+        a = nh.run_tracking(robot, ref,
+                            make_controller(row["controller"],
+                                            nh.MotionForceController(robot, ref, force_reference=lambda t: lam_d,
+                                                                     torque_limits="urdf")),
+                            duration=0.4).arrays
         n = len(a["t"])
         last = slice(int(0.75 * (n - 1)), n)
         expect = np.abs(a["lam"][last] - lam_d).max()
@@ -169,7 +173,8 @@ def test_default_peak_target_is_capped_at_the_limit(robot):
     """A 1 N m limit below every law's unclipped peak at equal bandwidth (three runs without limits here): the
     default target is the limit, and every law, slowed to it, meets it under the clip."""
     ref = nh.Circle()
-    peaks = [nh.run_tracking(robot, ref, make_controller(n, nh.MotionForceController(robot, ref, torque_limits=None)), duration=0.5).summary["peak_torque_Nm"]
+    peaks = [nh.run_tracking(robot, ref, make_controller(n, nh.MotionForceController(robot, ref, torque_limits=None)),
+                             duration=0.5).summary["peak_torque_Nm"]
              for n in CONTROLLERS]
     assert min(peaks) > 1.0
     c = run_comparison(robot, ref, duration=0.5, equal="peak-torque", torque_limits=1.0, timing_samples=2)

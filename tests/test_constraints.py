@@ -102,7 +102,8 @@ def test_generic_J_rows_equal_closed_form(diffdrive):
     cf = ClosedFormDiffDrive(diffdrive_params(read_urdf("diffdrive").xml, wheels))
     spin = {w.joint_name: w.idx_v for w in diffdrive.wheels}
     perm = [0, 1, 2] + [spin[n] for n in wheels]
-    rows = [2 * wheels.index(label.split(":")[0]) + (label.endswith(":lateral")) for label in diffdrive.constraint_labels]
+    rows = [2 * wheels.index(label.split(":")[0]) + (label.endswith(":lateral"))
+            for label in diffdrive.constraint_labels]
     assert diffdrive.constraint_labels == ["wheel_left_joint:longitudinal", "wheel_left_joint:lateral",
                                            "wheel_right_joint:longitudinal"]
     for q, v, _ in _states(diffdrive, 12, False):

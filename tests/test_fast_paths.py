@@ -5,9 +5,11 @@ Recorded states: closed-loop runs driven by the kept reference implementation
 sine (both roots), carlike sine, tiago_no_hand circle with its arm preset, one run with tight torque limits
 (the URDF's torque limits: saturated steps) and one with a reference that re-anchors. On every recorded
 state the fast ``MotionForceController.step`` must give the same ControlOutput, and the fast
-``ConstrainedPlant.rk4_step`` (Python and compiled) the same next state, to 1e-12 relative (|a - b| <= 1e-12 max(1, |b|), per
+``ConstrainedPlant.rk4_step`` (Python and compiled) the same next state, to 1e-12 relative
+(|a - b| <= 1e-12 max(1, |b|), per
 output; measured when written: the constant-structure robots bit for bit, tiago's arm 2e-15, the car 5e-14;
-the RK4 steps 2e-14). The error paths raise the same exception with the same message and fields. The pieces have independent sources:
+the RK4 steps 2e-14). The error paths raise the same exception with the same message and fields.
+The pieces have independent sources:
 ``pin.dIntegrate`` for the planar root's Jr^-1, the frame-Jacobian builder for the steered J, the checked
 Python KKT for the C++ one, the KKT force split ``allocate`` for the square one, the array methods of the
 chained transforms (finite-difference tested in test_chained/test_carlike) for their scalar versions.

@@ -102,7 +102,8 @@ def test_a_mismatched_plant_is_what_the_run_simulates(diffdrive):
     the plant is 20 % heavier; the summary records the fault."""
     ref = nh.Circle()
     nominal = run_tracking(diffdrive, ref, nh.MotionForceController(diffdrive, ref, torque_limits=None), duration=0.5)
-    heavy = run_tracking(diffdrive, ref, nh.MotionForceController(diffdrive, ref, torque_limits=None), duration=0.5, faults=nh.Faults(plant_mass_scale=1.2, plant_com_shift=(0.03, 0.0)))
+    heavy = run_tracking(diffdrive, ref, nh.MotionForceController(diffdrive, ref, torque_limits=None), duration=0.5,
+                         faults=nh.Faults(plant_mass_scale=1.2, plant_com_shift=(0.03, 0.0)))
     assert nominal.summary["max_lambda_mismatch_N"] <= 1e-8
     assert heavy.summary["max_lambda_mismatch_N"] >= 0.1
     assert heavy.summary["plant_mass_scale"] == 1.2 and heavy.summary["plant_com_shift_m"] == [0.03, 0.0]

@@ -87,7 +87,8 @@ def test_unknown_robot_name_lists_known():
 def test_unresolvable_package_uri(tmp_path):
     text = SHIPPED.read_text().replace(
         '<geometry><sphere radius="0.05"/></geometry>\n      <material name="caster_grey"/>',
-        '<geometry><mesh filename="package://no_such_pkg/meshes/caster.stl"/></geometry>\n      <material name="caster_grey"/>',
+        '<geometry><mesh filename="package://no_such_pkg/meshes/caster.stl"/></geometry>\n'
+        '      <material name="caster_grey"/>',
         1,
     )
     assert "no_such_pkg" in text
@@ -103,7 +104,8 @@ def test_package_uri_resolves_with_package_dirs(tmp_path):
     (pkg / "caster.stl").write_text("solid x\nendsolid x\n")
     text = SHIPPED.read_text().replace(
         '<geometry><sphere radius="0.05"/></geometry>\n      <material name="caster_grey"/>',
-        '<geometry><mesh filename="package://my_pkg/meshes/caster.stl"/></geometry>\n      <material name="caster_grey"/>',
+        '<geometry><mesh filename="package://my_pkg/meshes/caster.stl"/></geometry>\n'
+        '      <material name="caster_grey"/>',
         1,
     )
     f = tmp_path / "meshy.urdf"
@@ -129,7 +131,8 @@ def test_wheel_axis_not_horizontal(tmp_path):
 
 
 def test_signs_come_from_geometry_not_conventions(tmp_path):
-    """Left wheel re-described: frame turned 90 deg about z, spin about its local +x axis (world +y, as before), cylinder
+    """Left wheel re-described: frame turned 90 deg about z,
+    spin about its local +x axis (world +y, as before), cylinder
     turned onto that axis. Same physical wheel, so the same constraint rows and the same radius."""
     text = SHIPPED.read_text()
     left = text.index('<link name="wheel_left_link">')
@@ -139,7 +142,8 @@ def test_signs_come_from_geometry_not_conventions(tmp_path):
                          '<origin xyz="0 0.20 0" rpy="0 0 1.5707963267948966"/>')
                 .replace('<axis xyz="0 0 1"/>', '<axis xyz="1 0 0"/>')
                 .replace('<collision>\n      <geometry><cylinder',
-                         '<collision>\n      <origin xyz="0 0 0" rpy="0 1.5707963267948966 0"/>\n      <geometry><cylinder'))
+                         '<collision>\n      <origin xyz="0 0 0" rpy="0 1.5707963267948966 0"/>\n'
+                         '      <geometry><cylinder'))
     assert new.count("rpy=\"0 1.5707963267948966 0\"") == 1 and 'axis xyz="1 0 0"' in new
     f = tmp_path / "turned.urdf"
     f.write_text(text[:left] + new + text[block_end:])

@@ -431,7 +431,8 @@ def test_collada_meshes_are_converted_in_metres_and_cached(tmp_path):
     dae = dae.replace("<asset>", '<asset>\n    <unit meter="0.01" name="centimeter"/>', 1)
     (tmp_path / "mast.dae").write_text(dae)
     text = nh.load_robot("diffdrive").source.path.read_text().replace("</robot>", """
-  <link name="mast"><collision><origin xyz="0 0 0.2"/><geometry><mesh filename="mast.dae"/></geometry></collision></link>
+  <link name="mast"><collision><origin xyz="0 0 0.2"/><geometry><mesh filename="mast.dae"/></geometry>\
+</collision></link>
   <joint name="mast_joint" type="fixed"><parent link="base_link"/><child link="mast"/></joint>
 </robot>""")
     (tmp_path / "mast.urdf").write_text(text)

@@ -160,7 +160,8 @@ def _run_tty(args, timeout=300):
     master, slave = pty.openpty()
     # a terminal 100 columns wide (a fresh pty reports 0 x 0, where tqdm draws nothing)
     fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack("HHHH", 30, 100, 0, 0))
-    proc = subprocess.Popen([sys.executable, "-m", "nonholo_pin", *args], stdout=slave, stderr=slave, stdin=subprocess.DEVNULL)
+    proc = subprocess.Popen([sys.executable, "-m", "nonholo_pin", *args], stdout=slave, stderr=slave,
+                            stdin=subprocess.DEVNULL)
     os.close(slave)
     chunks = []
     while True:

@@ -270,7 +270,8 @@ def tracked(robot, path_name):
     make, laps = PATHS[path_name]
     ref = PathReference(make(), robot.vehicle.transform("x-aligned"), speed=0.5, laps=laps)
     duration = TRACK[path_name] or ref.duration
-    run = run_tracking(robot, ref, nh.MotionForceController(robot, ref, torque_limits=None), duration=duration, dt=2e-3, offset=(0.0, 0.1, 0.1))
+    run = run_tracking(robot, ref, nh.MotionForceController(robot, ref, torque_limits=None), duration=duration,
+                       dt=2e-3, offset=(0.0, 0.1, 0.1))
     return ref, run
 
 
@@ -394,7 +395,8 @@ def test_tracking_from_the_default_offset(robot_name, path_name):
     robot = nh.load_robot(robot_name)
     laps = 1 if path_name == "u_turn" else 2  # the U-turn is open
     ref = PathReference(PATHS[path_name][0](), robot.vehicle.transform("x-aligned"), speed=0.5, laps=laps)
-    run = run_tracking(robot, ref, nh.MotionForceController(robot, ref, torque_limits=None), duration=ref.duration, dt=1e-3, offset=(0.0, 0.5, 0.3))
+    run = run_tracking(robot, ref, nh.MotionForceController(robot, ref, torque_limits=None), duration=ref.duration,
+                       dt=1e-3, offset=(0.0, 0.5, 0.3))
     a = run.arrays
     last = a["position_error"][int(0.75 * (len(a["t"]) - 1)):]
     print(f"{robot_name} {path_name}: final {a['position_error'][-1]:.2e} m, rms last quarter "
@@ -458,7 +460,8 @@ def test_beyond_the_end_is_refused_and_closed_paths_run_laps():
     ref = PathReference(u_turn(), XAligned())
     with pytest.raises(nh.TrajectoryError, match=r"run for at most") as info:
         check_reference(ref, ref.duration + 1.0, 1e-3)
-    assert info.value.limit == pytest.approx(ref.duration) and info.value.t == pytest.approx(ref.duration + 1.0, abs=1e-3)
+    assert (info.value.limit == pytest.approx(ref.duration)
+            and info.value.t == pytest.approx(ref.duration + 1.0, abs=1e-3))
     one = PathReference(figure_eight(), XAligned())
     three = PathReference(figure_eight(), XAligned(), laps=3)
     assert three.duration == pytest.approx(3 * one.duration)

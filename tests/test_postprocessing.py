@@ -5,7 +5,8 @@ reference from ``examples/waypoints.csv`` (10.5 s: past its first re-anchoring, 
 at 100 Hz (held outputs), a baseline (outputs that
 are not views of one array), B = I (actuators push at the base), and the x-y-yaw root (the row-by-row
 fallbacks). Each run's arrays are compared with the oracles ``arrays_per_sample`` and
-``contact_arrays_per_sample`` (tests/oracles/run_arrays.py) on the same simulation log and control outputs: bit for bit where
+``contact_arrays_per_sample`` (tests/oracles/run_arrays.py) on the same simulation log and control outputs:
+bit for bit where
 the computation is the same one (the stacked ControlOutput fields, everything read from the log), and to
 1e-12 relative (max |a - b| <= 1e-12 max |b|, per array) where numpy's elementwise cos, sin, atan2 stand in
 for ``math``'s or the work is done in another order: lambda_d, the poses and errors built from them, the
@@ -92,7 +93,8 @@ def recorded(request):
     if ref_name == "path":
         assert isinstance(ref, PathReference) and 0.0 < ref.anchor_times[0] < duration
     q_joints, target = joint_preset(robot)
-    law = MotionForceController(robot, ref, torque_limits="urdf", joint_target=target, actuated=kw.pop("actuated", None))
+    law = MotionForceController(robot, ref, torque_limits="urdf", joint_target=target,
+                                actuated=kw.pop("actuated", None))
     law = make_controller(kw.pop("controller", "paper"), law)
     if target is not None:
         kw.update(q_joints=q_joints)
@@ -205,7 +207,8 @@ def test_motion_only_split_matches_allocate_on_random_matrices():
     B = np.eye(nv)[:, [3, 4, 5]]
     expected = np.array([allocate(R[i], J[i], B, W[i], None)[1] for i in range(N)])
     _assert_close("lambda", force_reference.motion_only_lambda_many(R, J, B, W), expected, tol=1e-10)
-    assert force_reference.motion_only_lambda_many(R, J, np.eye(nv)[:, [3, 4]], W) is None  # square R^T B: allocate's LU branch
+    # square R^T B: allocate's LU branch
+    assert force_reference.motion_only_lambda_many(R, J, np.eye(nv)[:, [3, 4]], W) is None
     J[7, 1] = J[7, 0]  # dependent rows at one state: allocate refuses it, so the batch hands over
     assert force_reference.motion_only_lambda_many(R, J, B, W) is None
 

@@ -31,7 +31,8 @@ def test_kkt_equals_pinocchio_forward_dynamics(name, root):
         assert np.abs(a - a_ref).max() <= 1e-9 * max(1.0, np.abs(a_ref).max())
         assert np.abs(lam - d2.lambda_c).max() <= 1e-9 * max(1.0, np.abs(d2.lambda_c).max())
         # and the solution satisfies both KKT rows
-        assert np.abs(robot.mass_matrix(q) @ a + robot.nonlinear_effects(q, v) - f - J.T @ lam).max() <= 1e-9 * max(1, np.abs(f).max())
+        assert (np.abs(robot.mass_matrix(q) @ a + robot.nonlinear_effects(q, v) - f - J.T @ lam).max()
+                <= 1e-9 * max(1, np.abs(f).max()))
         assert np.abs(J @ a + gamma).max() <= 1e-9
 
 
@@ -115,7 +116,8 @@ def test_a_state_gone_nan_is_named_by_its_first_step_even_if_the_controller_igno
     robot = nh.load_robot("diffdrive")
     B, _ = actuation_matrix(robot)
     plant = _PlantGoingNaN(robot, B, after, kkt)
-    with pytest.raises(nh.SimulationError, match=rf"step {after} \(t = {after * 1e-3:.6g} s\): the state became NaN") as err:
+    with pytest.raises(nh.SimulationError,
+                       match=rf"step {after} \(t = {after * 1e-3:.6g} s\): the state became NaN") as err:
         simulate(plant, lambda t, q, v: np.zeros(2), robot.neutral(), np.zeros(robot.nv), 1.0, 1e-3)
     assert err.value.__context__ is None or err.value.__suppress_context__  # no "during handling of" chain
 

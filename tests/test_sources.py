@@ -118,7 +118,8 @@ def test_file_uri_and_absolute_path(tmp_path):
 def test_relative_path_is_taken_from_base_dir_else_cwd(tmp_path, monkeypatch):
     f = _write(tmp_path / "robot" / "meshes" / "m.stl", "solid\nendsolid\n")
     (tmp_path / "other").mkdir()
-    assert resolve_package_uri("meshes/m.stl", [], base_dir=tmp_path / "robot") == tmp_path / "robot" / "meshes" / "m.stl"
+    assert resolve_package_uri("meshes/m.stl", [],
+                               base_dir=tmp_path / "robot") == tmp_path / "robot" / "meshes" / "m.stl"
     assert resolve_package_uri("../robot/meshes/m.stl", [], base_dir=tmp_path / "other").resolve() == f.resolve()
     assert resolve_package_uri("meshes/m.stl", [], base_dir=tmp_path) is None
     monkeypatch.chdir(tmp_path / "robot")

@@ -209,12 +209,15 @@ def test_tiago_supports_two_wheels_four_caster_spheres(tiago):
 _GEOMETRY_URDF = """<?xml version="1.0"?>
 <robot name="skids">
   <link name="base">
-    <inertial><origin xyz="0.1 0 0"/><mass value="5"/><inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.1"/></inertial>
+    <inertial><origin xyz="0.1 0 0"/><mass value="5"/><inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.1"/>\
+</inertial>
     <collision><origin xyz="0.1 0 0.1"/><geometry><box size="0.3 0.2 0.1"/></geometry></collision>
   </link>
-  <link name="wl"><inertial><mass value="1"/><inertia ixx="0.003" ixy="0" ixz="0" iyy="0.003" iyz="0" izz="0.005"/></inertial>
+  <link name="wl"><inertial><mass value="1"/><inertia ixx="0.003" ixy="0" ixz="0" iyy="0.003" iyz="0" izz="0.005"/>\
+</inertial>
     <collision><geometry><cylinder radius="0.1" length="0.04"/></geometry></collision></link>
-  <link name="wr"><inertial><mass value="1"/><inertia ixx="0.003" ixy="0" ixz="0" iyy="0.003" iyz="0" izz="0.005"/></inertial>
+  <link name="wr"><inertial><mass value="1"/><inertia ixx="0.003" ixy="0" ixz="0" iyy="0.003" iyz="0" izz="0.005"/>\
+</inertial>
     <collision><geometry><cylinder radius="0.1" length="0.04"/></geometry></collision></link>
   <joint name="jl" type="continuous"><parent link="base"/><child link="wl"/>
     <origin xyz="0 0.2 0" rpy="-1.5707963267948966 0 0"/><axis xyz="0 0 1"/></joint>
@@ -226,8 +229,10 @@ _GEOMETRY_URDF = """<?xml version="1.0"?>
   </link>
   <joint name="skid_joint" type="fixed"><parent link="base"/><child link="skid"/><origin xyz="0 0 0"/></joint>
   <link name="rollers">
-    <collision><origin xyz="-0.2 0.05 -0.07" rpy="1.5707963267948966 0 0"/><geometry><cylinder radius="0.03" length="0.02"/></geometry></collision>
-    <collision><origin xyz="-0.2 -0.05 -0.07" rpy="0 0 0.3"/><geometry><mesh filename="MESH" scale="0.5 0.5 0.5"/></geometry></collision>
+    <collision><origin xyz="-0.2 0.05 -0.07" rpy="1.5707963267948966 0 0"/>\
+<geometry><cylinder radius="0.03" length="0.02"/></geometry></collision>
+    <collision><origin xyz="-0.2 -0.05 -0.07" rpy="0 0 0.3"/>\
+<geometry><mesh filename="MESH" scale="0.5 0.5 0.5"/></geometry></collision>
   </link>
   <joint name="rollers_joint" type="fixed"><parent link="base"/><child link="rollers"/><origin xyz="0 0 0"/></joint>
 </robot>

@@ -207,7 +207,8 @@ def test_base_options_are_passed_on_as_given(tmp_path, monkeypatch):
     urdf = str(Path("urdf/diffdrive.urdf").resolve())  # a worker need not run in this directory
     base = base_argv(args, args.sweep_track_actions)
     assert base == [f"--robot={urdf}", "--speed=0.5", "--hold-joints", "--plant=kkt"]  # track's order; no defaults
-    track = sweep_cases.parse_case(sweep_cases.cross_product(base, sweep_cases.parse_grid({"offset": "0,0,0", "kz": "1"}))[0].argv)
+    track = sweep_cases.parse_case(
+        sweep_cases.cross_product(base, sweep_cases.parse_grid({"offset": "0,0,0", "kz": "1"}))[0].argv)
     assert (track.robot, track.speed, track.hold_joints, track.plant, track.kz) == (urdf, 0.5, True, "kkt", 1.0)
     code, _, err = sweep_cli(*CIRCLE, "--origin=1,2", "--offsets", "0,0,0", "--kz", "1", "--out", str(tmp_path / "o"))
     assert code == 2 and "case 0" in err and "--origin" in err and "expected 3 numbers" in err
@@ -492,7 +493,8 @@ def test_grid_of_one_and_of_three_parameters():
     assert g.row_name == "kz" and g.values.shape == (3, 1)
     np.testing.assert_array_equal(g.row_values, [1.0, 2.0, 4.0])
     np.testing.assert_array_equal(g.values[:, 0], [1.0, 4.0, 16.0])
-    cases = sweep_cases.cross_product([], sweep_cases.parse_grid({"offset": "0,0,0;1,0,0", "kz": "1,2", "friction": "0.5,0.8,1"}))
+    cases = sweep_cases.cross_product([], sweep_cases.parse_grid({"offset": "0,0,0;1,0,0", "kz": "1,2",
+                                                                  "friction": "0.5,0.8,1"}))
     g = sweep_figure.sweep_grid(cases, _rows(cases, lambda c: c.index), "settling_time_s")
     assert g.values.shape == (2, 6) and g.col_name == "kz, friction" and g.col_labels[1] == "kz=1.0, friction=0.8"
     np.testing.assert_array_equal(g.values.ravel(), np.arange(12.0))  # cross product order = row-major grid

@@ -94,7 +94,8 @@ def test_lambda_d_is_the_reference_constraint_force(circle60):
 
 def test_fully_actuated_robot_tracks_a_desired_lateral_force(robot):
     lam_d = np.array([0.0, 5.0, 0.0])  # 5 N of lateral friction at the left wheel row, held constant
-    run = _ideal(robot, Circle(), duration=25.0, dt=1e-3, offset=OFFSET, actuated="all", force_reference=lambda t: lam_d)
+    run = _ideal(robot, Circle(), duration=25.0, dt=1e-3, offset=OFFSET, actuated="all",
+                 force_reference=lambda t: lam_d)
     a = run.arrays
     assert run.summary["force_case"] == "exact"
     assert np.abs(a["lam"] - lam_d).max() <= 1e-6

@@ -295,7 +295,9 @@ def test_wheel_radius_prefers_collision_and_skips_cylinders_across_the_axis():
 
 def test_wheel_radius_tolerance_on_the_cylinder_axis():
     """Accepted when cos(angle to the spin axis) > 0.999, i.e. angle < 0.0447 rad."""
-    tilt = lambda a: parse_urdf(_wheel_urdf(collision=_cylinder(0.1, f"{math.pi / 2 + a} 0 0")))
+    def tilt(a):
+        return parse_urdf(_wheel_urdf(collision=_cylinder(0.1, f"{math.pi / 2 + a} 0 0")))
+
     assert wheel_radius(tilt(0.03), "wheel_joint", np.array([0.0, 1.0, 0.0])) == 0.1
     with pytest.raises(nh.WheelError):
         wheel_radius(tilt(0.06), "wheel_joint", np.array([0.0, 1.0, 0.0]))
@@ -303,7 +305,8 @@ def test_wheel_radius_tolerance_on_the_cylinder_axis():
 
 def test_wheel_radius_refuses_a_cylinder_across_the_axis():
     urdf = parse_urdf(_wheel_urdf(collision=_cylinder(0.1), visual=_cylinder(0.1, "0 1.5707963267948966 0")))
-    with pytest.raises(nh.WheelError, match=r"'wheel_joint'.*'wheel_link'.*no cylinder.*\[0\.0, 1\.0, 0\.0\].*wheel_radius="):
+    with pytest.raises(nh.WheelError,
+                       match=r"'wheel_joint'.*'wheel_link'.*no cylinder.*\[0\.0, 1\.0, 0\.0\].*wheel_radius="):
         wheel_radius(urdf, "wheel_joint", np.array([0.0, 1.0, 0.0]))
 
 

@@ -40,7 +40,8 @@ def add_scenario_options(p: argparse.ArgumentParser, add_robot_options, duration
                    "path: the waypoints or timed poses of --path")
     p.add_argument("--path", default=None, metavar="FILE",
                    help="CSV of waypoints (x, y in m) or timed poses (t, x, y[, theta]) for --reference path")
-    p.add_argument("--speed", type=float, default=None, help="reference speed, m/s (circle: along the path; sine: along x)")
+    p.add_argument("--speed", type=float, default=None,
+                   help="reference speed, m/s (circle: along the path; sine: along x)")
     p.add_argument("--radius", type=float, default=None, help="circle radius, m (default 1)")
     p.add_argument("--amplitude", type=float, default=None, help="sine amplitude, m (default 0.5)")
     p.add_argument("--wavenumber", type=float, default=None, help="sine wavenumber, rad/m (default 0.5)")
@@ -62,7 +63,8 @@ def add_scenario_options(p: argparse.ArgumentParser, add_robot_options, duration
                    help="actuator bounds kept by the controller: the URDF's effort limits (default), none, "
                    "or one value in N m for every revolute actuator (prismatic ones keep the URDF's)")
     p.add_argument("--friction", type=float, default=DEFAULT_FRICTION, metavar="MU",
-                   help=f"tyre-ground friction coefficient for friction use and slip prediction (default {DEFAULT_FRICTION:g})")
+                   help="tyre-ground friction coefficient for friction use and slip prediction "
+                   f"(default {DEFAULT_FRICTION:g})")
     p.add_argument("--quiet", action="store_true", help="no progress bar, no table, no warnings")
     p.add_argument("--progress-delay", type=float, default=2.0, metavar="S",
                    help="show the progress bar (on a terminal) once a run has taken S s of wall time (default 2)")
@@ -75,7 +77,8 @@ PLANTS = ("kkt", "mujoco")
 def add_plant_options(p: argparse.ArgumentParser) -> None:
     """The simulated plant and the faults between it and the controller (track and compare)."""
     p.add_argument("--plant", choices=PLANTS, default="kkt",
-                   help="kkt: ideal rolling constraints (default); mujoco: MuJoCo's friction contacts (extra 'mujoco'), "
+                   help="kkt: ideal rolling constraints (default); mujoco: MuJoCo's friction contacts "
+                   "(extra 'mujoco'), "
                    "with --friction as the contacts' friction")
     p.add_argument("--contact-timeconst", type=float, default=None, metavar="S",
                    help="MuJoCo's contact time constant, s (default 0.005; smaller: stiffer contact, less creep)")
@@ -95,7 +98,8 @@ def add_run_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--controller", default="paper", metavar="NAME",
                    help="paper (default), fierro-lewis or kinematic-pid (baselines of the literature)")
     p.add_argument("--actuated", default=None, metavar="all|J1,J2,...",
-                   help="actuated joints; 'all' = B = I (fully actuated, lambda assignable); default: wheels + free joints")
+                   help="actuated joints; 'all' = B = I (fully actuated, lambda assignable); default: wheels + "
+                   "free joints")
     p.add_argument("--lambda-d", type=_floats(), default=None, metavar="N,...",
                    help="constant desired constraint force per constraint row, N (with --actuated all)")
     p.add_argument("--sampling", choices=("zoh", "stage"), default="zoh",
@@ -146,7 +150,8 @@ def format_summary(summary: dict) -> str:
     rows = [
         ("robot", summary["robot"], ""),
         ("plant / controller", f"{summary.get('plant', 'kkt')} / {summary.get('controller', 'paper')}", ""),
-        ("reference / transform", f"{summary['reference']} / {summary['transform']} (n = {summary['chained_dim']})", ""),
+        ("reference / transform", f"{summary['reference']} / {summary['transform']} (n = {summary['chained_dim']})",
+         ""),
         ("duration / dt", f"{summary['duration_s']:g} / {summary['dt_s']:g}", "s"),
         ("final position error", f"{summary['final_position_error_m']:.3e}", "m"),
         ("final heading error", f"{summary['final_heading_error_rad']:.3e}", "rad"),
@@ -176,7 +181,8 @@ def _contact_rows(summary: dict) -> list[tuple[str, str, str]]:
         return []
     rows = [("max slip speed (contact points)", f"{summary['max_slip_m_per_s']:.3e}", "m/s")]
     if summary.get("contact_force_rms_error_N") is not None:
-        rows.append(("rms |lambda predicted - measured| (2nd half)", f"{summary['contact_force_rms_error_N']:.3e}", "N"))
+        rows.append(("rms |lambda predicted - measured| (2nd half)", f"{summary['contact_force_rms_error_N']:.3e}",
+                     "N"))
     return rows
 
 
@@ -354,7 +360,8 @@ def limit_warnings(summary: dict) -> list[str]:
                    f"{summary['friction_coefficient']:g} (softer gains, a slower reference or more grip)")
     if summary.get("slip_detected"):
         out.append(f"the wheels slipped on the {summary.get('plant')} plant: contact points up to "
-                   f"{summary['max_slip_m_per_s']:.3g} m/s (threshold {summary.get('slip_threshold_m_per_s', 0):.3g} m/s) "
+                   f"{summary['max_slip_m_per_s']:.3g} m/s "
+                   f"(threshold {summary.get('slip_threshold_m_per_s', 0):.3g} m/s) "
                    f"at mu = {summary['friction_coefficient']:g}: the rolling the controller assumes did not hold")
     if (summary.get("max_stray_contact_force_N") or 0.0) > 0.0:
         out.append(f"parts other than the wheels and supports touched the ground on the {summary.get('plant')} plant "

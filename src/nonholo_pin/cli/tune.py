@@ -34,7 +34,8 @@ def _command(args, row) -> str:
     if args.reference:
         parts += ["--reference", args.reference]
     for flag, value in (("--speed", args.speed), ("--radius", args.radius), ("--amplitude", args.amplitude),
-                        ("--wavenumber", args.wavenumber), ("--path", args.path), ("--wheels", args.wheels), ("--steering", args.steering),
+                        ("--wavenumber", args.wavenumber), ("--path", args.path), ("--wheels", args.wheels),
+                        ("--steering", args.steering),
                         ("--vehicle", args.vehicle), ("--wheel-radius", args.wheel_radius)):
         if value is not None:
             parts += [flag, ",".join(value) if isinstance(value, list) else str(value)]
@@ -42,7 +43,8 @@ def _command(args, row) -> str:
         parts += ["--root", args.root]
     if args.hold_joints:
         parts.append("--hold-joints")
-    parts += [f"--origin={','.join(repr(o) for o in args.origin)}", f"--offset={','.join(repr(o) for o in args.offset)}",
+    parts += [f"--origin={','.join(repr(o) for o in args.origin)}",
+              f"--offset={','.join(repr(o) for o in args.offset)}",
               "--duration", repr(args.duration), "--dt", repr(args.dt), "--poles", *[repr(p) for p in row["poles"]],
               "--k1", repr(row["k1"]), "--kz", repr(row["kz"]), "--torque-limit", str(args.torque_limit),
               "--friction", repr(args.friction), "--out", str(Path(args.out) / "track")]
@@ -60,7 +62,8 @@ def format_candidates(candidates: list[dict], best: int) -> str:
                          f"{r['error'][:60]} | | | no | | |")
             continue
         settle = "never" if r["settling_time_s"] is None else f"{r['settling_time_s']:.2f}"
-        lines.append(f"| {r['scale']:.4g} | {r['kz_ratio']:.3g} | {r['k1']:.4g} | {r['kz']:.4g} | {100 * r['saturated_fraction']:.1f} | "
+        lines.append(f"| {r['scale']:.4g} | {r['kz_ratio']:.3g} | {r['k1']:.4g} | {r['kz']:.4g} | "
+                     f"{100 * r['saturated_fraction']:.1f} | "
                      f"{'yes' if r['slip_predicted'] else 'no'} | {'yes' if r['tip_over_predicted'] else 'no'} | "
                      f"{'yes' if r['fits'] else 'no'} | {settle} | {r['final_position_error_m']:.2e} |{mark}")
     return "\n".join(lines)
@@ -93,7 +96,8 @@ def cmd_tune(args) -> int:
             bar.close()
     out = Path(args.out)
     row = result.chosen
-    tuned = {"poles": row["poles"], "k1": row["k1"], "kz": row["kz"], "scale": row["scale"], "kz_ratio": row["kz_ratio"],
+    tuned = {"poles": row["poles"], "k1": row["k1"], "kz": row["kz"], "scale": row["scale"],
+             "kz_ratio": row["kz_ratio"],
              "settling_time_s": row["settling_time_s"], "settle_tol_m": args.settle_tol,
              "final_position_error_m": row["final_position_error_m"], "command": _command(args, row),
              "candidates": result.candidates}

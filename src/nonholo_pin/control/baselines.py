@@ -1,4 +1,5 @@
-"""Baseline tracking laws to compare the paper's with, behind the controller's interface: Kanayama's kinematic law lifted
+"""Baseline tracking laws to compare the paper's with, behind the controller's interface:
+Kanayama's kinematic law lifted
 by Fierro-Lewis computed torque, and the kinematic law with a wheel-speed PI. Each is built on the paper's
 :class:`~nonholo_pin.control.controller.MotionForceController` (robot, reference, actuators, limits). See
 docs/baselines.md.

@@ -47,7 +47,8 @@ def unfit_reason(controller) -> str | None:
     else:
         if plan.P is None or plan.R is None or plan.K is None:
             return "its vehicle's maps P, R or its force split are not constant (a base actuated in world coordinates)"
-        if type(vehicle).state_floats is not Vehicle.state_floats or type(vehicle).pose_floats is not Vehicle.pose_floats:
+        if (type(vehicle).state_floats is not Vehicle.state_floats
+                or type(vehicle).pose_floats is not Vehicle.pose_floats):
             return f"its vehicle {type(vehicle).__name__} has its own state or pose"
     if controller.force_reference is not None:
         return "it has a force reference lambda_d (the force split then solves per step)"
@@ -65,7 +66,8 @@ def control_kernel(controller):
         ``kernel.step(q, v, u1d, u2d, u1d', u2d', *x_d)`` (free joints held at ``kernel.set_hold(q_d)``) or
         ``kernel.step_target(q, v, u1d, u2d, u1d', u2d', q_d, q_d', q_d'', *x_d)``: a fresh array [tau (r),
         lambda (m), x, y (n), u, u_c, z (k), x_d (n)], or None where the Python step must decide (a non-finite
-        state, a chained form's bounds, a torque beyond its bound, a solve near its refusal threshold). ``kernel.set_frame(x0, y0, th0, cos th0, sin th0)`` sets the
+        state, a chained form's bounds, a torque beyond its bound, a solve near its refusal threshold).
+        ``kernel.set_frame(x0, y0, th0, cos th0, sin th0)`` sets the
         reference's frame.
 
     Raises

@@ -30,7 +30,8 @@ def _read_only(a: np.ndarray | None) -> np.ndarray | None:
 
 @dataclass(frozen=True, eq=False)
 class SteeringPlan:
-    """A steered vehicle's maps as sums over the steering basis (:class:`~nonholo_pin.model.steering.SteeringExpansion`).
+    """A steered vehicle's maps as sums over the steering basis
+    (:class:`~nonholo_pin.model.steering.SteeringExpansion`).
 
     Attributes
     ----------

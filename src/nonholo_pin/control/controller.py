@@ -306,7 +306,8 @@ class MotionForceController:
         return ControlOutput(out[st], out[sl], self._no_lam_d, out[sx], out[sxd], out[sy], out[su], out[suc], out[sz])
 
     def python_step(self, t: float, q: np.ndarray, v: np.ndarray, evaluated=None, target=None) -> ControlOutput:
-        """:meth:`step` in Python, on plain floats and the plan's constant maps; raises as :meth:`step` does. ``evaluated``: the reference's ``evaluate_floats(t)`` and ``target``: the joint target's
+        """:meth:`step` in Python, on plain floats and the plan's constant maps; raises as :meth:`step` does.
+        ``evaluated``: the reference's ``evaluate_floats(t)`` and ``target``: the joint target's
         (q_d, q_d', q_d'') at t, when the compiled step has them already (each is called once a step)."""
         qv, plan = q.tolist(), self.plan
         if not math.isfinite(sum(qv) + sum(v.tolist())):  # one NaN/inf anywhere makes the sum non-finite

@@ -53,7 +53,8 @@ class ConstraintForceAlongReference:
         them already (:func:`joint_targets_many` of the same controller); default: evaluated here.
 
         Column-wise: the reference's ``evaluate_many``, the states (``state_from_x`` on columns, the frames
-        by ``poses_at``), nu and nu' (:func:`~nonholo_pin.model.chained.inputs_many`), q_d (:meth:`Robot.configurations_from_states`,
+        by ``poses_at``), nu and nu' (:func:`~nonholo_pin.model.chained.inputs_many`), q_d
+        (:meth:`Robot.configurations_from_states`,
         the free joints' targets instant by instant), v_b = R nu and v_b' = R nu' (constant R; a steered
         vehicle's R(phi) and acceleration as sums over the steering basis, as in the control step), one
         batched RNEA, and the split (the constant K on all rows at once; a steered vehicle's minimum-norm split

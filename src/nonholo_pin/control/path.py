@@ -288,7 +288,8 @@ class PathReference(Reference):
         check_cusp(p, sigma, lab)
         times, pts, bc = resample_at_speed(p, sigma, closed, V)
         spline = make_interp_spline(times, pts, k=DEGREE, bc_type=bc)
-        self._setup(transform, P, lab, PathCurve(spline, times[0], times[-1], closed), times[::RESAMPLE], laps, cone_deg,
+        self._setup(transform, P, lab, PathCurve(spline, times[0], times[-1], closed), times[::RESAMPLE],
+                    laps, cone_deg,
                     max_steering_rad, wheelbase_m, max_curvature_per_m, name, speed=V)
 
     # -------------------------------------------------------------------------------- constructors

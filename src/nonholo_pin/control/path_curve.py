@@ -16,7 +16,9 @@ from ..errors import TrajectoryError
 from ..model.frames import Frame
 from .references import U1_MIN
 
-__all__ = ["PathCurve", "DEGREE", "RESAMPLE", "NATURAL_ENDS", "chained_from_jets", "chained_scalar", "check_cusp", "check_spacing", "check_speed", "chord_spline", "place_points", "resample_at_speed", "u1_floor", "waypoint_array", "waypoint_labels"]
+__all__ = ["PathCurve", "DEGREE", "RESAMPLE", "NATURAL_ENDS", "chained_from_jets", "chained_scalar", "check_cusp",
+           "check_spacing", "check_speed", "chord_spline", "place_points", "resample_at_speed", "u1_floor",
+           "waypoint_array", "waypoint_labels"]
 
 #: Spline degree: C^4, enough for n <= 4.
 DEGREE = 5

@@ -289,7 +289,8 @@ def _chain_rhs(x, u):
     return rhs
 
 
-def check_reference(reference, duration: float, dt: float, *, u1_min: float = U1_MIN, fd_tol: float = 1e-6) -> ReferenceCheck:
+def check_reference(reference, duration: float, dt: float, *, u1_min: float = U1_MIN,
+                    fd_tol: float = 1e-6) -> ReferenceCheck:
     """Check Assumptions 1 and 2 (and consistency with (8)) at every instant k dt of [0, duration].
 
     Raises

@@ -139,7 +139,8 @@ def link_inertias(urdf: yourdfpy.URDF, positions: dict[str, float] | None = None
             continue
         T = poses[link.name] @ _origin(link.inertial.origin)
         Rl = T[:3, :3]
-        out.append(LinkInertia(link.name, float(link.inertial.mass), T[:3, 3].copy(), Rl @ link.inertial.inertia @ Rl.T))
+        out.append(LinkInertia(link.name, float(link.inertial.mass), T[:3, 3].copy(),
+                               Rl @ link.inertial.inertia @ Rl.T))
     return out
 
 

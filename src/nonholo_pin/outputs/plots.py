@@ -75,7 +75,8 @@ def write_plots(run, out_dir: str | os.PathLike) -> list[Path]:
     fig, ax = plt.subplots(figsize=(7.2, 4.4))
     units = s.get("chained_units", [])
     for i in range(a["y"].shape[1]):
-        ax.semilogy(t, np.maximum(np.abs(a["y"][:, i]), _FLOOR), label=f"|y{i + 1}| [{units[i] if i < len(units) else '-'}]")
+        ax.semilogy(t, np.maximum(np.abs(a["y"][:, i]), _FLOOR),
+                    label=f"|y{i + 1}| [{units[i] if i < len(units) else '-'}]")
     ax.set_xlabel("t [s]")
     ax.set_ylabel("chained error |y_i| [units of x_i]")
     ax.set_title("chained-form tracking errors y = x - x_d")

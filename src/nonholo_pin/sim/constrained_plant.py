@@ -90,7 +90,8 @@ class ConstrainedPlant(Plant):
         self._J_body, self._drift_body = robot.constraints.jacobian_body, robot.constraints.drift_body
         auto = kkt == "auto"
         if auto:  # C++ where the rows' independence is proven once (constant J, or over the steering range)
-            kkt = "cpp" if HAS_CPP_KKT and (robot.constant or robot.vehicle.steering_expansion is not None) else "python"
+            kkt = ("cpp" if HAS_CPP_KKT and (robot.constant or robot.vehicle.steering_expansion is not None)
+                   else "python")
         if kkt == "cpp":
             try:
                 self._check_cpp(robot)

@@ -264,7 +264,8 @@ def _compile_error(source, exc: Exception, joints=()) -> RobotLoadError:
     element = m.group(1) if m else None
     where = f" (element {element!r})" if element else ""
     named = {} if element is None else {"joint": element} if element in joints else {"link": element.split("#")[0]}
-    return RobotLoadError(f"MuJoCo cannot compile {source.path}{where}: {msg}. Fix the URDF{' there' if element else ''}, "
+    return RobotLoadError(f"MuJoCo cannot compile {source.path}{where}: {msg}. "
+                          f"Fix the URDF{' there' if element else ''}, "
                           "or use the KKT plant (--plant kkt)", path=str(source.path), **named)
 
 
@@ -501,8 +502,10 @@ class StateMap:
                 continue
             name = rmodel.names[j]
             mj = model.joint(name)
-            if int(mj.type[0]) not in (int(mujoco.mjtJoint.mjJNT_HINGE), int(mujoco.mjtJoint.mjJNT_SLIDE)) or jm.nv != 1:
-                raise RobotLoadError(f"joint {name!r}: only one-coordinate joints map to MuJoCo (got nq {jm.nq}, nv {jm.nv})",
+            if (int(mj.type[0]) not in (int(mujoco.mjtJoint.mjJNT_HINGE), int(mujoco.mjtJoint.mjJNT_SLIDE))
+                    or jm.nv != 1):
+                raise RobotLoadError(f"joint {name!r}: only one-coordinate joints map to MuJoCo "
+                                     f"(got nq {jm.nq}, nv {jm.nv})",
                                      joint=name)
             adr_q, adr_v = int(mj.qposadr[0]), int(mj.dofadr[0])
             if jm.nq == 2:  # Pinocchio's unbounded revolute: (cos, sin)

@@ -445,7 +445,8 @@ def contact_report(t, lam_predicted, contact_force, jv, normal_predicted=None, n
     if normal_predicted is not None and normal_measured is not None:
         n_p, n_m = np.asarray(normal_predicted, dtype=float), np.asarray(normal_measured, dtype=float)
         if n_p.shape != n_m.shape or n_p.shape[0] != t.shape[0]:
-            raise ValueError(f"normal_predicted {n_p.shape} and normal_measured {n_m.shape} must match, N = {t.shape[0]}")
+            raise ValueError(f"normal_predicted {n_p.shape} and normal_measured {n_m.shape} must match, "
+                             f"N = {t.shape[0]}")
         n_err, n_scale = _rms(n_p[half] - n_m[half]), _rms(n_p[half])
         out["normal_force_rms_error_N"] = n_err
         out["normal_force_rms_relative"] = n_err / n_scale if n_scale > 0 else None

@@ -22,7 +22,8 @@ from .plant_options import KKTPlantOptions, MujocoPlantOptions, PlantOptions, ch
 from .run_arrays import contact_arrays, contact_summary, limits_summary, run_summary, tracking_arrays
 from .simulator import check_timing, simulate
 
-__all__ = ["TrackingRun", "Faults", "initial_state", "check_run", "run_tracking", "KKTPlantOptions", "MujocoPlantOptions",
+__all__ = ["TrackingRun", "Faults", "initial_state", "check_run", "run_tracking", "KKTPlantOptions",
+           "MujocoPlantOptions",
            "DEFAULT_FRICTION"]
 
 #: Tyre-ground friction coefficient assumed when none is given (rubber on dry concrete is about 0.8).

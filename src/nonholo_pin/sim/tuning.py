@@ -174,7 +174,8 @@ def tune_gains(robot, reference, *, offset=(0.0, 0.5, 0.3), duration: float = 30
     if best["run"] is None:
         ran = [row for row in rows if row["saturated_fraction"] is not None]
         least = min(ran, key=lambda row: row["saturated_fraction"]) if ran else rows[0]
-        what = (f"{100 * least['saturated_fraction']:.1f} % of steps saturated" if least["saturated_fraction"] is not None
+        what = (f"{100 * least['saturated_fraction']:.1f} % of steps saturated"
+                if least["saturated_fraction"] is not None
                 else least["error"])
         raise GainError(
             f"no gain scale in [1/64, 8] keeps the run within the limits from this start (closest: scale "
