@@ -27,10 +27,10 @@ import numpy as np
 
 import nonholo_pin as nh
 from nonholo_pin.control.actuation import actuation_matrix
-from nonholo_pin.sim.mujoco_plant import MujocoPlant
 from nonholo_pin.control.presets import joint_preset, make_reference
-from nonholo_pin.sim.scenario import run_tracking
 from nonholo_pin.sim.constrained_plant import ConstrainedPlant
+from nonholo_pin.sim.mujoco_plant import MujocoPlant
+from nonholo_pin.sim.scenario import run_tracking
 from nonholo_pin.sim.simulator import simulate
 
 THREE = str(Path(__file__).resolve().parents[1] / "tests" / "data" / "three_support.urdf")
@@ -48,7 +48,8 @@ def closed_loop(robot, reference, plant, duration, offset, friction=1.0, tc=None
     """The CLI's pipeline (run_tracking) on the named plant: (run, wall time s)."""
     q_joints, _ = joint_preset(robot)
     start = time.perf_counter()
-    run = run_tracking(robot, reference, duration=duration, offset=offset, q_joints=q_joints, friction=friction, plant=nh.MujocoPlantOptions(contact_timeconst=tc))
+    run = run_tracking(robot, reference, duration=duration, offset=offset, q_joints=q_joints, friction=friction,
+                       plant=nh.MujocoPlantOptions(contact_timeconst=tc))
     return run, time.perf_counter() - start
 
 

@@ -13,12 +13,18 @@ import numpy as np
 import pytest
 
 import nonholo_pin as nh
-from nonholo_pin.control.baselines import make_controller
-from nonholo_pin.cli.options import add_robot_options as _add_robot_options
 from nonholo_pin.cli.compare import add_compare_parser
-from nonholo_pin.control.baselines import CONTROLLERS
-from nonholo_pin.sim.compare import (COLUMNS, EXTRA_COLUMNS, PEAK_SEARCH_RUNS, SETTLE_TOL_M, _scale_for_peak,
-                                     run_comparison, smallest_torque_limit)
+from nonholo_pin.cli.options import add_robot_options as _add_robot_options
+from nonholo_pin.control.baselines import CONTROLLERS, make_controller
+from nonholo_pin.sim.compare import (
+    COLUMNS,
+    EXTRA_COLUMNS,
+    PEAK_SEARCH_RUNS,
+    SETTLE_TOL_M,
+    _scale_for_peak,
+    run_comparison,
+    smallest_torque_limit,
+)
 
 
 @pytest.fixture(scope="module")
@@ -135,7 +141,11 @@ def test_force_error_only_with_a_force_reference(robot):
     rows = run_comparison(robot, ref, ["paper", "kinematic-pid"], duration=0.4, timing_samples=3,
                           force_reference=lambda t: lam_d).rows
     for row in rows:
-        a = nh.run_tracking(robot, ref, make_controller(row["controller"], nh.MotionForceController(robot, ref, force_reference=lambda t: lam_d, torque_limits="urdf")), duration=0.4).arrays
+        a = nh.run_tracking(robot, ref,
+                            make_controller(row["controller"],
+                                            nh.MotionForceController(robot, ref, force_reference=lambda t: lam_d,
+                                                                     torque_limits="urdf")),
+                            duration=0.4).arrays
         n = len(a["t"])
         last = slice(int(0.75 * (n - 1)), n)
         expect = np.abs(a["lam"][last] - lam_d).max()
@@ -163,7 +173,8 @@ def test_default_peak_target_is_capped_at_the_limit(robot):
     """A 1 N m limit below every law's unclipped peak at equal bandwidth (three runs without limits here): the
     default target is the limit, and every law, slowed to it, meets it under the clip."""
     ref = nh.Circle()
-    peaks = [nh.run_tracking(robot, ref, make_controller(n, nh.MotionForceController(robot, ref, torque_limits=None)), duration=0.5).summary["peak_torque_Nm"]
+    peaks = [nh.run_tracking(robot, ref, make_controller(n, nh.MotionForceController(robot, ref, torque_limits=None)),
+                             duration=0.5).summary["peak_torque_Nm"]
              for n in CONTROLLERS]
     assert min(peaks) > 1.0
     c = run_comparison(robot, ref, duration=0.5, equal="peak-torque", torque_limits=1.0, timing_samples=2)
@@ -261,8 +272,8 @@ def test_tracking_errors_against_the_runs_own_and_a_held_law(robot):
     """Nominal: the reference evaluated at every t gives the run's own position and heading errors (1e-12). A law
     at 50 Hz holds its logged x_d for 20 steps, but the run's errors are taken against the reference at the plant's
     instants too: both agree at every step, and the held x_d lags the reference in between."""
-    from nonholo_pin.sim.scenario import run_tracking
     from nonholo_pin.sim.compare import tracking_errors
+    from nonholo_pin.sim.scenario import run_tracking
 
     ref = nh.Circle()
     a = run_tracking(robot, ref, duration=1.0).arrays

@@ -17,14 +17,14 @@ import pytest
 
 import nonholo_pin as nh
 from nonholo_pin.control.actuation import actuation_matrix
+from nonholo_pin.control.presets import joint_preset, make_reference
 from nonholo_pin.model.loads import GroundLoads
 from nonholo_pin.model.roots import planar_to_xyyaw
 from nonholo_pin.sim import mujoco_model, mujoco_plant
+from nonholo_pin.sim.constrained_plant import ConstrainedPlant
 from nonholo_pin.sim.mujoco_model import RestPose
 from nonholo_pin.sim.mujoco_plant import MujocoPlant, contact_report
 from nonholo_pin.sim.scenario import initial_state
-from nonholo_pin.control.presets import joint_preset, make_reference
-from nonholo_pin.sim.constrained_plant import ConstrainedPlant
 from nonholo_pin.sim.simulator import simulate
 
 mujoco = pytest.importorskip("mujoco")
@@ -431,7 +431,8 @@ def test_collada_meshes_are_converted_in_metres_and_cached(tmp_path):
     dae = dae.replace("<asset>", '<asset>\n    <unit meter="0.01" name="centimeter"/>', 1)
     (tmp_path / "mast.dae").write_text(dae)
     text = nh.load_robot("diffdrive").source.path.read_text().replace("</robot>", """
-  <link name="mast"><collision><origin xyz="0 0 0.2"/><geometry><mesh filename="mast.dae"/></geometry></collision></link>
+  <link name="mast"><collision><origin xyz="0 0 0.2"/><geometry><mesh filename="mast.dae"/></geometry>\
+</collision></link>
   <joint name="mast_joint" type="fixed"><parent link="base_link"/><child link="mast"/></joint>
 </robot>""")
     (tmp_path / "mast.urdf").write_text(text)

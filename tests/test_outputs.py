@@ -6,18 +6,18 @@ import fcntl
 import os
 import pty
 import struct
-import termios
 import subprocess
 import sys
+import termios
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 import nonholo_pin as nh
+from nonholo_pin.control.presets import make_reference
 from nonholo_pin.outputs.plots import PLOT_FILES, write_plots
 from nonholo_pin.outputs.replay import REPLAY_FPS, write_replay_html
-from nonholo_pin.control.presets import make_reference
 from nonholo_pin.sim.scenario import run_tracking
 
 CHROMIUM = Path("/usr/bin/chromium")
@@ -160,7 +160,8 @@ def _run_tty(args, timeout=300):
     master, slave = pty.openpty()
     # a terminal 100 columns wide (a fresh pty reports 0 x 0, where tqdm draws nothing)
     fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack("HHHH", 30, 100, 0, 0))
-    proc = subprocess.Popen([sys.executable, "-m", "nonholo_pin", *args], stdout=slave, stderr=slave, stdin=subprocess.DEVNULL)
+    proc = subprocess.Popen([sys.executable, "-m", "nonholo_pin", *args], stdout=slave, stderr=slave,
+                            stdin=subprocess.DEVNULL)
     os.close(slave)
     chunks = []
     while True:

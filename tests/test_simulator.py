@@ -8,8 +8,8 @@ import pytest
 
 import nonholo_pin as nh
 from nonholo_pin.control.actuation import actuation_matrix
-from nonholo_pin.sim.constrained_plant import ConstrainedPlant
 from nonholo_pin.model.dynamics import constrained_forward_dynamics
+from nonholo_pin.sim.constrained_plant import ConstrainedPlant
 from nonholo_pin.sim.simulator import simulate
 
 
@@ -31,7 +31,8 @@ def test_kkt_equals_pinocchio_forward_dynamics(name, root):
         assert np.abs(a - a_ref).max() <= 1e-9 * max(1.0, np.abs(a_ref).max())
         assert np.abs(lam - d2.lambda_c).max() <= 1e-9 * max(1.0, np.abs(d2.lambda_c).max())
         # and the solution satisfies both KKT rows
-        assert np.abs(robot.mass_matrix(q) @ a + robot.nonlinear_effects(q, v) - f - J.T @ lam).max() <= 1e-9 * max(1, np.abs(f).max())
+        assert (np.abs(robot.mass_matrix(q) @ a + robot.nonlinear_effects(q, v) - f - J.T @ lam).max()
+                <= 1e-9 * max(1, np.abs(f).max()))
         assert np.abs(J @ a + gamma).max() <= 1e-9
 
 
@@ -115,7 +116,8 @@ def test_a_state_gone_nan_is_named_by_its_first_step_even_if_the_controller_igno
     robot = nh.load_robot("diffdrive")
     B, _ = actuation_matrix(robot)
     plant = _PlantGoingNaN(robot, B, after, kkt)
-    with pytest.raises(nh.SimulationError, match=rf"step {after} \(t = {after * 1e-3:.6g} s\): the state became NaN") as err:
+    with pytest.raises(nh.SimulationError,
+                       match=rf"step {after} \(t = {after * 1e-3:.6g} s\): the state became NaN") as err:
         simulate(plant, lambda t, q, v: np.zeros(2), robot.neutral(), np.zeros(robot.nv), 1.0, 1e-3)
     assert err.value.__context__ is None or err.value.__suppress_context__  # no "during handling of" chain
 
@@ -136,8 +138,8 @@ def test_a_controller_error_on_a_finite_state_is_raised_as_it_is():
 def test_a_state_gone_nan_under_the_paper_law_is_named_by_the_loop():
     """The paper law refuses a non-finite state (StateError); the loop reports it as the state going NaN at
     that step, as it does for any controller."""
-    from nonholo_pin.sim.scenario import initial_state
     from nonholo_pin.control.presets import make_reference
+    from nonholo_pin.sim.scenario import initial_state
 
     robot = nh.load_robot("diffdrive")
     ref = make_reference("circle", vehicle=robot.vehicle)
@@ -151,8 +153,8 @@ def test_a_state_gone_nan_under_the_paper_law_is_named_by_the_loop():
 def test_constraint_velocity_of_a_whole_run_equals_the_per_state_one(name):
     """ConstrainedPlant.constraint_velocity_many (one product for a constant J; row by row otherwise) against
     J(q) v from the robot's own Jacobian at each logged state."""
-    from nonholo_pin.sim.scenario import initial_state
     from nonholo_pin.control.presets import make_reference
+    from nonholo_pin.sim.scenario import initial_state
 
     robot = nh.load_robot(name)
     ref = make_reference(robot.vehicle.default_reference, vehicle=robot.vehicle)
@@ -186,8 +188,8 @@ def test_progress_is_reported_a_thousand_times_at_most_and_after_the_last_step()
 def test_the_cpp_and_python_kkt_plants_give_the_same_closed_loop(name, root, expected):
     """The C++ KKT (forwardDynamics' J/gamma overload) where J has a constant rank, our checked solve
     elsewhere; forced either way, the two plants give the same run (2 s, default controller)."""
-    from nonholo_pin.sim.scenario import initial_state
     from nonholo_pin.control.presets import make_reference
+    from nonholo_pin.sim.scenario import initial_state
 
     robot = nh.load_robot(name, root=root)
     ref = make_reference(robot.vehicle.default_reference, vehicle=robot.vehicle)

@@ -1,5 +1,5 @@
-"""Wheels, steered wheels, casters and what else rolls, found from a URDF's geometry (docs/model.md, "Wheels from
-geometry"). No joint or link name is looked at.
+"""Wheels, steered wheels, casters and the wheels no vehicle class drives, found from a URDF's geometry; no joint
+or link name is looked at. See docs/model.md ("Wheels from geometry").
 """
 
 from __future__ import annotations

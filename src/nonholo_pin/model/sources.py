@@ -144,7 +144,8 @@ def _named_robot_path(name: str) -> Path:
         if root is None:
             raise MissingExtraError(
                 f"robot {name!r} comes from example-robot-data, which is not installed: "
-                "run `pip install example-robot-data`.", extra="example-robot-data", fix="pip install example-robot-data"
+                "run `pip install example-robot-data`.", extra="example-robot-data",
+                fix="pip install example-robot-data"
             )
         return root / EXAMPLE_ROBOT_DATA_ROBOTS[name]
     raise RobotLoadError(

@@ -1,29 +1,5 @@
-"""Gains that fit the robot: the fastest convergence that never saturates, slips or tips over.
-
-One scale s multiplies every gain of the law: the cascade's poles (s-time), k1 and Kz. Scaling all
-three keeps the shape of the closed-loop response (its designed rates scale with s) and the torque
-the law asks for grows with s, so the runs that fit the limits are (in practice) those below some
-s*. One scale alone is often too blunt: from rest far off the reference, the first torques are
-about M Kz |u_c(0)|, dominated by Kz, while the convergence rate is set by the cascade (k1 and the
-poles times |u1d|). So the search also tries a few ratios r of Kz to the scaled base (Kz = r s Kz0,
-``kz_ratios``, default 1, 1/2, 1/4): lowering Kz buys a faster cascade within the same limits. For
-each ratio, from the user's own start and reference:
-
-1. s = 1 (the given gains); then up by factors of 2 while the run fits, or down by halves until one
-   fits (at most ``max_steps`` runs each way; s within [1/64, 8]);
-2. ``bisections`` bisections (geometric) between the largest scale that fits and the smallest that
-   does not;
-
-and of all the runs that fit, the fastest: the smallest settling time (the last time the position
-error exceeds ``settle_tol_m``), ties broken by the final position error.
-
-A candidate whose run stops (a state near a singularity of the chained form, a diverging state: too
-strong gains) does not fit; its error is kept in its row. Only the best run so far is kept in memory.
-
-"Fits" means: no step saturated (the controller's bounds are the URDF's, so z' = -Kz z holds at every
-step and the exponential guarantee is kept), no predicted slip (friction use <= 1) and no predicted
-tip-over (every normal force > 0). Every candidate is a whole run of ``duration``: slip and tip-over
-can happen late.
+"""Gains that fit the robot: one scale on every gain of the law, searched for the fastest run that never saturates,
+slips or tips over. See docs/simulation.md ("Tuning").
 """
 
 from __future__ import annotations
@@ -198,7 +174,8 @@ def tune_gains(robot, reference, *, offset=(0.0, 0.5, 0.3), duration: float = 30
     if best["run"] is None:
         ran = [row for row in rows if row["saturated_fraction"] is not None]
         least = min(ran, key=lambda row: row["saturated_fraction"]) if ran else rows[0]
-        what = (f"{100 * least['saturated_fraction']:.1f} % of steps saturated" if least["saturated_fraction"] is not None
+        what = (f"{100 * least['saturated_fraction']:.1f} % of steps saturated"
+                if least["saturated_fraction"] is not None
                 else least["error"])
         raise GainError(
             f"no gain scale in [1/64, 8] keeps the run within the limits from this start (closest: scale "
