@@ -12,7 +12,7 @@ import yourdfpy
 
 from ..errors import WheelError
 from .meshes import mesh_vertices
-from .urdf_params import link_poses, root_link
+from .urdf_params import link_poses, rigid_links_in_root, root_link
 
 __all__ = ["DetectedWheel", "WheelShape", "WheelLayout", "MissingWheelMesh", "detect_wheels", "AXIS_TOL",
            "CENTRE_TOL", "GROUND_TOL", "MESH_ROUND_TOL"]
@@ -411,7 +411,7 @@ def detect_wheels(
             if names is not None and mount.name in steering:
                 raise WheelError(f"wheel joint {name!r}: {reason}; a steering joint must be a revolute joint with "
                                  "a vertical axis, mounted on the base", joint=name)
-            wheel("rocker", f"{what}; {reason} (a rocker or bogie)", mount.name, m_axis)
+            wheel("rocker", f"{what}; {reason} (a suspension, rocker or bogie)", mount.name, m_axis)
             rocker_reason[name] = reason
             ignored.append((name, None))  # its place, kept if it is no wheel on the ground (below)
             continue
@@ -440,8 +440,9 @@ def detect_wheels(
     found = {role: [w for w in ws if w.joint not in mounts] for role, ws in found.items()}
     on_rocker = {w.joint for w in found["rocker"]}
     ignored = [(j, rocker_reason.get(j, why)) for j, why in ignored if j not in mounts and j not in on_rocker]
-    welded = tuple(j.name for j in urdf.robot.joints if j.type == "fixed" and _horizontal_cylinder(
-        urdf.link_map[j.child], poses[j.child]))
+    rigid = rigid_links_in_root(urdf)
+    welded = tuple(j.name for j in urdf.robot.joints if j.type == "fixed" and j.child in rigid
+                   and _horizontal_cylinder(urdf.link_map[j.child], poses[j.child]))
     return WheelLayout(tuple(found["fixed"]), tuple(found["steered"]), tuple(found["caster"]), tuple(ignored),
                        names is not None, tuple(found["module"]), tuple(found["rocker"]), tuple(missing), welded)
 
