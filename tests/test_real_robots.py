@@ -356,3 +356,36 @@ def test_a_sweep_passes_the_repeatable_robot_options_on(tmp_path):
     argv = base_argv(args, args.sweep_track_actions)
     assert f"--package-dir={tmp_path.resolve()}" in argv and "--package-dir=rel" in argv
     assert "--xacro-arg=a:=1" in argv and "--support=0.1,0.2" in argv
+
+
+# ---------------------------------------------------------------------------------------------- every robot, by the CLI
+def _cli_argv(kw) -> list[str]:
+    argv = []
+    for d in kw.get("package_dirs", ()):
+        argv += ["--package-dir", str(d)]
+    for a in kw.get("xacro_args", ()):
+        argv += ["--xacro-arg", a]
+    return argv
+
+
+@pytest.mark.parametrize("name", list(LOADS) + list(REFUSED))
+def test_every_description_through_info_and_track(name, tmp_path, capsys):
+    """`info` and `track` (in this process) on each description: the verdict, the exit code, the message; for those
+    that load, tracking on the rolling model (|J v| at rounding level, the error shrinking)."""
+    from nonholo_pin.cli import main
+
+    file, kw = (LOADS[name][0], LOADS[name][1]) if name in LOADS else REFUSED[name][:2]
+    _needs(file)
+    rc = main(["info", str(DATA / file), *_cli_argv(kw)])
+    out = capsys.readouterr()
+    if name in REFUSED:
+        assert rc == 2 and out.out == "" and out.err.startswith("nonholo-pin: error: ")
+        assert REFUSED[name][2][0] in out.err
+        return
+    assert rc == 0 and "vehicle    diffdrive" in out.out, out.err
+    rc = main(["track", "--robot", str(DATA / file), *_cli_argv(kw), "--duration", "2", "--quiet", "--out",
+               str(tmp_path / "run")])
+    assert rc == 0, capsys.readouterr().err
+    s = json.loads((tmp_path / "run" / "summary.json").read_text())
+    a = np.load(tmp_path / "run" / "run.npz")
+    assert s["max_constraint_violation"] <= 1e-9 and a["position_error"][-1] < a["position_error"][0]
