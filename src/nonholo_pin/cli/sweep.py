@@ -28,6 +28,10 @@ _NOT_PASSED = {p.track_flag for p in PARAMETERS.values()} | {"--quiet", "--progr
 _FILE_OPTIONS = {"robot", "path", "package_dirs"}
 
 
+#: The track options that may be given more than once (``--package-dir``, ``--support``, ...), by their dest.
+REPEATABLE: set[str] = set()
+
+
 class _RawOptions:
     """Adds track's scenario options to the sweep's parser as raw text, to hand on to each case's argv.
 
@@ -46,6 +50,8 @@ class _RawOptions:
         kwargs["default"] = argparse.SUPPRESS
         action = self.parser.add_argument(*flags, **kwargs)
         self.actions.append(action)
+        if kwargs.get("action") == "append":  # repeatable: base_argv passes each value as its own option
+            REPEATABLE.add(action.dest)
         return action
 
     def add_argument_group(self, *args, **kwargs) -> _RawOptions:
@@ -68,7 +74,7 @@ def base_argv(args: argparse.Namespace, actions) -> list[str]:
         value = getattr(args, action.dest)
         if action.nargs == 0:
             out.append(flag)
-        elif isinstance(action, argparse._AppendAction):  # a repeatable option: once per value given
+        elif action.dest in REPEATABLE:  # once per value given
             for item in value:
                 if action.dest in _FILE_OPTIONS and Path(item).exists():
                     item = str(Path(item).resolve())

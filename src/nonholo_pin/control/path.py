@@ -563,6 +563,11 @@ class PathReference(Reference):
             "max_heading_mismatch_rad": self.max_heading_mismatch,
         }
 
+    @property
+    def curve(self) -> PathCurve:
+        """The reference curve p(t) in the world (its derivatives, arc length, pieces)."""
+        return self._curve
+
     def __repr__(self) -> str:
         return (f"PathReference({len(self.waypoints)} waypoints, {self.path_length:.4g} m, {self.duration:.4g} s, "
                 f"{len(self.anchor_times)} anchors, {self.transform.name})")
@@ -570,4 +575,4 @@ class PathReference(Reference):
 
 def path_curve(reference: PathReference, times) -> np.ndarray:
     """World points (N, 2) of the reference curve at the given times (s), for plotting."""
-    return reference._curve.derivatives(np.asarray(times, dtype=float), 0)[0]
+    return reference.curve.derivatives(np.asarray(times, dtype=float), 0)[0]

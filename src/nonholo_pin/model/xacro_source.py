@@ -101,6 +101,8 @@ def expand_xacro(path: Path, args: dict[str, str], packages: PackageSearch) -> s
                 "--package-dir DIR (a folder holding the package, or the package folder itself)")
         return str(hit[0])
 
+    # xacro answers $(find) only through ament_index_python (ROS 2): its one hook is this module function, set for
+    # the time of this expansion (xacrodoc sets it for the whole process)
     saved, substitution_args._eval_find = substitution_args._eval_find, find
     log = io.StringIO()
     try:
