@@ -7,6 +7,7 @@ law), ``sim`` (constrained plant, scenario), ``outputs`` (results, plots, replay
 """
 
 from .control import (
+    AdaptiveController,
     CascadeGains,
     Circle,
     ConstraintForceAlongReference,
@@ -83,6 +84,7 @@ __all__ = [
     "CarXAligned",
     "Frame",
     "MotionForceController",
+    "AdaptiveController",
     "JointTarget",
     "ConstraintForceAlongReference",
     "Reference",

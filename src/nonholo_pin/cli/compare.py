@@ -13,7 +13,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from .track import add_plant_options, add_scenario_options, faults, plant_options
+from .track import add_adaptive_options, add_plant_options, add_scenario_options, faults, plant_options
 
 __all__ = ["add_compare_parser", "cmd_compare"]
 
@@ -40,7 +40,9 @@ def add_compare_parser(sub, add_robot_options) -> None:
     add_scenario_options(p, add_robot_options)
     add_plant_options(p)  # the plant and the faults, as for track
     p.add_argument("--controllers", type=_names, default=list(CONTROLLERS), metavar="A,B,...",
-                   help=f"laws to compare (default: {','.join(CONTROLLERS)})")
+                   help=f"laws to compare (default: {','.join(CONTROLLERS)}; also paper-adaptive, the adaptive "
+                   "law, and paper-integral, the paper's law with --integral KI, default 0.75)")
+    add_adaptive_options(p)
     p.add_argument("--equal", choices=("bandwidth", "peak-torque"), default="bandwidth",
                    help="bandwidth: every law at the paper's linearised bandwidth (default); peak-torque: each law's "
                    "velocity-level gain scaled to the same peak torque")
@@ -54,6 +56,28 @@ def add_compare_parser(sub, add_robot_options) -> None:
     p.set_defaults(func=cmd_compare)
 
 
+def _controller_options(args) -> dict:
+    """{name: keywords} of the adaptive and integral columns; their options without such a column are refused."""
+    from ..errors import OptionError
+    from .track import ADAPT_FLAGS, controller_options
+
+    names = args.controllers
+    options = {}
+    if "paper-adaptive" in names:
+        options["paper-adaptive"] = controller_options(args, "paper-adaptive")[1]
+    else:
+        given = [flag for key, flag in ADAPT_FLAGS if getattr(args, key, None) is not None]
+        if given:
+            raise OptionError(f"{', '.join(given)} set the adaptive law, which --controllers does not compare: add "
+                              "paper-adaptive to --controllers, or drop them", option=given[0], value=names)
+    if "paper-integral" in names and args.integral is not None:
+        options["paper-integral"] = {"integral": args.integral}
+    if args.integral is not None and not {"paper-adaptive", "paper-integral"} & set(names):
+        raise OptionError("--integral sets the integral action of paper-integral and paper-adaptive, which "
+                          "--controllers does not compare", option="--integral", value=args.integral)
+    return options
+
+
 def cmd_compare(args) -> int:
     from ..control.cascade import gains_from_poles
     from ..outputs.comparison import markdown_table, write_comparison
@@ -61,6 +85,7 @@ def cmd_compare(args) -> int:
     from .track import build_scenario, check_writable
 
     check_writable(args.out)  # before the runs, not after them
+    options = _controller_options(args)
     robot, reference, q_joints, joint_target, poles = build_scenario(args)
     plant = plant_options(args)
     say = None if args.quiet else (lambda message: print(f"nonholo-pin compare: {message}", file=sys.stderr))
@@ -68,7 +93,7 @@ def cmd_compare(args) -> int:
         robot, reference, args.controllers, duration=args.duration, dt=args.dt, offset=tuple(args.offset),
         equal=args.equal, peak_torque=args.peak_torque, Kz=args.kz, gains=gains_from_poles(poles, args.k1),
         q_joints=q_joints, joint_target=joint_target, torque_limits=args.torque_limit, friction=args.friction,
-        sampling=args.sampling, progress=say, plant=plant, faults=faults(args))
+        sampling=args.sampling, progress=say, plant=plant, faults=faults(args), controller_options=options)
     title = f"{Path(str(robot.source.path)).stem}, {reference.name}, {args.duration:g} s"
     written = write_comparison(comparison, args.out, title)
     if not args.quiet:

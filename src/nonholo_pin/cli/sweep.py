@@ -17,7 +17,7 @@ from pathlib import Path
 from ..sim.cluster import WORKER_START_METHODS
 from .sweep_cases import PARAMETERS, cross_product, parse_grid
 from .sweep_runner import RESULTS_FILE, run_sweep
-from .track import add_plant_options, add_run_options, add_scenario_options
+from .track import add_adaptive_options, add_plant_options, add_run_options, add_scenario_options
 
 __all__ = ["add_sweep_parser", "cmd_sweep", "base_argv"]
 
@@ -95,6 +95,7 @@ def add_sweep_parser(sub, add_robot_options) -> None:
     add_scenario_options(raw, add_robot_options)
     add_plant_options(raw)
     add_run_options(raw)
+    add_adaptive_options(raw)
     for param in PARAMETERS.values():
         p.add_argument(param.option, dest=f"sweep_{param.name}", required=param.required, metavar="LIST",
                        help=f"{param.meaning}, separated by {param.separator!r} (e.g. \"{param.example}\"); "

@@ -12,7 +12,7 @@ from .options import robot_kwargs
 __all__ = [
     "add_track_parser", "add_scenario_options", "check_writable", "write_outputs", "add_plant_options",
     "add_run_options", "plant_options", "faults", "law_options", "build_scenario", "cmd_track", "run_from_args",
-    "format_summary", "limit_warnings", "PLANTS",
+    "format_summary", "limit_warnings", "PLANTS", "add_adaptive_options", "controller_options",
 ]
 
 
@@ -91,12 +91,17 @@ def add_plant_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--sensor-noise", type=_floats(3), default=[0.0, 0.0, 0.0], metavar="SP,SH,SV",
                    help="Gaussian noise on the measured position (m), heading (rad), velocities (default 0,0,0)")
     p.add_argument("--seed", type=int, default=0, help="seed of the sensor noise (default 0)")
+    p.add_argument("--plant-payload", default=None, metavar="LINK,KG[,X,Y,Z]",
+                   help="model mismatch: a point mass of KG kg added to the plant's URDF at X,Y,Z m in LINK's frame "
+                   "(default its origin)")
 
 
 def add_run_options(p: argparse.ArgumentParser) -> None:
     """The law and its actuation for one run (track, and every case of a sweep)."""
     p.add_argument("--controller", default="paper", metavar="NAME",
-                   help="paper (default), fierro-lewis or kinematic-pid (baselines of the literature)")
+                   help="paper (default), fierro-lewis or kinematic-pid (baselines of the literature), paper-adaptive "
+                   "(the paper's law estimating inertial parameters online: --adapt), paper-integral (the paper's law "
+                   "with integral action: --integral)")
     p.add_argument("--actuated", default=None, metavar="all|J1,J2,...",
                    help="actuated joints; 'all' = B = I (fully actuated, lambda assignable); default: wheels + "
                    "free joints")
@@ -104,6 +109,88 @@ def add_run_options(p: argparse.ArgumentParser) -> None:
                    help="constant desired constraint force per constraint row, N (with --actuated all)")
     p.add_argument("--sampling", choices=("zoh", "stage"), default="zoh",
                    help="zoh: torque held over each step (default); stage: controller evaluated at every RK4 stage")
+
+
+def add_adaptive_options(p: argparse.ArgumentParser) -> None:
+    """The adaptive law's and integral action's options (track, sweep, compare); docs/adaptive.md."""
+    p.add_argument("--adapt", default=None, metavar="BODIES",
+                   help="with --controller paper-adaptive: bodies whose inertial parameters are estimated, comma "
+                   "separated: chassis (the root joint's body), a link's name, payload@LINK (a point mass at "
+                   "--payload-point in LINK's frame) (default: chassis)")
+    p.add_argument("--adapt-gain", default=None, metavar="G|BODY=G,...",
+                   help="adaptation gain gamma, one for every body or per body (default 3e5 for bodies, metric "
+                   "diag(1, L^2/2, L^4) with L = 0.3 m; 10 for a payload's mass)")
+    p.add_argument("--adapt-law", choices=("nominal-gain", "ce"), default=None,
+                   help="nominal-gain: the paper's law plus Y (theta_hat - theta_0) (default); ce: the paper's law on "
+                   "the estimated model")
+    p.add_argument("--adapt-schedule", type=float, default=None, metavar="Y0",
+                   help="gain schedule: the update's gain times max over the past of 1/(1 + (max|y|/Y0)^2), m "
+                   "(default 0.02)")
+    p.add_argument("--adapt-leak", type=float, default=None, metavar="SIGMA",
+                   help="sigma-modification, 1/s: bounds the estimates' drift under sensor noise (default 0; 0.05 "
+                   "with noisy sensors)")
+    p.add_argument("--adapt-composite", type=float, default=None, metavar="RATE",
+                   help="energy prediction-error term, 1/s (default 0: off; learns weakly excited parameters; only "
+                   "on the ideal plant: wrong on dissipating contacts)")
+    p.add_argument("--payload-point", type=_floats(3), default=None, metavar="X,Y,Z",
+                   help="where a payload@LINK mass sits in LINK's frame, m (default 0,0,0)")
+    p.add_argument("--integral", type=float, default=None, metavar="KI",
+                   help="integral action on the chained error, 1/s (paper, paper-adaptive, paper-integral; "
+                   "paper-integral's default 0.75); anti-windup: starts once the error is within 5 cm, frozen "
+                   "on saturated steps")
+
+
+#: The adaptive options and the keyword each becomes.
+ADAPT_FLAGS = (("adapt", "--adapt"), ("adapt_gain", "--adapt-gain"), ("adapt_law", "--adapt-law"),
+                ("adapt_schedule", "--adapt-schedule"), ("adapt_leak", "--adapt-leak"),
+                ("adapt_composite", "--adapt-composite"), ("payload_point", "--payload-point"))
+
+
+def _adapt_gain(text: str):
+    from ..errors import OptionError
+
+    parts = [t.strip() for t in text.split(",") if t.strip()]
+    try:
+        if len(parts) == 1 and "=" not in parts[0]:
+            return float(parts[0])
+        return {k.strip(): float(g) for k, g in (p.split("=", 1) for p in parts)}
+    except ValueError:
+        raise OptionError(f"--adapt-gain takes a number or BODY=NUMBER,..., got {text!r}", option="--adapt-gain",
+                          value=text) from None
+
+
+def controller_options(args, name: str | None = None) -> tuple[str, dict]:
+    """(the law's name, its keywords for :func:`~nonholo_pin.control.baselines.make_controller`) from the options.
+
+    ``--integral`` with ``paper`` makes it ``paper-integral``; adaptive options with another law than
+    ``paper-adaptive`` are refused (they would be ignored).
+    """
+    from ..errors import OptionError
+
+    name = name or getattr(args, "controller", "paper")
+    given = [flag for key, flag in ADAPT_FLAGS if getattr(args, key, None) is not None]
+    integral = getattr(args, "integral", None)
+    if name == "paper" and integral is not None:
+        name = "paper-integral"
+    if given and name != "paper-adaptive":
+        raise OptionError(f"{', '.join(given)} set the adaptive law; the controller is {name}: add --controller "
+                          "paper-adaptive, or drop them", option=given[0], value=name)
+    if integral is not None and name not in ("paper-adaptive", "paper-integral"):
+        raise OptionError(f"--integral is integral action in the paper's law (paper, paper-adaptive, "
+                          f"paper-integral); {name} has none", option="--integral", value=integral)
+    if name not in ("paper-adaptive", "paper-integral"):
+        return name, {}
+    kw: dict = {"integral": integral}
+    if name == "paper-adaptive":
+        if args.adapt is not None:
+            kw["adapt"] = [a.strip() for a in args.adapt.split(",")]
+        if args.adapt_gain is not None:
+            kw["adapt_gain"] = _adapt_gain(args.adapt_gain)
+        for key, opt in (("adapt_law", "law"), ("adapt_schedule", "schedule"), ("adapt_leak", "leak"),
+                         ("adapt_composite", "composite"), ("payload_point", "payload_point")):
+            if getattr(args, key, None) is not None:
+                kw[opt] = getattr(args, key)
+    return name, kw
 
 
 def build_scenario(args):
@@ -138,6 +225,7 @@ def add_track_parser(sub, add_robot_options) -> None:
     add_scenario_options(p, add_robot_options)
     add_plant_options(p)
     add_run_options(p)
+    add_adaptive_options(p)
     p.add_argument("--out", default="runs/track", metavar="DIR", help="output directory (default runs/track)")
     p.add_argument("--html", default=None, metavar="FILE",
                    help="also write a standalone HTML replay (meshcat, opens offline in a browser)")
@@ -221,7 +309,8 @@ def run_from_args(args, progress=None):
     robot, reference, q_joints, joint_target, poles = build_scenario(args)
     law_kw, plant = law_options(args, robot, poles, joint_target), plant_options(args)
     check_run(robot, reference, args.duration, args.dt, args.friction)  # the run's input, then the law's
-    law = make_controller(getattr(args, "controller", "paper"), MotionForceController(robot, reference, **law_kw))
+    name, options = controller_options(args)
+    law = make_controller(name, MotionForceController(robot, reference, **law_kw), **options)
     return run_tracking(robot, reference, law, plant, duration=args.duration, dt=args.dt, offset=tuple(args.offset),
                         q_joints=q_joints, faults=faults(args), friction=args.friction, sampling=args.sampling,
                         progress=progress)
@@ -269,8 +358,12 @@ def faults(args):
     """The :class:`~nonholo_pin.sim.faults.Faults` of :func:`add_plant_options`."""
     from ..sim.faults import Faults
 
+    payload = getattr(args, "plant_payload", None)
+    if payload is not None:
+        payload = tuple(t.strip() for t in payload.split(","))
     return Faults(plant_mass_scale=args.plant_mass_scale, plant_com_shift=tuple(args.plant_com_shift),
-                  control_rate_hz=args.control_rate, sensor_noise=tuple(args.sensor_noise), seed=args.seed)
+                  control_rate_hz=args.control_rate, sensor_noise=tuple(args.sensor_noise), seed=args.seed,
+                  plant_payload=payload)
 
 
 def check_writable(*paths) -> None:

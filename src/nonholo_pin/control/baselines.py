@@ -19,12 +19,14 @@ from ..model.chained import wrap_angle
 from ..model.dynamics import HAS_CPP_KKT, constrained_forward_dynamics, constrained_forward_dynamics_cpp, mass_matrix
 from .controller import ControlOutput, MotionForceController
 
-__all__ = ["CONTROLLERS", "make_controller", "FierroLewisController", "KinematicPIDController", "MatchedGains",
+__all__ = ["CONTROLLERS", "ALL_CONTROLLERS", "make_controller", "FierroLewisController", "KinematicPIDController", "MatchedGains",
            "matched_gains", "kanayama", "kanayama_rate", "kanayama_linearisation", "robot_frame_error",
            "error_rate", "reference_speeds"]
 
-#: Controller names, in the order comparisons list them.
+#: Controller names, in the order comparisons list them (a comparison's default).
 CONTROLLERS = ("paper", "fierro-lewis", "kinematic-pid")
+#: Every law by name: the above, the adaptive law and the paper's law with integral action (control/adaptive.py).
+ALL_CONTROLLERS = CONTROLLERS + ("paper-adaptive", "paper-integral")
 
 #: Smallest mean forward speed (m/s) of a reference the kinematic law's gains are designed for.
 MIN_SPEED = 1e-3
@@ -229,6 +231,12 @@ class KinematicBaseline(ABC):
             hold = self.robot.free_positions(np.asarray(q_template, dtype=float))
         return self.paper.joint_target(t, self.nf, hold)
 
+    def summary_fields(self, plant_robot=None) -> dict:
+        """``baseline_gains``: the gains the run used (bandwidth 1/s, kx 1/s, ky 1/m^2, kth 1/m, K4 1/s)."""
+        g = self.gains
+        return {"baseline_gains": {"bandwidth_per_s": g.bandwidth, "kx_per_s": g.kx, "ky_per_m2": g.ky,
+                                   "kth_per_m": g.kth, "K4_per_s": [float(k) for k in np.atleast_1d(g.K4)]}}
+
     def _kinematics(self, t: float, q: np.ndarray, v: np.ndarray, need_rate: bool):
         """The per-step snapshot: (x, x_d, y, v_b, nu, nu_c, nu_c' or None)."""
         if not math.isfinite(q.dot(q) + v.dot(v)):
@@ -400,30 +408,44 @@ class KinematicPIDController(KinematicBaseline):
 _BASELINES = {cls.name: cls for cls in (FierroLewisController, KinematicPIDController)}
 
 
-def make_controller(name: str, paper: MotionForceController, **gains):
+def make_controller(name: str, paper: MotionForceController, **options):
     """The tracking law called ``name`` on the paper controller's robot, reference, actuators and limits.
 
     Parameters
     ----------
     name : str
-        One of :data:`CONTROLLERS`; ``"paper"`` returns ``paper`` itself.
+        One of :data:`ALL_CONTROLLERS`; ``"paper"`` returns ``paper`` itself.
     paper : MotionForceController
-    **gains
-        ``gains=MatchedGains`` or ``horizon=s`` for a baseline (default gains: :func:`matched_gains`).
+    **options
+        ``gains=MatchedGains`` or ``horizon=s`` for a baseline (default gains: :func:`matched_gains`); the keywords
+        of :class:`~nonholo_pin.control.adaptive.AdaptiveController` for ``"paper-adaptive"`` (default: the
+        chassis adapted) and ``"paper-integral"`` (``integral=KI``, default
+        :data:`~nonholo_pin.control.adaptive.DEFAULT_INTEGRAL_GAIN`; no body adapted).
 
     Raises
     ------
     OptionError
-        An unknown name (the message lists the known ones: ``.known``), or gains given for ``"paper"``.
+        An unknown name (the message lists the known ones: ``.known``), or options given for ``"paper"``.
     VehicleError
         A baseline on a vehicle it does not exist for (car-like).
     """
     if name == "paper":
-        if gains:
-            raise OptionError(f"the paper's controller takes its gains when built, not {sorted(gains)}",
-                              option=", ".join(sorted(gains)))
+        if options:
+            raise OptionError(f"the paper's controller takes its gains when built, not {sorted(options)}",
+                              option=", ".join(sorted(options)))
         return paper
+    if name in ("paper-adaptive", "paper-integral"):
+        from .adaptive import DEFAULT_INTEGRAL_GAIN, AdaptiveController
+
+        if name == "paper-integral":
+            if options.get("adapt"):
+                raise OptionError("paper-integral adapts no body; use paper-adaptive with integral=KI",
+                                  option="adapt", value=options["adapt"])
+            options = {**options, "adapt": None}
+            if options.get("integral") is None:
+                options["integral"] = DEFAULT_INTEGRAL_GAIN
+        return AdaptiveController(paper, **options)
     if name not in _BASELINES:
-        raise OptionError(f"unknown controller {name!r}; known controllers: {', '.join(CONTROLLERS)}",
-                          option="controller", value=name, known=CONTROLLERS)
-    return _BASELINES[name](paper, **gains)
+        raise OptionError(f"unknown controller {name!r}; known controllers: {', '.join(ALL_CONTROLLERS)}",
+                          option="controller", value=name, known=ALL_CONTROLLERS)
+    return _BASELINES[name](paper, **options)

@@ -26,7 +26,8 @@ from .control_plan import control_plan, frame_floats
 from .joint_target import JointTarget
 from .references import U1_MIN
 
-__all__ = ["MotionForceController", "ControlOutput", "DEFAULT_POLES", "DEFAULT_KZ", "DEFAULT_KQ"]
+__all__ = ["MotionForceController", "ControlOutput", "DEFAULT_POLES", "DEFAULT_KZ", "DEFAULT_KQ", "refuse_state",
+           "refuse_u1d", "to_local"]
 
 #: Double pole at -1.5 in s-time (c = (3, 2.25)) for n = 3.
 DEFAULT_POLES = (-1.5, -1.5)
@@ -36,11 +37,29 @@ DEFAULT_KZ = 10.0
 DEFAULT_KQ = 5.0
 
 
-def _to_local(f, s: tuple) -> tuple:
+def to_local(f, s: tuple) -> tuple:
     """:meth:`Frame.to_local` of a state tuple (x, y, th, ...) with the frame's floats f; same arithmetic."""
     x0, y0, th0, c, sn = f
     dx, dy = s[0] - x0, s[1] - y0
     return (c * dx + sn * dy, -sn * dx + c * dy, s[2] - th0) + tuple(s[3:])
+
+
+def refuse_state(t: float, q: np.ndarray, v: np.ndarray) -> None:
+    """Raise StateError if q or v has a NaN or inf entry (finite entries whose sum overflowed pass)."""
+    if np.isfinite(q).all() and np.isfinite(v).all():
+        return  # finite entries whose sum overflowed: nothing to refuse
+    raise StateError(
+        f"t = {t:.6g} s: the state is not finite (q has {np.count_nonzero(~np.isfinite(q))}, "
+        f"v has {np.count_nonzero(~np.isfinite(v))} NaN/inf entries); check the initial state, "
+        "the time step and the gains", t=float(t))
+
+
+def refuse_u1d(t: float, u1d: float, sigma: float, transform) -> None:
+    """Raise TrajectoryError: u1d breaks Assumption 1 for a law built with sign(u1d) = sigma."""
+    raise TrajectoryError(
+        f"t = {t:.6g} s: u1d = {u1d:.6g} breaks Assumption 1 (the law was built with sign(u1d) = "
+        f"{sigma:+.0f} and needs |u1d| >= {U1_MIN:g}); {transform.u1_hint}, or split the reference "
+        "where it reverses", t=float(t), u1d=u1d)
 
 
 @dataclass
@@ -322,9 +341,9 @@ class MotionForceController:
             if fr is not self._last_frame:
                 self._last_frame, self._last_frame_cs = fr, (None if fr.identity else frame_floats(fr))
             if self._last_frame_cs is not None:
-                s = _to_local(self._last_frame_cs, s)
+                s = to_local(self._last_frame_cs, s)
         elif plan.frame is not None:
-            s = _to_local(plan.frame, s)
+            s = to_local(plan.frame, s)
         why = tr.singularity(s)
         if why is not None:
             raise StateError(f"t = {t:.6g} s: {why}", t=float(t))
@@ -412,18 +431,10 @@ class MotionForceController:
         return tau, lam
 
     def _refuse_state(self, t: float, q: np.ndarray, v: np.ndarray):
-        if np.isfinite(q).all() and np.isfinite(v).all():
-            return  # finite entries whose sum overflowed: nothing to refuse
-        raise StateError(
-            f"t = {t:.6g} s: the state is not finite (q has {np.count_nonzero(~np.isfinite(q))}, "
-            f"v has {np.count_nonzero(~np.isfinite(v))} NaN/inf entries); check the initial state, "
-            "the time step and the gains", t=float(t))
+        refuse_state(t, q, v)
 
     def _refuse_u1d(self, t: float, u1d: float):
-        raise TrajectoryError(
-            f"t = {t:.6g} s: u1d = {u1d:.6g} breaks Assumption 1 (the law was built with sign(u1d) = "
-            f"{self.sigma:+.0f} and needs |u1d| >= {U1_MIN:g}); {self.transform.u1_hint}, or split the reference "
-            "where it reverses", t=float(t), u1d=u1d)
+        refuse_u1d(t, u1d, self.sigma, self.transform)
 
     def __call__(self, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         return self.step(t, q, v).tau

@@ -24,7 +24,7 @@ import numpy as np
 from ..errors import RobotLoadError, SimulationError
 from .urdf_params import link_poses, parse_urdf, rigid_links_in_root, root_link
 
-__all__ = ["check_mass_scale", "check_com_shift", "find_chassis_link", "perturbed_urdf", "perturbed_robot"]
+__all__ = ["check_mass_scale", "check_com_shift", "find_chassis_link", "perturbed_urdf", "payload_urdf", "perturbed_robot"]
 
 _INERTIA = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
 
@@ -134,23 +134,57 @@ def perturbed_urdf(xml: str, mass_scale: float = 1.0, com_shift=(0.0, 0.0),
     return ET.tostring(tree, encoding="unicode")
 
 
-def perturbed_robot(robot, mass_scale: float = 1.0, com_shift=(0.0, 0.0)):
-    """The robot with its URDF perturbed (:func:`perturbed_urdf`); ``robot`` itself when nominal.
+def payload_urdf(xml: str, link: str, mass: float, xyz=(0.0, 0.0, 0.0)) -> str:
+    """The URDF with a point mass ``mass`` kg at ``xyz`` (m, in ``link``'s frame) fixed to ``link``.
+
+    A new link ``payload_<link>`` with only an ``<inertial>`` (a 1e-9 kg m^2 isotropic inertia about its centre keeps
+    it physical) on a fixed joint: the URDF parser merges it into the body of the joint that carries ``link``.
+
+    Raises
+    ------
+    SimulationError
+        No link ``link`` (``.option`` "plant_payload"; the message lists the links).
+    """
+    tree = ET.fromstring(xml.encode("utf-8"))
+    names = [lk.get("name") for lk in tree.findall("link")]
+    if link not in names:
+        raise SimulationError(f"plant payload: no link {link!r} in the URDF; its links: {', '.join(names)}",
+                              option="plant_payload", value=link)
+    name = f"payload_{link}"
+    while name in names:
+        name += "_"
+    lk = ET.SubElement(tree, "link", name=name)
+    inertial = ET.SubElement(lk, "inertial")
+    ET.SubElement(inertial, "origin", xyz="0 0 0", rpy="0 0 0")
+    ET.SubElement(inertial, "mass", value=repr(float(mass)))
+    ET.SubElement(inertial, "inertia", ixx="1e-9", ixy="0", ixz="0", iyy="1e-9", iyz="0", izz="1e-9")
+    joint = ET.SubElement(tree, "joint", name=f"{name}_joint", type="fixed")
+    ET.SubElement(joint, "parent", link=link)
+    ET.SubElement(joint, "child", link=name)
+    ET.SubElement(joint, "origin", xyz=" ".join(repr(float(c)) for c in xyz), rpy="0 0 0")
+    return ET.tostring(tree, encoding="unicode")
+
+
+def perturbed_robot(robot, mass_scale: float = 1.0, com_shift=(0.0, 0.0), payload=None):
+    """The robot with its URDF perturbed (:func:`perturbed_urdf`, then :func:`payload_urdf` for ``payload`` =
+    (link, kg, (x, y, z))); ``robot`` itself when nominal.
 
     Same root, wheel layout and vehicle class as ``robot``, so (q, v) mean the same in both models.
 
     Raises
     ------
     SimulationError, RobotLoadError
-        As :func:`perturbed_urdf`.
+        As :func:`perturbed_urdf` and :func:`payload_urdf`.
     """
     from .robot import Robot
 
     s = check_mass_scale(mass_scale)
     d = check_com_shift(com_shift)
-    if s == 1.0 and d == (0.0, 0.0):
+    if s == 1.0 and d == (0.0, 0.0) and payload is None:
         return robot
-    xml = perturbed_urdf(robot.source.xml, s, d)
+    xml = robot.source.xml if s == 1.0 and d == (0.0, 0.0) else perturbed_urdf(robot.source.xml, s, d)
+    if payload is not None:
+        xml = payload_urdf(xml, payload[0], payload[1], payload[2])
     source = robot.source.with_xml(xml)
     return Robot(source, robot.root, robot.layout, type(robot.vehicle), parse_urdf(xml, str(robot.source.path)),
                  snapped=robot.snapped, moved=robot.moved_wheel_frames, supports=robot.extra_supports,

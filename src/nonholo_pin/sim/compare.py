@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..control.actuation import actuation_matrix
-from ..control.baselines import CONTROLLERS, make_controller
+from ..control.baselines import ALL_CONTROLLERS, CONTROLLERS, make_controller
 from ..control.controller import MotionForceController
 from ..control.references import check_reference
 from ..errors import OptionError, SimulationError, StateError, TrajectoryError
@@ -77,14 +77,14 @@ class Comparison:
 def check_controllers(controllers) -> list[str]:
     """The names in order without repeats; refuses an empty list or an unknown name (listing the known)."""
     names = [controllers] if isinstance(controllers, str) else list(controllers)
-    unknown = [n for n in names if n not in CONTROLLERS]
+    unknown = [n for n in names if n not in ALL_CONTROLLERS]
     if unknown:
         raise OptionError(f"unknown controller{'s' if len(unknown) > 1 else ''} {', '.join(map(repr, unknown))}; "
-                          f"known controllers: {', '.join(CONTROLLERS)}", option="controllers", value=unknown,
-                          known=CONTROLLERS)
+                          f"known controllers: {', '.join(ALL_CONTROLLERS)}", option="controllers", value=unknown,
+                          known=ALL_CONTROLLERS)
     if not names:
-        raise OptionError(f"no controller to compare; known controllers: {', '.join(CONTROLLERS)}",
-                          option="controllers", value=names, known=CONTROLLERS)
+        raise OptionError(f"no controller to compare; known controllers: {', '.join(ALL_CONTROLLERS)}",
+                          option="controllers", value=names, known=ALL_CONTROLLERS)
     return list(dict.fromkeys(names))
 
 
@@ -329,7 +329,8 @@ def _scale_for_peak(run_at, target: float, first: tuple[float, float] | None = N
 def run_comparison(robot, reference, controllers=CONTROLLERS, *, duration: float = 25.0, dt: float = 1e-3,
                    offset=(0.0, 0.5, 0.3), equal: str = "bandwidth", peak_torque: float | None = None,
                    Kz=10.0, timing_samples: int = TIMING_SAMPLES, progress=None, plant=None, faults=None,
-                   friction: float = DEFAULT_FRICTION, q_joints=None, sampling: str = "zoh", **law) -> Comparison:
+                   friction: float = DEFAULT_FRICTION, q_joints=None, sampling: str = "zoh",
+                   controller_options: dict | None = None, **law) -> Comparison:
     """Run each controller on the same scenario and measure it (module docstring).
 
     Parameters
@@ -337,11 +338,15 @@ def run_comparison(robot, reference, controllers=CONTROLLERS, *, duration: float
     robot, reference
         As for :func:`~nonholo_pin.sim.scenario.run_tracking`.
     controllers : sequence of str
-        Names from :data:`~nonholo_pin.control.baselines.CONTROLLERS`.
+        Names from :data:`~nonholo_pin.control.baselines.ALL_CONTROLLERS` (default: the paper's law and the two
+        baselines).
     duration, dt : float
         s.
     offset : (float, float, float)
         Start = reference pose at t = 0 plus (dx m, dy m, dth rad), at rest.
+    controller_options : dict, optional
+        {name: keywords} for :func:`~nonholo_pin.control.baselines.make_controller` (the adaptive law's bodies and
+        gains, the integral gain).
     equal : {"bandwidth", "peak-torque"}
     peak_torque : float, optional
         Target peak |tau| over the revolute actuators, N m, for ``equal="peak-torque"`` only; at most the
@@ -387,20 +392,29 @@ def run_comparison(robot, reference, controllers=CONTROLLERS, *, duration: float
     plant = check_plant_options(plant)
     faults = faults or Faults()
     fault_record = check_faults(faults.plant_mass_scale, faults.plant_com_shift, faults.control_rate_hz,
-                                faults.sensor_noise, dt, sampling, faults.seed)
+                                faults.sensor_noise, dt, sampling, faults.seed, faults.plant_payload)
+    options = dict(controller_options or {})
     law = {"torque_limits": "urdf", **law}
     limit = (smallest_torque_limit(robot, law["torque_limits"], law.get("actuated"))
              if equal == "peak-torque" else (math.inf, None))
     peak_torque = check_peak_target(peak_torque, equal, limit)
     has_force_reference = law.get("force_reference") is not None
     Kz0 = np.asarray(Kz, dtype=float)
+    unknown = sorted(set(options) - set(names))
+    if unknown:
+        raise OptionError(f"controller_options for {', '.join(unknown)}, which are not compared", option="controllers",
+                          value=unknown, known=tuple(names))
+    for name in names:  # the laws' own options, refused before anything runs
+        if options.get(name) or name in ("paper-adaptive", "paper-integral"):
+            make_controller(name, MotionForceController(robot, reference, Kz=Kz0, **law), **options.get(name, {}))
     say = progress or (lambda message: None)
 
     def run(name, scale, **over):
         say(name if equal == "bandwidth" else f"{name}: velocity gain x {scale:.4g}" + (" (unclipped)" if over else ""))
         paper = MotionForceController(robot, reference, Kz=Kz0 * scale, **dict(law, **over))
-        return run_tracking(robot, reference, make_controller(name, paper), plant, duration=duration, dt=dt,
-                            offset=offset, q_joints=q_joints, faults=faults, friction=friction, sampling=sampling)
+        return run_tracking(robot, reference, make_controller(name, paper, **options.get(name, {})), plant,
+                            duration=duration, dt=dt, offset=offset, q_joints=q_joints, faults=faults,
+                            friction=friction, sampling=sampling)
 
     scales = {n: 1.0 for n in names}
     target = None

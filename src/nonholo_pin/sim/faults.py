@@ -12,7 +12,8 @@ import numpy as np
 from ..errors import SimulationError
 from ..model.perturb import check_com_shift, check_mass_scale
 
-__all__ = ["Faults", "SampledController", "SensorNoise", "check_control_rate", "check_sensor_noise", "check_faults"]
+__all__ = ["Faults", "SampledController", "SensorNoise", "check_control_rate", "check_sensor_noise", "check_payload",
+           "check_faults"]
 
 #: Relative tolerance of "rate_hz divides 1/dt" (a whole number of plant steps per sample).
 _DIVIDES_TOL = 1e-9
@@ -34,6 +35,9 @@ class Faults:
         Standard deviations of Gaussian noise on the measured position (m), heading (rad) and velocities (m/s,
         rad/s), drawn from ``seed``.
     seed : int
+    plant_payload : tuple, optional
+        (LINK, KG) or (LINK, KG, X, Y, Z): a point mass of KG kg added to the plant's URDF at (X, Y, Z) m in LINK's
+        frame (default at its origin); the controller keeps the nominal model.
     """
 
     plant_mass_scale: float = 1.0
@@ -41,6 +45,7 @@ class Faults:
     control_rate_hz: float | None = None
     sensor_noise: tuple = (0.0, 0.0, 0.0)
     seed: int = 0
+    plant_payload: tuple | None = None
 
 
 def check_control_rate(rate_hz: float | None, dt: float) -> int:
@@ -93,15 +98,46 @@ def check_sensor_noise(levels) -> tuple[float, float, float]:
     return lv
 
 
+def check_payload(payload) -> dict | None:
+    """{"link", "mass_kg", "xyz_m"} of a payload (LINK, KG[, X, Y, Z]), or None for None.
+
+    Raises
+    ------
+    SimulationError
+        Not a link name and 1 or 4 numbers, a mass that is not finite and > 0, a point that is not finite. (That the
+        link exists is checked on the URDF: :func:`nonholo_pin.model.perturb.payload_urdf`.)
+    """
+    if payload is None:
+        return None
+    items = list(payload)
+    if len(items) not in (2, 5) or not isinstance(items[0], str) or not items[0]:
+        raise SimulationError(f"a payload is LINK,KG or LINK,KG,X,Y,Z, got {payload!r}", option="plant_payload",
+                              value=payload)
+    try:
+        nums = [float(x) for x in items[1:]]
+    except (TypeError, ValueError):
+        raise SimulationError(f"a payload is LINK,KG[,X,Y,Z] with numbers after the link, got {payload!r}",
+                              option="plant_payload", value=payload) from None
+    if not (math.isfinite(nums[0]) and nums[0] > 0):
+        raise SimulationError(f"a payload's mass must be a positive number of kg, got {nums[0]}",
+                              option="plant_payload", value=payload)
+    if not all(math.isfinite(x) for x in nums[1:]):
+        raise SimulationError(f"a payload's point X,Y,Z must be finite (m), got {nums[1:]}", option="plant_payload",
+                              value=payload)
+    return {"link": items[0], "mass_kg": nums[0], "xyz_m": nums[1:] or [0.0, 0.0, 0.0]}
+
+
 def check_faults(mass_scale: float = 1.0, com_shift=(0.0, 0.0), control_rate_hz: float | None = None,
-                 sensor_noise=(0.0, 0.0, 0.0), dt: float = 1e-3, sampling: str = "zoh", seed: int = 0) -> dict:
+                 sensor_noise=(0.0, 0.0, 0.0), dt: float = 1e-3, sampling: str = "zoh", seed: int = 0,
+                 payload=None) -> dict:
     """Every fault option checked and normalised, before anything is built.
 
     Returns
     -------
     dict
         ``plant_mass_scale``, ``plant_com_shift_m`` (list), ``control_rate_hz`` (float or None),
-        ``control_period_steps``, ``sensor_noise`` (list), ``seed``: the summary's record.
+        ``control_period_steps``, ``sensor_noise`` (list), ``seed``, ``plant_payload`` (:func:`check_payload`):
+        the summary's record.
 
     Raises
     ------
@@ -121,7 +157,8 @@ def check_faults(mass_scale: float = 1.0, com_shift=(0.0, 0.0), control_rate_hz:
         raise SimulationError(f"seed must be a whole number >= 0, got {seed!r}", option="seed", value=seed)
     return {"plant_mass_scale": s, "plant_com_shift_m": list(d),
             "control_rate_hz": None if control_rate_hz is None else float(control_rate_hz),
-            "control_period_steps": n, "sensor_noise": list(lv), "seed": int(seed)}
+            "control_period_steps": n, "sensor_noise": list(lv), "seed": int(seed),
+            "plant_payload": check_payload(payload)}
 
 
 class SampledController:

@@ -195,6 +195,9 @@ def run_tracking(robot, reference, controller=None, plant: PlantOptions | None =
     arrays.update(contact_arrays(wiring.plant_robot, plant_loads, log, friction, paper.B))
     arrays["saturated"] = np.array([o.saturated for o in outputs], dtype=bool)
     arrays.update(log.extra)
+    law_arrays = getattr(law, "log_arrays", None)  # a law's own states (the adaptive law's estimates)
+    if law_arrays is not None:
+        arrays.update(law_arrays(outputs))
     wall = time.perf_counter() - start
     summary = run_summary(robot, reference, paper, arrays, ref_check, duration, dt, offset, wall, sampling)
     summary.update(limits_summary(paper, loads, arrays, friction))
@@ -202,6 +205,9 @@ def run_tracking(robot, reference, controller=None, plant: PlantOptions | None =
     summary["snapped_joints"] = [{"joint": x.joint, "angle_rad": x.angle_rad} for x in robot.snapped
                                  if x.joint is not None]
     summary.update(wiring.summary())
+    law_summary = getattr(law, "summary_fields", None)  # a baseline's gains, the adaptive law's estimates
+    if law_summary is not None:
+        summary.update(law_summary(wiring.plant_robot))
     summary["plant"] = log.plant
     if log.plant != "kkt":
         summary.update(contact_summary(arrays))
@@ -221,17 +227,16 @@ class _Faults:
         # every value checked before anything is built (a bad one names its option)
         self.record = {"controller": law.name, **check_faults(
             faults.plant_mass_scale, faults.plant_com_shift, faults.control_rate_hz, faults.sensor_noise, dt,
-            sampling, faults.seed)}
+            sampling, faults.seed, faults.plant_payload)}
         self.record.pop("control_period_steps", None)
         self.record["sensor_noise_units"] = ["m", "rad", "m/s or rad/s"]  # standard deviations of each
         com_shift, noise = tuple(self.record["plant_com_shift_m"]), tuple(self.record["sensor_noise"])
-        if law is not law.paper:
-            g = law.gains
-            self.record["baseline_gains"] = {"bandwidth_per_s": g.bandwidth, "kx_per_s": g.kx, "ky_per_m2": g.ky,
-                                             "kth_per_m": g.kth, "K4_per_s": [float(k) for k in np.atleast_1d(g.K4)]}
+        payload = self.record["plant_payload"]
         self.plant_robot = robot
-        if faults.plant_mass_scale != 1.0 or any(com_shift):
-            self.plant_robot = perturbed_robot(robot, faults.plant_mass_scale, com_shift)
+        if faults.plant_mass_scale != 1.0 or any(com_shift) or payload is not None:
+            self.plant_robot = perturbed_robot(robot, faults.plant_mass_scale, com_shift,
+                                               None if payload is None else (payload["link"], payload["mass_kg"],
+                                                                             payload["xyz_m"]))
         self.step = law.step
         if faults.control_rate_hz is not None:
             self.step = SampledController(law.step, faults.control_rate_hz, dt)

@@ -1,0 +1,668 @@
+"""The paper's law that learns the robot: adaptive backstepping on Pinocchio's regressor, and integral action.
+
+:class:`AdaptiveController` is the paper's step (:class:`~.controller.MotionForceController`, constant structure)
+plus, each optional, an online estimate of chosen bodies' inertial parameters (Slotine-Li regressor in the reduced
+dynamics, projected onto the physical set) and integral action on the chained error. The Lyapunov function, why
+the cascade still converges, the choices and the measured numbers: docs/adaptive.md.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from operator import sub as _sub
+
+import numpy as np
+import pinocchio as pin
+
+from ..errors import GainError, OptionError, StateError
+from ..model.chained import Heading, XAligned, wrap_angle
+from ..model.dynamics import constrained_forward_dynamics
+from . import regressor as rg
+from .cascade import virtual_control_floats
+from .control_plan import frame_floats
+from .controller import ControlOutput, MotionForceController, refuse_state, refuse_u1d, to_local
+from .references import U1_MIN
+
+__all__ = ["AdaptiveController", "AdaptiveOutput", "AdaptedBody", "adapted_bodies", "equivalent_parameters",
+           "DEFAULT_ADAPT_GAIN", "DEFAULT_PAYLOAD_GAIN", "DEFAULT_SCHEDULE_M", "DEFAULT_INTEGRAL_BAND",
+           "DEFAULT_INTEGRAL_GAIN", "ADAPT_LAWS"]
+
+#: Chassis and link bodies' adaptation gain gamma (Gamma = gamma diag(1, L^2 / 2 per kg m, L^4 per kg m^2)).
+DEFAULT_ADAPT_GAIN = 3e5
+#: A payload's point-mass gain (1 parameter, kg).
+DEFAULT_PAYLOAD_GAIN = 10.0
+#: The gain schedule's y0 (m): rho = max over the past of 1 / (1 + (max |y_i| / y0)^2).
+DEFAULT_SCHEDULE_M = 0.02
+#: The integral states start once max |y_i| is first below this (m or rad), and stay frozen on saturated steps.
+DEFAULT_INTEGRAL_BAND = 0.05
+#: KI (1/s) of the ``paper-integral`` law when none is given.
+DEFAULT_INTEGRAL_GAIN = 0.75
+#: The adaptive laws: "nominal-gain" (the paper's law plus Y_r (theta_hat - theta_0)) and "ce" (the paper's law on
+#: the estimated model, one more regressor call).
+ADAPT_LAWS = ("nominal-gain", "ce")
+#: Length scale (m) of the chassis and link metrics and of the pseudo-inertia projection.
+METRIC_LENGTH = 0.3
+_INV_SQRT8 = 1.0 / math.sqrt(8.0)
+_UNIT_POWER = {"kg": 0, "kg m": 1, "kg m^2": 2}
+
+
+@dataclass
+class AdaptiveOutput(ControlOutput):
+    """:class:`ControlOutput` plus the estimate this step used (p,), the integral states (2,) and rho."""
+
+    theta_hat: np.ndarray | None = None
+    integral: np.ndarray | None = None
+    rho: float = 1.0
+
+
+@dataclass(frozen=True)
+class AdaptedBody:
+    """One adapted body: which joint body it changes, how, its initial estimate, gain and physical set.
+
+    Attributes
+    ----------
+    name : str
+        "chassis", a link's name, or "payload@LINK".
+    joint : int
+        The joint whose body it changes (its 10 regressor columns).
+    map : ndarray, shape (10, p)
+        The joint body's parameter change per unit of each adapted parameter.
+    theta0 : ndarray, shape (p,)
+        Initial (nominal) values.
+    gamma : ndarray, shape (p,)
+        Diagonal of Gamma.
+    projection : str
+        "planar-cone" (m, mcx, mcy, Izz of a planar body), "pseudo-inertia" (the joint body kept physical),
+        "nonnegative" (a payload mass).
+    names, units : tuple of str
+        Each parameter's name ("chassis.m", ...) and unit.
+    fixed : tuple of str
+        The body's parameters the robot's motion cannot tell apart, kept at nominal.
+    gain : float
+        gamma as given (Gamma's diagonal is gamma times each parameter's metric scale).
+    base : ndarray, shape (10,)
+        The joint body's nominal parameters.
+    """
+
+    name: str
+    joint: int
+    map: np.ndarray
+    theta0: np.ndarray
+    gamma: np.ndarray
+    projection: str
+    names: tuple
+    units: tuple
+    fixed: tuple
+    gain: float
+    base: np.ndarray = field(repr=False)
+
+
+def _reduced_samples(robot, samples: int = 40, seed: int = 0):
+    """Random states on the rolling manifold: (q, v, a) with v = R nu, a = R nu' (planar root, constant R)."""
+    rng = np.random.default_rng(seed)
+    model, R = robot.model, robot.vehicle.constant_null_space
+    q0 = robot.neutral()
+    out = []
+    for _ in range(samples):
+        q = pin.integrate(model, q0, rng.uniform(-np.pi, np.pi, model.nv))
+        out.append((q, R @ rng.standard_normal(R.shape[1]), R @ rng.standard_normal(R.shape[1])))
+    return out
+
+
+def _stacked_regressor(robot, cols: slice, map10: np.ndarray, states) -> np.ndarray:
+    """R^T Y(q, v, a)[:, cols] map10, stacked over ``states``: the reduced dynamics' columns of a body."""
+    model, data, R = robot.model, robot.model.createData(), robot.vehicle.constant_null_space
+    return np.vstack([R.T @ np.asarray(pin.computeJointTorqueRegressor(model, data, q, v, a))[:, cols] @ map10
+                      for q, v, a in states])
+
+
+def _link_joint(robot, link: str) -> int:
+    model = robot.model
+    links = [f.name for f in model.frames if f.type == pin.FrameType.BODY]
+    if link not in links:
+        raise OptionError(f"--adapt: no link {link!r} in {robot.name}; its links: {', '.join(links)}",
+                          option="adapt", value=link, known=tuple(links))
+    return int(model.frames[model.getFrameId(link, pin.FrameType.BODY)].parentJoint)
+
+
+def _body_parameters(robot, name: str, joint: int, gamma: float, states) -> AdaptedBody:
+    """A joint body's identifiable parameters (named; the rest fixed), by the rank of its reduced regressor."""
+    pi0 = robot.model.inertias[joint].toDynamicParameters()
+    Ys = _stacked_regressor(robot, rg.joint_columns(joint), np.eye(10), states)
+    kept, fixed = rg.column_rank(Ys)
+    if not kept:
+        raise OptionError(f"--adapt {name}: {robot.name}'s motion never moves this body (none of its 10 inertial "
+                          "parameters enters the reduced dynamics); adapt another body", option="adapt", value=name)
+    units = tuple(rg.PARAMETER_UNITS[i] for i in kept)
+    scale = np.array([(METRIC_LENGTH**_UNIT_POWER[u]) ** 2 / (2.0 if u == "kg m" else 1.0) for u in units])
+    planar = tuple(kept) == (0, 1, 2, 9)
+    E = np.zeros((10, len(kept)))
+    E[kept, range(len(kept))] = 1.0
+    return AdaptedBody(name, joint, E, pi0[kept].copy(), gamma * scale, "planar-cone" if planar else "pseudo-inertia",
+                       tuple(f"{name}.{rg.PARAMETER_NAMES[i]}" for i in kept), units,
+                       tuple(f"{name}.{rg.PARAMETER_NAMES[i]}" for i in fixed), float(gamma), pi0)
+
+
+def adapted_bodies(robot, adapt=("chassis",), gain=None, payload_point=(0.0, 0.0, 0.0)) -> list[AdaptedBody]:
+    """The bodies of ``adapt``, checked, with their identifiable parameters and gains.
+
+    Parameters
+    ----------
+    robot : Robot
+    adapt : sequence of str
+        "chassis" (the root joint's body), a link's name (its joint's body: everything fixed to it), or
+        "payload@LINK" (a point mass at ``payload_point`` in LINK's frame: one parameter, its mass, from 0 kg).
+    gain : float, dict or None
+        gamma for every body, or {entry: gamma}; default :data:`DEFAULT_ADAPT_GAIN` (bodies) and
+        :data:`DEFAULT_PAYLOAD_GAIN` (payloads).
+    payload_point : (float, float, float)
+        m, in the payload link's frame.
+
+    Raises
+    ------
+    OptionError
+        An unknown link (``.known`` lists the robot's links), a body twice, a body the motion never moves, or no
+        body.
+    GainError
+        A gain that is not a finite number >= 0.
+    """
+    entries = [a.strip() for a in adapt if a.strip()]
+    if not entries:
+        raise OptionError("--adapt names no body; give chassis, a link, or payload@LINK", option="adapt",
+                          value=list(adapt))
+    gains = gain if isinstance(gain, dict) else {}
+    unknown = sorted(set(gains) - set(entries))
+    if unknown:
+        raise OptionError(f"--adapt-gain for {', '.join(unknown)}, which --adapt does not name ({', '.join(entries)})",
+                          option="adapt_gain", value=unknown, known=tuple(entries))
+    point = np.asarray(payload_point, dtype=float)
+    if point.shape != (3,) or not np.all(np.isfinite(point)):
+        raise OptionError(f"the payload point must be three finite numbers X,Y,Z (m), got {payload_point!r}",
+                          option="payload_point", value=payload_point)
+    states = _reduced_samples(robot)
+    bodies, joints = [], set()
+    for entry in entries:
+        g = gains.get(entry, None if isinstance(gain, dict) else gain)
+        payload = entry.startswith("payload@")
+        if g is None:
+            g = DEFAULT_PAYLOAD_GAIN if payload else DEFAULT_ADAPT_GAIN
+        if isinstance(g, bool) or not isinstance(g, int | float) or not (math.isfinite(g) and g >= 0):
+            raise GainError(f"--adapt-gain of {entry} must be a finite number >= 0, got {g!r}", gain="adapt_gain",
+                            value=g)
+        if payload:
+            link = entry.split("@", 1)[1]
+            joint = _link_joint(robot, link)
+            fr = robot.model.frames[robot.model.getFrameId(link, pin.FrameType.BODY)]
+            col = rg.payload_map(fr.placement) @ rg.point_mass_parameters(1.0, point)
+            if not np.any(_stacked_regressor(robot, rg.joint_columns(joint), col[:, None], states)):
+                raise OptionError(f"--adapt {entry}: a mass at this point never enters {robot.name}'s reduced "
+                                  "dynamics; adapt a link that moves", option="adapt", value=entry)
+            body = AdaptedBody(entry, joint, col[:, None], np.zeros(1), np.array([float(g)]), "nonnegative",
+                               (f"{entry}.m",), ("kg",), (), float(g),
+                               robot.model.inertias[joint].toDynamicParameters())
+        else:
+            joint = robot.root_joint_id if entry == "chassis" else _link_joint(robot, entry)
+            if joint == 0:
+                raise OptionError(f"--adapt {entry}: this link is fixed to the world; it has no body to adapt",
+                                  option="adapt", value=entry)
+            if joint in joints:
+                raise OptionError(f"--adapt {entry}: its body (joint {robot.model.names[joint]}) is adapted twice "
+                                  "(a link fixed to another adapted one is part of its body)", option="adapt",
+                                  value=entry)
+            joints.add(joint)
+            body = _body_parameters(robot, entry, joint, float(g), states)
+        bodies.append(body)
+    return bodies
+
+
+def _root_is_planar(robot) -> bool:
+    return robot.model.joints[robot.root_joint_id].shortname() == "JointModelPlanar"
+
+
+class AdaptiveController:
+    """The paper's law with adaptation and/or integral action; ``step(t, q, v)`` like the paper's.
+
+    Parameters
+    ----------
+    paper : MotionForceController
+        The paper's law (robot, reference, gains, actuators, torque limits, free-joint target). Needs the constant
+        structure on a planar root without a force reference (the shipped differential drives, tiago).
+    adapt : sequence of str or None
+        Bodies to adapt (:func:`adapted_bodies`); None or empty: no adaptation.
+    adapt_gain : float, dict or None
+        gamma (see :func:`adapted_bodies`).
+    payload_point : (float, float, float)
+        m, where a ``payload@LINK`` mass sits in LINK's frame.
+    law : {"nominal-gain", "ce"}
+        nominal-gain: Bbar tau = P(theta_0) + Y_r (theta_hat - theta_0) (zero gains: the paper's law exactly);
+        ce: the paper's law on the estimated model (one more regressor call; stiffer on light distal links).
+    schedule : float or None
+        y0 (m) of the gain schedule rho(t); None: rho = 1.
+    leak : float
+        sigma-modification, 1/s: theta_hat' gains -leak (theta_hat - theta_0) (bounds drift under noise).
+    composite : float
+        Rate (1/s) of the energy prediction-error term (learns what the motion excites faster; 0: off). Wrong on a
+        plant that dissipates (MuJoCo's contacts): off by default.
+    integral : float or None
+        KI (1/s) of integral action on the chained error; None: off.
+    integral_band : float
+        The integral states start once max |y_i| is first below this.
+
+    Raises
+    ------
+    OptionError
+        A law the adaptive step cannot take (another structure, root or chained form), an unknown ``law``,
+        nothing to do (no body and no integral), or as :func:`adapted_bodies`.
+    GainError
+        A gain, rate or band that is not a finite number (>= 0; the band and y0 > 0).
+    """
+
+    def __init__(self, paper: MotionForceController, adapt=("chassis",), *, adapt_gain=None,
+                 payload_point=(0.0, 0.0, 0.0), law: str = "nominal-gain", schedule: float | None = DEFAULT_SCHEDULE_M,
+                 leak: float = 0.0, composite: float = 0.0, composite_window: float = 1.0,
+                 integral: float | None = None, integral_band: float = DEFAULT_INTEGRAL_BAND):
+        plan = paper.plan
+        robot = paper.robot
+        why = None
+        if plan.P is None or plan.R is None or plan.K is None or not plan.body or not _root_is_planar(robot):
+            why = "its structure is not constant on a planar root (a steered vehicle, an x-y-yaw root, world axes)"
+        elif type(paper.transform) not in (Heading, XAligned):
+            why = f"its chained form is {paper.transform.name}; the adaptive step has heading and x-aligned"
+        elif paper.force_reference is not None:
+            why = "it has a force reference lambda_d"
+        if why is not None:
+            raise OptionError(f"the adaptive law cannot be built on this paper controller: {why}",
+                              option="controller", value="paper-adaptive")
+        if law not in ADAPT_LAWS:
+            raise OptionError(f"unknown adaptive law {law!r}; known: {', '.join(ADAPT_LAWS)}", option="adapt_law",
+                              value=law, known=ADAPT_LAWS)
+        for name, value, low in (("adapt_leak", leak, 0.0), ("adapt_composite", composite, 0.0)):
+            if not (isinstance(value, int | float) and math.isfinite(value) and value >= low):
+                raise GainError(f"{name} must be a finite number >= 0 (1/s), got {value!r}", gain=name, value=value)
+        for name, value in (("adapt_schedule", schedule), ("integral_band", integral_band)):
+            if value is not None and not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
+                raise GainError(f"{name} must be a positive finite number (m), got {value!r}", gain=name, value=value)
+        if not (isinstance(composite_window, int | float) and math.isfinite(composite_window) and composite_window > 0):
+            raise GainError(f"composite_window must be a positive number of seconds, got {composite_window!r}",
+                            gain="composite_window", value=composite_window)
+        if integral is not None and not (isinstance(integral, int | float) and not isinstance(integral, bool)
+                                         and math.isfinite(integral) and integral >= 0):
+            raise GainError(f"the integral gain KI must be a finite number >= 0 (1/s), got {integral!r}",
+                            gain="integral", value=integral)
+        self.bodies = [] if not adapt else adapted_bodies(robot, adapt, adapt_gain, payload_point)
+        if not self.bodies and integral is None:
+            raise OptionError("the adaptive controller has nothing to do: give bodies to adapt or an integral gain",
+                              option="adapt", value=adapt)
+        self.paper = paper
+        self.robot, self.reference, self.transform = robot, paper.reference, paper.transform
+        self.B, self.actuator_names, self.limits = paper.B, paper.actuator_names, paper.limits
+        self.torque_bound = paper.torque_bound
+        self.nf, self.gains, self.Kz, self.Kq = paper.nf, paper.gains, paper.Kz, paper.Kq
+        self.hold_position = None if paper.hold_position is None else paper.hold_position.copy()
+        self.law, self.schedule, self.leak = law, schedule, float(leak)
+        self.composite, self.composite_window = float(composite), float(composite_window)
+        self.integral = None if integral is None else float(integral)
+        self.integral_band = float(integral_band)
+        self.payload_point = tuple(float(c) for c in payload_point)
+        self.plan = plan
+        model = robot.model
+        self._model, self._data = model, model.createData()
+        self._d1, self._d2, self._d3 = model.createData(), model.createData(), model.createData()
+        self._dke, self._dpe = model.createData(), model.createData()
+        self._anchored = bool(self.reference.anchor_times)
+        self._last_frame, self._last_frame_cs = None, None
+        self._state_floats = robot.vehicle.state_floats
+        self._kz1, self._kz2 = (float(k) for k in plan.Kz[:2])
+        self._heading = type(self.transform) is Heading
+        self._RT = np.ascontiguousarray(plan.R.T)
+        self._bounds = None if plan.bounds is None else np.asarray(plan.bounds, dtype=float)
+        self._no_lam_d = np.full(robot.m, np.nan)
+        self._no_lam_d.flags.writeable = False
+        rj = model.joints[robot.root_joint_id]
+        self._root_row = int(rj.idx_v)
+        # the adapted parameters: theta (p,), E (10 (njoints - 1), p) embeds their change in every body's columns
+        p = sum(b.map.shape[1] for b in self.bodies)
+        self.parameter_names = tuple(n for b in self.bodies for n in b.names)
+        self.parameter_units = tuple(u for b in self.bodies for u in b.units)
+        self.fixed_parameters = tuple(n for b in self.bodies for n in b.fixed)
+        self.theta0 = np.concatenate([b.theta0 for b in self.bodies]) if self.bodies else np.zeros(0)
+        self.theta_hat = self.theta0.copy()
+        self._gamma = np.concatenate([b.gamma for b in self.bodies]) if self.bodies else np.zeros(0)
+        E = np.zeros((10 * (model.njoints - 1), p))
+        o = 0
+        for b in self.bodies:
+            E[rg.joint_columns(b.joint), o:o + b.map.shape[1]] += b.map
+            o += b.map.shape[1]
+        #: (10 (njoints - 1), p): the adapted parameters' change in every joint body's regressor columns.
+        self.embedding = E
+        self._ET = np.ascontiguousarray(E.T)
+        self._delta = np.zeros(E.shape[0])
+        self._proj = []
+        o = 0
+        for b in self.bodies:
+            r = b.map.shape[1]
+            lim = None
+            if b.projection == "planar-cone":
+                m0, hx0, hy0, i0 = b.theta0
+                lim = (0.1 * m0, 0.1 * (i0 - (hx0 * hx0 + hy0 * hy0) / m0))
+            elif b.projection == "pseudo-inertia":
+                S = np.diag([1.0 / METRIC_LENGTH] * 3 + [1.0])
+                lim = 1e-3 * float(np.linalg.eigvalsh(S @ rg.pseudo_inertia(b.base) @ S)[0])
+            self._proj.append((b, slice(o, o + r), lim))
+            o += r
+        #: How many updates the projection moved.
+        self.projections = 0
+        self.rho = 1.0 if schedule is None else 0.0
+        self._pi0 = rg.model_parameters(model)
+        self._F = np.zeros(E.shape[0])
+        self._W = 0.0
+        self._prev = None
+        # integral action: Sigma2's polynomial p(s) (s + kappa), Sigma1 (s + k1)(s + KI); the ADDED weights only
+        self._xi = (0.0, 0.0)
+        self._ki_on = False
+        self.integral_started = None
+        if self.integral is not None:
+            n = self.transform.n
+            kappa = self.integral / abs(float(self.reference.evaluate(0.0)[1][0]))
+            c = [1.0] + [float(ci) for ci in self.gains.c]
+            sg = plan.sigma
+            self._dcw = [kappa * c[j - 2] * sg**j for j in range(2, n + 1)]
+            self._cI = kappa * c[n - 1] * sg ** (n + 1)
+        self._t_last = None
+        self._pending_theta = None
+        self._pending_xi = None
+
+    @property
+    def name(self) -> str:
+        """"paper-adaptive" where bodies are adapted, "paper-integral" for integral action alone."""
+        return "paper-adaptive" if self.bodies else "paper-integral"
+
+    @property
+    def kernel(self) -> str:
+        """"python": the adaptive step's implementation."""
+        return "python"
+
+    def joint_reference(self, t: float, q_template: np.ndarray | None = None):
+        """(q_d, q_d', q_d'') of the free joints at t (the paper's target and this law's hold position)."""
+        hold = self.hold_position
+        if hold is None and q_template is not None and self.nf:
+            hold = self.robot.free_positions(np.asarray(q_template, dtype=float))
+        return self.paper.joint_target(t, self.nf, hold)
+
+    # ------------------------------------------------------------------ state updates
+    def _advance(self, t: float) -> None:
+        """Euler step of theta_hat and the integral states from the last committed step to t (once per new t)."""
+        if self._t_last is not None and t > self._t_last:
+            h = t - self._t_last
+            if self._pending_theta is not None:
+                th = self._project(self.theta_hat + h * self._pending_theta)
+                self.theta_hat = th
+                self._delta = self.embedding.dot(th - self.theta0)
+            if self._pending_xi is not None:
+                p0, p1 = self._pending_xi
+                self._xi = (self._xi[0] + h * p0, self._xi[1] + h * p1)
+        if self._t_last is None or t > self._t_last:
+            self._t_last = t
+            self._pending_theta = self._pending_xi = None
+
+    def _project(self, th: np.ndarray) -> np.ndarray:
+        """Each body's estimate onto its physical set (exact in the Gamma^-1 metric for the cone and the mass)."""
+        for b, sl, lim in self._proj:
+            seg = th[sl]
+            if b.projection == "planar-cone":
+                m, hx, hy, izz = seg.tolist()
+                m_min, i_min = lim
+                if m >= m_min and izz >= i_min and (m - m_min) * (izz - i_min) >= hx * hx + hy * hy:
+                    continue
+                new, _ = rg.project_planar_cone(seg, METRIC_LENGTH, m_min, i_min)
+            elif b.projection == "nonnegative":
+                if seg[0] >= 0.0:
+                    continue
+                new = np.zeros(1)
+            else:
+                pi = b.base + b.map @ (seg - b.theta0)
+                pi2, moved = rg.project_pseudo_inertia(pi, METRIC_LENGTH, lim)
+                if not moved:
+                    continue
+                new = b.theta0 + np.linalg.lstsq(b.map, pi2 - b.base, rcond=None)[0]
+            th = th.copy()
+            th[sl] = new
+            self.projections += 1
+        return th
+
+    # ------------------------------------------------------------------ the step
+    def step(self, t: float, q: np.ndarray, v: np.ndarray) -> AdaptiveOutput:
+        """One control step at t (s); advances the estimate and the integral states (raises as the paper's)."""
+        return self._step(t, q, v, True)
+
+    def __call__(self, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """tau at (t, q, v) without advancing any state (RK4 stages)."""
+        return self._step(t, q, v, False).tau
+
+    def _step(self, t, q, v, commit: bool) -> AdaptiveOutput:
+        if commit:
+            self._advance(t)
+        plan = self.plan
+        qv = q.tolist()
+        if not math.isfinite(sum(qv) + sum(v.tolist())):
+            refuse_state(t, q, v)
+        tr = self.transform
+        x_d, (u1d, u2d), ud_dot = self.reference.evaluate_floats(t)
+        if not plan.sigma * u1d >= U1_MIN:
+            refuse_u1d(t, u1d, plan.sigma, tr)
+        s = self._state_floats(qv)
+        if self._anchored:
+            fr = self.reference.frame_at(t)
+            if fr is not self._last_frame:
+                self._last_frame, self._last_frame_cs = fr, (None if fr.identity else frame_floats(fr))
+            if self._last_frame_cs is not None:
+                s = to_local(self._last_frame_cs, s)
+        elif plan.frame is not None:
+            s = to_local(plan.frame, s)
+        why = tr.singularity(s)
+        if why is not None:
+            raise StateError(f"t = {t:.6g} s: {why}", t=float(t))
+        robot, nf = self.robot, plan.nf
+        nu = plan.P.dot(v)
+        nul = nu[:2].tolist() if nf else nu.tolist()
+        x, u1, u2 = tr.chained_floats(s, nul[0], nul[1])
+        y = list(map(_sub, x, x_d))
+        ac = tr.angle_coordinate
+        if ac is not None:
+            y[ac] = wrap_angle(y[ac])
+        uc1, uc2, ucd1, ucd2 = virtual_control_floats(plan.k1, plan.sigma, plan.weights, x, y, u1, u2, u1d, u2d,
+                                                      ud_dot[0], ud_dot[1])
+        ki = self.integral
+        xi_dot = None
+        if ki is not None:
+            # Sigma1 a PI on zeta1 (poles -k1, -KI), Sigma2 one more chained integrator eta' = u1d y_n
+            xi1, eta = self._xi
+            x3d = x_d[2]
+            zeta1 = y[0] + y[1] / x3d if self._heading and abs(x3d) > 1e-2 else y[0]
+            du1 = u1 - u1d
+            k1 = plan.k1
+            uc1 += -ki * y[0] - k1 * ki * xi1
+            ucd1 += -ki * du1 - k1 * ki * zeta1
+            dcw, cI = self._dcw, self._cI
+            S = dcw[0] * y[1] + dcw[1] * y[2] + cI * eta
+            S_dot = dcw[0] * (u2 - u2d) + dcw[1] * (u1d * y[1] + x[1] * du1) + cI * (u1d * y[2])
+            a_ = abs(u1d)
+            uc2 += -a_ * S
+            ucd2 += -plan.sigma * ud_dot[0] * S - a_ * S_dot
+            if not self._ki_on and max(map(abs, y)) < self.integral_band:
+                self._ki_on = True
+                if commit:
+                    self.integral_started = float(t)
+            xi_dot = (zeta1, u1d * y[2]) if self._ki_on else (0.0, 0.0)
+        z1, z2 = u1 - uc1, u2 - uc2
+        nu_dot = np.zeros(plan.k)
+        nu_dot[0], nu_dot[1] = tr.nu_dot_floats(s, u1, u2, ucd1 - self._kz1 * z1, ucd2 - self._kz2 * z2)
+        if nf:
+            qf, qfd = robot.free_positions(q), nu[2:]
+            if self.hold_position is None:
+                self.hold_position = qf.copy()
+            q_d, qd_d, qdd_d = self.paper.joint_target(t, nf, self.hold_position)
+            if plan.free_law is not None:
+                uc_f, z_f, nu_dot[2:] = plan.free_law.dot(np.array((qf, qfd, q_d, qd_d, qdd_d)))
+            else:
+                Kq = plan.Kq
+                uc_f = qd_d - Kq * (qf - q_d)
+                z_f = qfd - uc_f
+                nu_dot[2:] = (qdd_d - Kq * (qfd - qd_d)) - plan.Kz[2:] * z_f
+            flat = np.concatenate((np.array(x + y + [u1, u2]), qfd, np.array((uc1, uc2)), uc_f, np.array((z1, z2)),
+                                   z_f, np.array(x_d)))
+        else:
+            flat = np.array([*x, *y, u1, u2, uc1, uc2, z1, z2, *x_d])
+        a_des = plan.R.dot(nu_dot)
+        model = self._model
+        w = pin.rnea(model, self._data, q, v, a_des)
+        pend = None
+        if self.bodies:
+            # Slotine-Li reference: nu_r = Omega1 u_c, nu_r' = Omega1 u_c' + Omega1'(u) u_c; then with R (one
+            # product): v_r, a_r, s = R (nu - nu_r) and the two regressor velocities, v on the rolling manifold
+            if self._heading:
+                c, sn = math.cos(s[2]), math.sin(s[2])
+                x2, x3 = s[0] * c + s[1] * sn, s[0] * sn - s[1] * c
+                r0, r1 = x3 * uc1 + uc2, uc1
+                rd0, rd1 = x3 * ucd1 + ucd2 + x2 * u1 * uc1, ucd1
+            else:
+                c, sn = math.cos(s[2]), math.sin(s[2])
+                c2 = c * c
+                om = u2 * c2
+                r0, r1 = uc1 / c, uc2 * c2
+                rd0, rd1 = ucd1 / c + sn / c2 * om * uc1, ucd2 * c2 - 2.0 * c * sn * om * uc2
+            M5 = np.empty((5, plan.k))
+            M5[0, 0], M5[0, 1], M5[1, 0], M5[1, 1] = r0, r1, rd0, rd1
+            if nf:
+                M5[0, 2:] = uc_f
+                M5[1, 2:] = qdd_d - plan.Kq * (qfd - qd_d)
+            M5[2] = nu - M5[0]
+            M5[3] = (nu + M5[0]) * _INV_SQRT8
+            M5[4] = M5[2] * 0.5
+            v_r, a_star, sv, vp, vm = M5.dot(self._RT)
+            i0 = self._root_row
+            vx, vy, om_ = (sv[i0:i0 + 3] + v_r[i0:i0 + 3]).tolist()
+            wx, wy, ww = v_r[i0:i0 + 3].tolist()
+            a_star[i0] += 0.5 * (vy * ww - om_ * wy)
+            a_star[i0 + 1] += 0.5 * (om_ * wx - vx * ww)
+            Y1 = pin.computeJointTorqueRegressor(model, self._d1, q, vp, a_star)
+            Y2 = pin.computeJointTorqueRegressor(model, self._d2, q, vm, a_star)
+            Ysl = 2.0 * Y1 - Y2
+            if self.law == "nominal-gain":
+                w = w + Ysl.dot(self._delta)
+            else:
+                w = w + pin.computeJointTorqueRegressor(model, self._d3, q, v, a_des).dot(self._delta)
+            g = self._ET.dot(sv.dot(Ysl))
+            if commit and self.schedule is not None:
+                ey = max(map(abs, y)) / self.schedule
+                r_new = 1.0 / (1.0 + ey * ey)
+                if r_new > self.rho:
+                    self.rho = r_new
+            pend = (-self.rho) * (self._gamma * g)
+            if self.leak:
+                pend = pend - self.leak * (self.theta_hat - self.theta0)
+        tl = plan.K.dot(w)
+        r = plan.r
+        tau, lam = tl[:r], tl[r:]
+        saturated = False
+        if self._bounds is not None:
+            for ti, bi in zip(tau.tolist(), plan.bounds):
+                if abs(ti) > bi:
+                    tau = np.clip(tau, -self._bounds, self._bounds)
+                    lam = constrained_forward_dynamics(model, self._data, q, v, self.B @ tau,
+                                                       robot.constraint_jacobian(q), robot.constraint_drift(q, v))[1]
+                    saturated = True
+                    break
+        theta_used = self.theta_hat
+        if commit and self._t_last == t:
+            gc = self._composite_term(t, q, v, tau) if self.bodies and self.composite else None
+            if pend is not None and not saturated:  # saturated: the applied tau is not the law's
+                self._pending_theta = pend if gc is None else pend - gc
+            elif gc is not None:
+                self._pending_theta = -gc
+            if xi_dot is not None and not saturated:
+                self._pending_xi = xi_dot
+        sx, sy, su, suc, sz, sxd = plan.views
+        return AdaptiveOutput(tau, lam, self._no_lam_d, flat[sx], flat[sxd], flat[sy], flat[su], flat[suc], flat[sz],
+                              saturated, theta_used, None if ki is None else np.array(self._xi), self.rho)
+
+    def _composite_term(self, t, q, v, tau) -> np.ndarray:
+        """Gamma F^T e c / (nu + F Gamma F^T): the energy balance's prediction error e = F theta_hat - W."""
+        model = self._model
+        K = pin.computeKineticEnergyRegressor(model, self._dke, q, v) + pin.computePotentialEnergyRegressor(
+            model, self._dpe, q)
+        prev = self._prev
+        if prev is not None and t > prev[0]:
+            a = math.exp(-(t - prev[0]) / self.composite_window)
+            self._F = a * self._F + (K - prev[2])
+            self._W = a * self._W + prev[3].dot(self.B.T @ pin.difference(model, prev[1], q))
+        self._prev = (t, q.copy(), np.array(K), tau.copy())
+        Fa = self._ET.dot(self._F)
+        e = self._F.dot(self._pi0 + self._delta) - self._W
+        GF = self._gamma * Fa
+        return GF * (self.composite * e / (1e-9 + Fa.dot(GF)))
+
+    # ------------------------------------------------------------------ logs and summary
+    def log_arrays(self, outputs) -> dict:
+        """theta_hat (steps, p), adapt_rho (steps,) and integral_state (steps, 2) from the steps' outputs."""
+        out = {}
+        if self.bodies:
+            out["theta_hat"] = np.array([o.theta_hat for o in outputs]).reshape(len(outputs), -1)
+            out["adapt_rho"] = np.array([o.rho for o in outputs])
+        if self.integral is not None:
+            out["integral_state"] = np.array([o.integral for o in outputs]).reshape(len(outputs), 2)
+        return out
+
+    def summary_fields(self, plant_robot=None) -> dict:
+        """The law's options and, adapted, the estimates against the identifiable and the plant's values."""
+        out = {"integral_gain_per_s": self.integral}
+        if self.integral is not None:
+            out["integral_band"] = self.integral_band
+            out["integral_started_s"] = self.integral_started
+        if not self.bodies:
+            return out
+        out.update({
+            "adapt_law": self.law, "adapted_bodies": [b.name for b in self.bodies],
+            "theta_hat_names": list(self.parameter_names), "theta_hat_units": list(self.parameter_units),
+            "fixed_parameters": list(self.fixed_parameters),
+            "adapt_gain": {b.name: b.gain for b in self.bodies},
+            "adapt_schedule_m": self.schedule, "adapt_leak_per_s": self.leak, "adapt_composite_per_s": self.composite,
+            "theta_hat_initial": self.theta0.tolist(), "theta_hat_final": self.theta_hat.tolist(),
+            "projections": int(self.projections)})
+        if plant_robot is not None:
+            plant, ident = equivalent_parameters(self, plant_robot)
+            out["theta_plant"] = plant.tolist()
+            out["theta_identifiable"] = ident.tolist()
+            out["theta_error_vs_plant"] = (self.theta_hat - plant).tolist()
+            out["theta_error_vs_identifiable"] = (self.theta_hat - ident).tolist()
+        return out
+
+
+def equivalent_parameters(law: AdaptiveController, plant_robot, samples: int = 60) -> tuple[np.ndarray, np.ndarray]:
+    """(the plant's own values, the identifiable values) of the law's adapted parameters, each (p,).
+
+    The plant's own: its joint bodies' parameters read in the adapted directions (a payload: the added mass by least
+    squares). The identifiable: the theta for which the nominal model with these parameters reproduces the plant's
+    reduced dynamics R^T rnea best, by least squares over random states; where the plant differs from the model
+    only in the adapted bodies' identifiable directions, the two agree. They differ where the plant also changed
+    bodies that are not adapted (a mass scale changes the wheels too): docs/adaptive.md ("What the estimate
+    converges to").
+    """
+    robot, model = law.robot, law.robot.model
+    pm = plant_robot.model
+    own = []
+    for b in law.bodies:
+        d = pm.inertias[b.joint].toDynamicParameters() - b.base
+        own.append(b.theta0 + np.linalg.lstsq(b.map, d, rcond=None)[0])
+    own = np.concatenate(own)
+    states = _reduced_samples(robot, samples, seed=1)
+    R = robot.vehicle.constant_null_space
+    dn, dp, dY = model.createData(), pm.createData(), model.createData()
+    A, rhs = [], []
+    for q, v, a in states:
+        Y = np.asarray(pin.computeJointTorqueRegressor(model, dY, q, v, a))
+        A.append(R.T @ Y @ law.embedding)
+        rhs.append(R.T @ (pin.rnea(pm, dp, q, v, a) - pin.rnea(model, dn, q, v, a)))
+    delta = np.linalg.lstsq(np.vstack(A), np.concatenate(rhs), rcond=None)[0]
+    return own, law.theta0 + delta
