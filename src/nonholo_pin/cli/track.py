@@ -437,6 +437,10 @@ def cmd_track(args) -> int:
         print("wrote " + ", ".join(str(p) for p in written))
         for line in limit_warnings(run.summary):
             print(f"nonholo-pin: warning: {line}", file=sys.stderr)
+        if run.summary.get("fixed_parameters"):
+            print(f"nonholo-pin: note: {', '.join(run.summary['fixed_parameters'])} cannot be identified from this "
+                  "robot's motion (their regressor columns are zero or combinations of the adapted ones): kept at "
+                  "nominal", file=sys.stderr)
     return 0
 
 

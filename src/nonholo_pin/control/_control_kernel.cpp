@@ -11,11 +11,17 @@
 //     nu = (R^T W R)^-1 R^T W v, and the car's chained form (n = 4).
 // The reference and the free joints' target stay Python callables: their values at t come in as arguments.
 //
+// The adaptive law's step (control/adaptive.py, constant structure only): set_adaptive(E) and step_adaptive add,
+// to the same arithmetic, integral action's terms on the virtual law (its states and gains come in as
+// arguments) and the Slotine-Li regressor's two calls: w += Y_SL E dtheta, and the update's gradient
+// g = E^T Y_SL^T s is appended to the output. The estimate's update and projection stay in Python.
+//
 // The step returns None, and the caller takes its Python step, wherever the Python step would refuse or
 // branch (a non-finite state, a state beyond a chained form's bounds, a torque beyond its bound, a solve near
 // its refusal threshold): the Python step then raises its own error or computes the saturated step. So the
 // compiled step never decides anything the Python one does not.
 #include "model/_rebuilt_model.hpp"
+#include <pinocchio/algorithm/regressor.hpp>
 #include <pinocchio/algorithm/rnea.hpp>
 #include <Eigen/LU>
 #include <cmath>
@@ -73,6 +79,15 @@ struct ControlKernel {
   Eigen::Vector3d m1 = Eigen::Vector3d::Zero();
   Eigen::PartialPivLU<MatrixXd> lu;
   MatrixXd GR;
+  // the adaptive step (set_adaptive): the parameters' embedding E (10 (njoints - 1), p), two more Data for the
+  // regressor calls, and per step the estimate's change dtheta (p,) and the integral terms
+  bool adaptive = false;
+  MatrixXd E;
+  pinocchio::Data data1, data2;
+  VectorXd dtheta, nu_r, nu_rd, ysl_s;
+  MatrixXd Ysl;
+  bool integral = false;
+  double ki = 0.0, xi1 = 0.0, eta = 0.0, dcw0 = 0.0, dcw1 = 0.0, cI = 0.0;
 
   ControlKernel(const nonholo_pin::ModelDescription& desc, const MatrixXd& P_, const MatrixXd& R_,
                      const MatrixXd& K_, int r_, int transform_, double max_heading_, double ox_, double oy_,
@@ -130,6 +145,19 @@ struct ControlKernel {
     ybuf = VectorXd::Zero(a_cols);
     GR.resize(k, k + 1);
     lu = Eigen::PartialPivLU<MatrixXd>(nv);
+  }
+
+  // the adaptive step's embedding of its p parameters in the regressor's columns (module comment)
+  void set_adaptive(const MatrixXd& E_) {
+    if (steered || E_.rows() != 10 * (model.njoints - 1))
+      throw std::invalid_argument("the adaptive step needs the constant structure and E (10 (njoints - 1), p)");
+    adaptive = true;
+    E = E_;
+    data1 = pinocchio::Data(model);
+    data2 = pinocchio::Data(model);
+    dtheta = VectorXd::Zero(E.cols());
+    nu_r.resize(k);
+    nu_rd.resize(k);
   }
 
   void set_frame(double x0, double y0, double th0, double c, double s) {
@@ -204,8 +232,18 @@ struct ControlKernel {
       if (j) S_dot += cw[j] * (u1d * y[j] + du1 * x[j]);
     }
     const double ad = std::abs(u1d);
-    const double uc1 = u1d - k1 * y[0], uc2 = u2d - ad * S;
-    const double ucd1 = u1d_dot - k1 * du1, ucd2 = u2d_dot - sigma * u1d_dot * S - ad * S_dot;
+    double uc1 = u1d - k1 * y[0], uc2 = u2d - ad * S;
+    double ucd1 = u1d_dot - k1 * du1, ucd2 = u2d_dot - sigma * u1d_dot * S - ad * S_dot;
+    if (integral) {  // AdaptiveController._step: Sigma1 a PI on zeta1, Sigma2 one more chained integrator
+      const double x3d = xd[2];
+      const double zeta1 = transform == kHeading && std::abs(x3d) > 1e-2 ? y[0] + y[1] / x3d : y[0];
+      uc1 += -ki * y[0] - k1 * ki * xi1;
+      ucd1 += -ki * du1 - k1 * ki * zeta1;
+      const double SI = dcw0 * y[1] + dcw1 * y[2] + cI * eta;
+      const double SI_dot = dcw0 * (u2 - u2d) + dcw1 * (u1d * y[1] + x[1] * du1) + cI * (u1d * y[2]);
+      uc2 += -ad * SI;
+      ucd2 += -sigma * u1d_dot * SI - ad * SI_dot;
+    }
     const double z1 = u1 - uc1, z2 = u2 - uc2;
     const double e1 = ucd1 - kz[0] * z1, e2 = ucd2 - kz[1] * z2;
     // nu' = Omega1 u' + Omega1' u (the transforms' nu_dot_floats)
@@ -225,7 +263,8 @@ struct ControlKernel {
       nu_dot[0] = e1 / c + sn / c2 * th_dot * u1, nu_dot[1] = o21 * e1 + o22 * e2 + d21 * u1 + d22 * u2;
     }
     const int rm = r + m;
-    py::array_t<double> out(rm + 3 * n + 3 * k);
+    const int p = adaptive ? static_cast<int>(E.cols()) : 0;
+    py::array_t<double> out(rm + 3 * n + 3 * k + p);
     double* o = out.mutable_data();
     double* ox_ = o + rm;  // x, y, u, u_c, z, x_d
     double *oy_ = ox_ + n, *ou = oy_ + n, *ouc = ou + k, *oz = ouc + k, *oxd = oz + k;
@@ -239,6 +278,7 @@ struct ControlKernel {
       const double ucf = qdd[f] - kq * (qf - qd[f]), zf = qfd - ucf;
       nu_dot[2 + f] = (qddd[f] - kq * (qfd - qdd[f])) - kz[2 + f] * zf;
       ou[2 + f] = qfd, ouc[2 + f] = ucf, oz[2 + f] = zf;
+      if (adaptive) nu_r[2 + f] = ucf, nu_rd[2 + f] = qddd[f] - kq * (qfd - qdd[f]);
     }
     if (steered) {  // SteeringSnapshot.body_acceleration: A (nu', 0, base_map_dot, phi' v)
       const RowMap A(buf.data(), model.nv, a_cols);
@@ -251,6 +291,30 @@ struct ControlKernel {
       a.noalias() = R * nu_dot;
     }
     pinocchio::rnea(model, data, q, v, a);
+    if (adaptive) {  // Slotine-Li: nu_r = Omega1 u_c, nu_r' = Omega1 u_c' + Omega1'(u) u_c; v on the manifold
+      if (transform == kHeading) {
+        const double x2 = sx * c + sy * sn, x3 = sx * sn - sy * c;
+        nu_r[0] = x3 * uc1 + uc2, nu_r[1] = uc1;
+        nu_rd[0] = x3 * ucd1 + ucd2 + x2 * u1 * uc1, nu_rd[1] = ucd1;
+      } else {
+        const double c2 = c * c, om = u2 * c2;
+        nu_r[0] = uc1 / c, nu_r[1] = uc2 * c2;
+        nu_rd[0] = ucd1 / c + sn / c2 * om * uc1, nu_rd[1] = ucd2 * c2 - 2.0 * c * sn * om * uc2;
+      }
+      const VectorXd v_r = R * nu_r, sv = R * (nu - nu_r);
+      VectorXd a_star = R * nu_rd;
+      // the planar root's bracket (joint 1, rows 0-2), half of it, with the manifold's v = s + v_r
+      const double vx = sv[0] + v_r[0], vy = sv[1] + v_r[1], om = sv[2] + v_r[2];
+      a_star[0] += 0.5 * (vy * v_r[2] - om * v_r[1]);
+      a_star[1] += 0.5 * (om * v_r[0] - vx * v_r[2]);
+      const VectorXd vp = R * ((nu + nu_r) * (1.0 / std::sqrt(8.0))), vm = sv * 0.5;
+      pinocchio::computeJointTorqueRegressor(model, data1, q, vp, a_star);
+      pinocchio::computeJointTorqueRegressor(model, data2, q, vm, a_star);
+      Ysl.noalias() = 2.0 * data1.jointTorqueRegressor - data2.jointTorqueRegressor;
+      data.tau.noalias() += Ysl * (E * dtheta);
+      ysl_s.noalias() = Ysl.transpose() * sv;
+      Eigen::Map<VectorXd>(o + rm + 3 * n + 3 * k, p).noalias() = E.transpose() * ysl_s;
+    }
     if (steered) {  // SteeredAllocation.solve_with: F x = w with F = (F^T)^T, tau = B^T R_b x[:k], lambda = x[k:]
       const int nv = model.nv;
       lu.compute(RowMap(buf.data() + off_ft, nv, nv).transpose());
@@ -290,6 +354,37 @@ PYBIND11_MODULE(_control_kernel, m) {
       .def("clear_frame", &ControlKernel::clear_frame)
       .def("set_hold", &ControlKernel::set_hold)
       .def("set_steered", &ControlKernel::set_steered)
+      .def("set_adaptive", &ControlKernel::set_adaptive)
+      .def("set_integral",
+           [](ControlKernel& s, double ki, double dcw0, double dcw1, double cI) {
+             s.integral = true, s.ki = ki, s.dcw0 = dcw0, s.dcw1 = dcw1, s.cI = cI;
+           })
+      // the adaptive step: dtheta (p,) = theta_hat - theta_0 and the integral states, then as step / step_target
+      .def("step_adaptive",
+           [](ControlKernel& s, VecRef q, VecRef v, double u1d, double u2d, double u1d_dot, double u2d_dot,
+              VecRef dtheta, double xi1, double eta, double xd1, double xd2, double xd3) {
+             if (s.adaptive) {
+               if (dtheta.size() != s.E.cols()) throw std::invalid_argument("dtheta needs p entries");
+               s.dtheta = dtheta;
+             }
+             s.xi1 = xi1, s.eta = eta;
+             const double xd[4] = {xd1, xd2, xd3, 0.0};
+             return s.step(q, v, u1d, u2d, u1d_dot, u2d_dot, xd, nullptr, nullptr, nullptr);
+           })
+      .def("step_adaptive_target",
+           [](ControlKernel& s, VecRef q, VecRef v, double u1d, double u2d, double u1d_dot, double u2d_dot,
+              VecRef dtheta, double xi1, double eta, const VectorXd& q_d, const VectorXd& qd_d,
+              const VectorXd& qdd_d, double xd1, double xd2, double xd3) {
+             if (q_d.size() != s.nf || qd_d.size() != s.nf || qdd_d.size() != s.nf)
+               throw std::invalid_argument("the joint target's q_d, q_d', q_d'' need nf entries each");
+             if (s.adaptive) {
+               if (dtheta.size() != s.E.cols()) throw std::invalid_argument("dtheta needs p entries");
+               s.dtheta = dtheta;
+             }
+             s.xi1 = xi1, s.eta = eta;
+             const double xd[4] = {xd1, xd2, xd3, 0.0};
+             return s.step(q, v, u1d, u2d, u1d_dot, u2d_dot, xd, &q_d, &qd_d, &qdd_d);
+           })
       // x_d last: 3 or 4 of them (the fourth defaults to 0 for n = 3)
       .def("step",
            [](ControlKernel& s, VecRef q, VecRef v, double u1d, double u2d, double u1d_dot, double u2d_dot,

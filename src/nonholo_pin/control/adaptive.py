@@ -18,6 +18,7 @@ import pinocchio as pin
 from ..errors import GainError, OptionError, StateError
 from ..model.chained import Heading, XAligned, wrap_angle
 from ..model.dynamics import constrained_forward_dynamics
+from . import compiled_control
 from . import regressor as rg
 from .cascade import virtual_control_floats
 from .control_plan import frame_floats
@@ -117,11 +118,17 @@ def _stacked_regressor(robot, cols: slice, map10: np.ndarray, states) -> np.ndar
                       for q, v, a in states])
 
 
+def _robot_name(robot) -> str:
+    from pathlib import Path
+
+    return Path(str(robot.source.path)).stem
+
+
 def _link_joint(robot, link: str) -> int:
     model = robot.model
     links = [f.name for f in model.frames if f.type == pin.FrameType.BODY]
     if link not in links:
-        raise OptionError(f"--adapt: no link {link!r} in {robot.name}; its links: {', '.join(links)}",
+        raise OptionError(f"--adapt: no link {link!r} in {_robot_name(robot)}; its links: {', '.join(links)}",
                           option="adapt", value=link, known=tuple(links))
     return int(model.frames[model.getFrameId(link, pin.FrameType.BODY)].parentJoint)
 
@@ -132,7 +139,7 @@ def _body_parameters(robot, name: str, joint: int, gamma: float, states) -> Adap
     Ys = _stacked_regressor(robot, rg.joint_columns(joint), np.eye(10), states)
     kept, fixed = rg.column_rank(Ys)
     if not kept:
-        raise OptionError(f"--adapt {name}: {robot.name}'s motion never moves this body (none of its 10 inertial "
+        raise OptionError(f"--adapt {name}: {_robot_name(robot)}'s motion never moves this body (none of its 10 inertial "
                           "parameters enters the reduced dynamics); adapt another body", option="adapt", value=name)
     units = tuple(rg.PARAMETER_UNITS[i] for i in kept)
     scale = np.array([(METRIC_LENGTH**_UNIT_POWER[u]) ** 2 / (2.0 if u == "kg m" else 1.0) for u in units])
@@ -196,7 +203,7 @@ def adapted_bodies(robot, adapt=("chassis",), gain=None, payload_point=(0.0, 0.0
             fr = robot.model.frames[robot.model.getFrameId(link, pin.FrameType.BODY)]
             col = rg.payload_map(fr.placement) @ rg.point_mass_parameters(1.0, point)
             if not np.any(_stacked_regressor(robot, rg.joint_columns(joint), col[:, None], states)):
-                raise OptionError(f"--adapt {entry}: a mass at this point never enters {robot.name}'s reduced "
+                raise OptionError(f"--adapt {entry}: a mass at this point never enters {_robot_name(robot)}'s reduced "
                                   "dynamics; adapt a link that moves", option="adapt", value=entry)
             body = AdaptedBody(entry, joint, col[:, None], np.zeros(1), np.array([float(g)]), "nonnegative",
                                (f"{entry}.m",), ("kg",), (), float(g),
@@ -372,6 +379,41 @@ class AdaptiveController:
         self._t_last = None
         self._pending_theta = None
         self._pending_xi = None
+        self._dtheta = np.zeros(p)
+        self._init_kernel()
+
+    def _init_kernel(self) -> None:
+        """The compiled step (the paper's kernel with the adaptive terms) where the paper's step is compiled and the
+        law is nominal-gain; else None (the Python step)."""
+        self._kernel = None
+        if self.paper.kernel != "compiled" or self.law != "nominal-gain":
+            return
+        try:
+            k = compiled_control.control_kernel(self.paper)
+        except OptionError:
+            return
+        if not hasattr(k, "step_adaptive"):  # a kernel built before the adaptive step
+            return
+        if self.bodies:
+            k.set_adaptive(np.asarray(self.embedding, dtype=float))
+        if self.integral is not None:
+            k.set_integral(self.integral, self._dcw[0], self._dcw[1], self._cI)
+        if self.plan.frame is not None:
+            k.set_frame(*self.plan.frame)
+        r, m = self.plan.r, self.plan.m
+        self._kernel_views = (slice(0, r), slice(r, r + m)) + tuple(
+            slice(r + m + v.start, r + m + v.stop) for v in self.plan.views)
+        self._kernel_frame = self._kernel_hold = self._kernel_target = None
+        self._kernel = k
+
+    def __getstate__(self):
+        state = self.__dict__.copy()
+        state["_kernel"] = None  # a C++ object: rebuilt from the rest
+        return state
+
+    def __setstate__(self, state):
+        self.__dict__.update(state)
+        self._init_kernel()
 
     @property
     def name(self) -> str:
@@ -380,8 +422,9 @@ class AdaptiveController:
 
     @property
     def kernel(self) -> str:
-        """"python": the adaptive step's implementation."""
-        return "python"
+        """"compiled" where the step takes the compiled kernel (as the paper's: its kernel plus the adaptive terms,
+        nominal-gain law), else "python"."""
+        return "python" if self._kernel is None else "compiled"
 
     def joint_reference(self, t: float, q_template: np.ndarray | None = None):
         """(q_d, q_d', q_d'') of the free joints at t (the paper's target and this law's hold position)."""
@@ -398,7 +441,8 @@ class AdaptiveController:
             if self._pending_theta is not None:
                 th = self._project(self.theta_hat + h * self._pending_theta)
                 self.theta_hat = th
-                self._delta = self.embedding.dot(th - self.theta0)
+                self._dtheta = th - self.theta0
+                self._delta = self.embedding.dot(self._dtheta)
             if self._pending_xi is not None:
                 p0, p1 = self._pending_xi
                 self._xi = (self._xi[0] + h * p0, self._xi[1] + h * p1)
@@ -443,6 +487,10 @@ class AdaptiveController:
     def _step(self, t, q, v, commit: bool) -> AdaptiveOutput:
         if commit:
             self._advance(t)
+        if self._kernel is not None:
+            out = self._compiled_step(t, q, v, commit)
+            if out is not None:
+                return out
         plan = self.plan
         qv = q.tolist()
         if not math.isfinite(sum(qv) + sum(v.tolist())):
@@ -586,6 +634,78 @@ class AdaptiveController:
         sx, sy, su, suc, sz, sxd = plan.views
         return AdaptiveOutput(tau, lam, self._no_lam_d, flat[sx], flat[sxd], flat[sy], flat[su], flat[suc], flat[sz],
                               saturated, theta_used, None if ki is None else np.array(self._xi), self.rho)
+
+    def _compiled_step(self, t, q, v, commit: bool) -> AdaptiveOutput | None:
+        """The step by the kernel, or None where the Python step decides (a refusal, a saturated torque)."""
+        k, plan = self._kernel, self.plan
+        try:
+            x_d, (u1d, u2d), ud_dot = self.reference.evaluate_floats(t)
+        except Exception:
+            return None
+        if self._anchored:
+            fr = self.reference.frame_at(t)
+            if fr is not self._kernel_frame:
+                self._kernel_frame = fr
+                if fr.identity:
+                    k.clear_frame()
+                else:
+                    k.set_frame(*frame_floats(fr))
+        xi1, eta = self._xi
+        dth = self._dtheta
+        hold = None
+        if self.nf:
+            jt = self.paper.joint_target
+            hold = self.hold_position
+            if hold is None:
+                hold = self.robot.free_positions(q).copy()
+            if jt.fn is not None:
+                try:
+                    target = jt.fn(t)
+                except Exception:
+                    return None
+                out = k.step_adaptive_target(q, v, u1d, u2d, ud_dot[0], ud_dot[1], dth, xi1, eta, *target, *x_d)
+            else:
+                if self._kernel_hold is not hold or self._kernel_target is not jt:
+                    k.set_hold(hold if jt.hold is None else jt.hold)
+                    self._kernel_hold, self._kernel_target = hold, jt
+                out = k.step_adaptive(q, v, u1d, u2d, ud_dot[0], ud_dot[1], dth, xi1, eta, *x_d)
+        else:
+            out = k.step_adaptive(q, v, u1d, u2d, ud_dot[0], ud_dot[1], dth, xi1, eta, *x_d)
+        if out is None:
+            return None
+        if not plan.sigma * u1d >= U1_MIN:
+            refuse_u1d(t, u1d, plan.sigma, self.transform)
+        if self.nf and self.hold_position is None:
+            self.hold_position = hold
+        st, sl, sx, sy, su, suc, sz, sxd = self._kernel_views
+        tau = out[st]
+        y = out[sy].tolist()
+        if commit and self._t_last == t:
+            if self.integral is not None:
+                if not self._ki_on and max(map(abs, y)) < self.integral_band:
+                    self._ki_on = True
+                    self.integral_started = float(t)
+                if self._ki_on:
+                    x3d = x_d[2]
+                    zeta1 = y[0] + y[1] / x3d if self._heading and abs(x3d) > 1e-2 else y[0]
+                    self._pending_xi = (zeta1, u1d * y[2])
+                else:
+                    self._pending_xi = (0.0, 0.0)
+            if self.bodies:
+                g = out[len(out) - len(self.theta0):]
+                if self.schedule is not None:
+                    ey = max(map(abs, y)) / self.schedule
+                    r_new = 1.0 / (1.0 + ey * ey)
+                    if r_new > self.rho:
+                        self.rho = r_new
+                pend = (-self.rho) * (self._gamma * g)
+                if self.leak:
+                    pend = pend - self.leak * (self.theta_hat - self.theta0)
+                if self.composite:
+                    pend = pend - self._composite_term(t, q, v, tau)
+                self._pending_theta = pend
+        return AdaptiveOutput(tau, out[sl], self._no_lam_d, out[sx], out[sxd], out[sy], out[su], out[suc], out[sz],
+                              False, self.theta_hat, None if self.integral is None else np.array(self._xi), self.rho)
 
     def _composite_term(self, t, q, v, tau) -> np.ndarray:
         """Gamma F^T e c / (nu + F Gamma F^T): the energy balance's prediction error e = F theta_hat - W."""

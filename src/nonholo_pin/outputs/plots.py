@@ -14,7 +14,7 @@ import numpy as np
 
 from .results import atomic_write
 
-__all__ = ["write_plots", "PLOT_FILES", "CONTACT_PLOT"]
+__all__ = ["write_plots", "PLOT_FILES", "CONTACT_PLOT", "PARAMETER_PLOT"]
 
 PLOT_FILES = (
     "path_xy.png",
@@ -29,6 +29,9 @@ PLOT_FILES = (
 
 #: Written too when the plant measured its contact forces (MuJoCo): predicted vs measured.
 CONTACT_PLOT = "contact_forces.png"
+
+#: Written too for an adaptive run: the estimates against the plant's and the identifiable values.
+PARAMETER_PLOT = "parameters.png"
 
 _FLOOR = 1e-18  # log axes: exact zeros drawn at the floor
 
@@ -163,7 +166,28 @@ def write_plots(run, out_dir: str | os.PathLike) -> list[Path]:
     paths.append(_save(fig, out / PLOT_FILES[7]))
     if "contact_force" in a:
         paths.append(_contact_plot(plt, a, s, out / CONTACT_PLOT))
+    if "theta_hat" in a:
+        paths.append(_parameter_plot(plt, a, s, out / PARAMETER_PLOT))
     return paths
+
+
+def _parameter_plot(plt, a, s, path: Path) -> Path:
+    """Each adapted parameter's estimate over time, with the plant's own value and the identifiable one."""
+    t, th = a["t"], a["theta_hat"]
+    p = th.shape[1]
+    fig, axes = plt.subplots(p, 1, figsize=(7.2, 1.9 * p + 0.8), sharex=True, squeeze=False)
+    for i in range(p):
+        ax = axes[i, 0]
+        ax.plot(t, th[:, i], color="tab:blue", lw=1.2, label="estimate")
+        if s.get("theta_plant") is not None:
+            ax.axhline(s["theta_plant"][i], color="tab:red", ls="--", lw=1.0, label="plant's body")
+            ax.axhline(s["theta_identifiable"][i], color="tab:green", ls=":", lw=1.4, label="identifiable")
+        ax.set_ylabel(f"{s['theta_hat_names'][i]}\n[{s['theta_hat_units'][i]}]", fontsize="small")
+        ax.grid(True, alpha=0.3)
+    axes[0, 0].legend(fontsize="small")
+    axes[0, 0].set_title("adapted inertial parameters")
+    axes[-1, 0].set_xlabel("t [s]")
+    return _save(fig, path)
 
 
 def _mark_anchors(ax, a) -> None:
