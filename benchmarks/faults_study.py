@@ -1,9 +1,13 @@
 """The paper's law and the baselines, nominal and under faults: the README's comparison tables.
 
-    python benchmarks/faults_study.py [--duration 25] [--skip-tiago] [--skip-peak]
+    python benchmarks/faults_study.py [--duration 25] [--skip-tiago] [--skip-peak] [--faults-only]
+                                      [--laws paper,fierro-lewis,...]
 
-1. The three laws (paper, fierro-lewis, kinematic-pid) at equal linearised bandwidth on the shipped
-   diffdrive's circle and sine and on tiago_no_hand's circle and sine (its torso and arm on their
+Laws: the paper's, the two baselines, the adaptive law (paper-adaptive: the chassis, default gains) and the
+paper's law with integral action (paper-integral, KI 0.75); ``--laws`` picks some.
+
+1. The laws (paper, fierro-lewis, kinematic-pid, paper-adaptive, paper-integral) at equal linearised bandwidth on
+   the shipped diffdrive's circle and sine and on tiago_no_hand's circle and sine (its torso and arm on their
    preset sinusoids); then the same diffdrive scenarios at equal peak torque.
 2. Faults on the diffdrive circle, for each law: the plant's masses x 0.8, 1.2, 1.5; its chassis
    centre of mass 3 cm forward; the law sampled at 1000 / 200 / 100 / 50 Hz, and 20 / 10 / 5 Hz to find
@@ -27,7 +31,7 @@ import time
 import numpy as np
 
 import nonholo_pin as nh
-from nonholo_pin.control.baselines import CONTROLLERS, make_controller
+from nonholo_pin.control.baselines import ALL_CONTROLLERS, make_controller
 from nonholo_pin.control.presets import joint_preset, make_reference
 from nonholo_pin.errors import SimulationError, StateError, TrajectoryError
 from nonholo_pin.outputs.comparison import markdown_table
@@ -111,23 +115,27 @@ def main() -> None:
     p.add_argument("--duration", type=float, default=25.0)
     p.add_argument("--skip-tiago", action="store_true")
     p.add_argument("--skip-peak", action="store_true", help="leave out the equal-peak-torque tables")
+    p.add_argument("--faults-only", action="store_true", help="only the faults table")
+    p.add_argument("--laws", default=",".join(ALL_CONTROLLERS), help="laws, comma separated (default: all)")
     args = p.parse_args()
+    laws = [n.strip() for n in args.laws.split(",") if n.strip()]
     start = time.perf_counter()
     print(f"duration {args.duration:g} s, dt 1 ms, start 0.5 m / 0.3 rad off at rest, URDF torque limits, "
           f"nonholo_pin {nh.__version__}, Python {platform.python_version()}, numpy {np.__version__}\n")
 
-    print("## The three laws at equal linearised bandwidth\n")
-    print(f"| robot | reference | controller | {HEADER} |")
-    print("|---|---|---|" + "---|" * 8)
-    for name, ref_name in NOMINAL:
+    if not args.faults_only:
+        print("## The laws at equal linearised bandwidth\n")
+        print(f"| robot | reference | controller | {HEADER} |")
+        print("|---|---|---|" + "---|" * 8)
+    for name, ref_name in [] if args.faults_only else NOMINAL:
         if args.skip_tiago and name.startswith("tiago"):
             continue
         robot, reference, kw = scenario(name, ref_name)
-        for c in CONTROLLERS:
+        for c in laws:
             print(f"| {name} | {ref_name} | {c} | {_cells(measure(robot, reference, c, args.duration, **kw))} |",
                   flush=True)
 
-    if not args.skip_peak:
+    if not args.skip_peak and not args.faults_only:
         for ref_name in ("circle", "sine"):
             robot, reference, _ = scenario("diffdrive", ref_name)
             cmp = run_comparison(robot, reference, duration=args.duration, equal="peak-torque")
@@ -139,7 +147,7 @@ def main() -> None:
     print(f"| fault | controller | {HEADER} |")
     print("|---|---|" + "---|" * 8)
     for label, fault in FAULTS:
-        for c in CONTROLLERS:
+        for c in laws:
             m = measure(robot, reference, c, args.duration, **kw, **fault)
             print(f"| {label} | {c} | {_cells(m)} |", flush=True)
     print(f"\n(wall time {time.perf_counter() - start:.0f} s)")

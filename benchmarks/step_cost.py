@@ -23,6 +23,10 @@ batches. ``--run`` adds the whole diffdrive circle (25 s, ``run_tracking`` as ``
 runs it, three times, interleaved with the same run on the Python controller step and on both Python steps):
 its real-time factor by wall
 clock and by the process's CPU time (the latter does not count the time other jobs hold the cores).
+``--adaptive`` adds the adaptive law's step (nonholo_pin.control.adaptive, docs/adaptive.md) on the diffdrive
+circle: replayed closed-loop states (the run with the plant's masses x 1.2, t = 15-17 s, 2000 consecutive steps,
+each law stepping through them in order so its updates, schedule and integral states run as in a simulation),
+against one RNEA, the paper's compiled step and its Python step, all in this one process, interleaved.
 """
 
 from __future__ import annotations
@@ -66,7 +70,12 @@ def main() -> None:
     p.add_argument("--robot", nargs="+", default=["diffdrive", "carlike", "tiago"])
     p.add_argument("--repeat", type=int, default=100)
     p.add_argument("--run", action="store_true", help="also time the whole 25 s diffdrive circle run")
+    p.add_argument("--adaptive", action="store_true", help="also time the adaptive law's step (diffdrive circle)")
+    p.add_argument("--adaptive-only", action="store_true", help="only the adaptive law's table")
     args = p.parse_args()
+    if args.adaptive_only:
+        adaptive_table(args.repeat)
+        return
     print(f"numpy {np.__version__}, pinocchio {pin.__version__}, Python {platform.python_version()}, "
           f"{args.repeat} interleaved rounds of 100 calls, median\n")
     for name in args.robot:
@@ -74,6 +83,70 @@ def main() -> None:
         print()
     if args.run:
         whole_run()
+    if args.adaptive:
+        adaptive_table(args.repeat)
+
+
+def adaptive_table(repeat: int) -> None:
+    """The adaptive step's cost on the diffdrive circle (module docstring), against one RNEA and the paper's steps."""
+    from nonholo_pin.control.adaptive import AdaptiveController
+
+    robot = nh.load_robot("diffdrive")
+    reference = make_reference("circle", vehicle=robot.vehicle)
+    record = AdaptiveController(MotionForceController(robot, reference, torque_limits="urdf"), ["chassis"])
+    run = run_tracking(robot, reference, record, duration=17.0, faults=nh.Faults(plant_mass_scale=1.2))
+    keep = run.arrays["t"] >= 15.0
+    states = list(zip(run.arrays["t"][keep][:2000], run.arrays["q"][keep][:2000], run.arrays["v"][keep][:2000]))
+    model, data = robot.model, robot.model.createData()
+    t0, q0, v0 = states[0]
+    a0 = np.random.default_rng(0).normal(size=robot.nv)
+
+    def law(kernel, **kw):
+        return AdaptiveController(MotionForceController(robot, reference, torque_limits="urdf", kernel=kernel), **kw)
+
+    laws = {
+        "paper step (compiled)": MotionForceController(robot, reference, torque_limits="urdf"),
+        "paper step (Python)": MotionForceController(robot, reference, torque_limits="urdf", kernel="python"),
+        "adaptive, chassis (compiled)": law("auto", adapt=["chassis"]),
+        "adaptive, chassis (Python)": law("python", adapt=["chassis"]),
+        "adaptive + integral 0.75 (compiled)": law("auto", adapt=["chassis"], integral=0.75),
+        "adaptive + integral 0.75 (Python)": law("python", adapt=["chassis"], integral=0.75),
+        "integral 0.75 only (compiled)": law("auto", adapt=None, integral=0.75),
+        "integral 0.75 only (Python)": law("python", adapt=None, integral=0.75),
+        "adaptive, ce law (Python)": law("auto", adapt=["chassis"], law="ce"),
+        "adaptive + composite 10/s (compiled)": law("auto", adapt=["chassis"], composite=10.0),
+    }
+    for name, c in laws.items():
+        if "compiled" in name and c.kernel != "compiled":
+            print(f"({name}: the compiled step is not installed or is older than its source; Python step timed)")
+
+    def replay(c):
+        pos = {"k": 0, "lap": 0.0}
+
+        def call():  # the next recorded state, in order; each lap continues at a later t (so updates keep running)
+            k = pos["k"]
+            t, q, v = states[k]
+            c.step(t + pos["lap"], q, v)
+            k += 1
+            if k == len(states):
+                k, pos["lap"] = 0, pos["lap"] + 2.0
+            pos["k"] = k
+
+        return call
+
+    fns = {"pin.rnea": lambda: pin.rnea(model, data, q0, v0, a0),
+           "pin.computeJointTorqueRegressor": lambda: pin.computeJointTorqueRegressor(model, data, q0, v0, a0)}
+    fns.update({name: replay(c) for name, c in laws.items()})
+    us = interleaved_median_us(fns, repeat)
+    rnea, comp, py = us["pin.rnea"], us["paper step (compiled)"], us["paper step (Python)"]
+    print(f"robot diffdrive (nv = {robot.nv}), circle, replayed states (mass x 1.2, t = 15-17 s)\n")
+    print(f"| {'operation':<40} | {'median [us]':>11} | {'x rnea':>7} | {'x paper compiled':>16} | "
+          f"{'x paper Python':>14} |")
+    print(f"|{'-' * 42}|{'-' * 12}:|{'-' * 8}:|{'-' * 17}:|{'-' * 15}:|")
+    for name, u in us.items():
+        kernel = laws[name].kernel if name in laws else ""
+        label = name if not kernel or kernel in name or "paper" in name else f"{name} [{kernel}]"
+        print(f"| {label:<40} | {u:>11.1f} | {u / rnea:>7.1f} | {u / comp:>16.2f} | {u / py:>14.2f} |")
 
 
 def whole_run(duration: float = 25.0, runs: int = 3) -> None:

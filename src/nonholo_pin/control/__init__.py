@@ -10,6 +10,7 @@ from .path_file import read_path_csv
 from .presets import make_reference
 from .references import Circle, Reference, SinePath, UserReference, check_reference
 
-__all__ = ["MotionForceController", "AdaptiveController", "ControlOutput", "JointTarget", "ConstraintForceAlongReference", "Reference",
-           "Circle", "SinePath", "UserReference", "PathReference", "path_curve", "read_path_csv", "check_reference",
-           "CascadeGains", "gains_from_poles", "gains_from_bandwidth", "make_reference"]
+__all__ = ["MotionForceController", "AdaptiveController", "ControlOutput", "JointTarget",
+           "ConstraintForceAlongReference", "Reference", "Circle", "SinePath", "UserReference", "PathReference",
+           "path_curve", "read_path_csv", "check_reference", "CascadeGains", "gains_from_poles", "gains_from_bandwidth",
+           "make_reference"]

@@ -19,8 +19,8 @@ from ..model.chained import wrap_angle
 from ..model.dynamics import HAS_CPP_KKT, constrained_forward_dynamics, constrained_forward_dynamics_cpp, mass_matrix
 from .controller import ControlOutput, MotionForceController
 
-__all__ = ["CONTROLLERS", "ALL_CONTROLLERS", "make_controller", "FierroLewisController", "KinematicPIDController", "MatchedGains",
-           "matched_gains", "kanayama", "kanayama_rate", "kanayama_linearisation", "robot_frame_error",
+__all__ = ["CONTROLLERS", "ALL_CONTROLLERS", "make_controller", "FierroLewisController", "KinematicPIDController",
+           "MatchedGains", "matched_gains", "kanayama", "kanayama_rate", "kanayama_linearisation", "robot_frame_error",
            "error_rate", "reference_speeds"]
 
 #: Controller names, in the order comparisons list them (a comparison's default).

@@ -24,7 +24,8 @@ import numpy as np
 from ..errors import RobotLoadError, SimulationError
 from .urdf_params import link_poses, parse_urdf, rigid_links_in_root, root_link
 
-__all__ = ["check_mass_scale", "check_com_shift", "find_chassis_link", "perturbed_urdf", "payload_urdf", "perturbed_robot"]
+__all__ = ["check_mass_scale", "check_com_shift", "find_chassis_link", "perturbed_urdf", "payload_urdf",
+           "perturbed_robot"]
 
 _INERTIA = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
 
