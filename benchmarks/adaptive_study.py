@@ -60,21 +60,23 @@ ROBOTS: dict = {}
 def part_circle(duration, poles=None):
     title = "default gains" if poles is None else f"poles {poles}"
     print(f"\n## Circle, {title}: largest position error over the last 5 s [m]\n")
-    laws = [("paper", {}), ("paper-adaptive", {}), ("paper-integral", {})]
-    print("| fault | " + " | ".join(n for n, _ in laws) + " | adaptive: theta_hat final (m, mcx, mcy, Izz) | "
-          "identifiable | lambda ctrl - plant, last quarter, paper / adaptive [N] |")
-    print("|---|" + "---|" * (len(laws) + 3))
+    laws = [("paper", {}), ("paper-adaptive", {}), ("paper-adaptive", {"composite": 10.0}), ("paper-integral", {})]
+    print("| fault | paper | paper-adaptive | paper-adaptive + composite 10/s | paper-integral 0.75 | adaptive: "
+          "theta_hat final (m, mcx, mcy, Izz) | + composite | identifiable | lambda ctrl - plant, last quarter: "
+          "paper / adaptive / + composite [N] |")
+    print("|---|" + "---|" * (len(laws) + 4))
     for label, fault in FAULTS:
-        cells, est, ident, lam = [], "", "", []
+        cells, est, ident, lam = [], [], "", []
         for name, opts in laws:
             r, m = run("diffdrive", "circle", name, duration, poles=poles, faults=fault, **opts)
             cells.append(f"{m['tail']:.2e}")
             if name in ("paper", "paper-adaptive"):
-                lam.append(f"{r.summary['max_lambda_mismatch_N']:.3g}")
+                lam.append(f"{r.summary['max_lambda_mismatch_last_quarter_N']:.3g}")
             if name == "paper-adaptive":
-                est = ", ".join(f"{x:.4g}" for x in r.summary["theta_hat_final"])
+                est.append(", ".join(f"{x:.4g}" for x in r.summary["theta_hat_final"]))
                 ident = ", ".join(f"{x:.4g}" for x in r.summary["theta_identifiable"])
-        print(f"| {label} | " + " | ".join(cells) + f" | {est} | {ident} | {' / '.join(lam)} |", flush=True)
+        print(f"| {label} | " + " | ".join(cells) + f" | {' | '.join(est)} | {ident} | {' / '.join(lam)} |",
+              flush=True)
 
 
 def part_sine(duration):

@@ -215,6 +215,8 @@ def run_summary(robot, reference, controller, a, ref_check, duration, dt, offset
         "final_z_norm": float(np.linalg.norm(a["z"][-1])),
         "max_force_error_N": float(np.abs(a["lam"][last_quarter] - a["lam_d"][last_quarter]).max()),
         "max_lambda_mismatch_N": float(np.abs(a["lam"] - a["lam_controller"]).max()),
+        "max_lambda_mismatch_last_quarter_N": float(np.abs(a["lam"][last_quarter]
+                                                           - a["lam_controller"][last_quarter]).max()),
         "max_constraint_violation": float(a["constraint_violation"].max()),
         "final_joint_error_max": float(np.abs(a["joint_error"][-1]).max()) if a["joint_error"].size else 0.0,
         "constraint_labels": robot.constraint_labels,
