@@ -12,7 +12,7 @@ import pytest
 
 import nonholo_pin as nh
 from nonholo_pin.control.baselines import (
-    CONTROLLERS,
+    ALL_CONTROLLERS,
     FierroLewisController,
     KinematicPIDController,
     error_rate,
@@ -278,8 +278,8 @@ def test_make_controller_names():
     assert isinstance(make_controller("kinematic-pid", paper), KinematicPIDController)
     with pytest.raises(nh.NonholoError) as err:
         make_controller("lqr", paper)
-    assert err.value.known == CONTROLLERS
-    for name in CONTROLLERS:
+    assert err.value.known == ALL_CONTROLLERS
+    for name in ALL_CONTROLLERS:
         assert name in str(err.value)
 
 

@@ -206,7 +206,7 @@ def test_check_faults_refuses_bad_options(kwargs, option):
 def test_check_faults_normalises_good_options():
     rec = check_faults(1.2, [0.03, 0], 250, [0.001, 0, 0], dt=1e-3, seed=2)
     assert rec == {"plant_mass_scale": 1.2, "plant_com_shift_m": [0.03, 0.0], "control_rate_hz": 250.0,
-                   "control_period_steps": 4, "sensor_noise": [0.001, 0.0, 0.0], "seed": 2}
+                   "control_period_steps": 4, "sensor_noise": [0.001, 0.0, 0.0], "seed": 2, "plant_payload": None}
 
 
 def test_a_bad_mass_scale_is_refused_by_the_perturbation_itself(diffdrive):
