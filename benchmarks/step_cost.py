@@ -25,13 +25,15 @@ its real-time factor by wall
 clock and by the process's CPU time (the latter does not count the time other jobs hold the cores).
 ``--adaptive`` adds the adaptive law's step (nonholo_pin.control.adaptive, docs/adaptive.md) on the diffdrive
 circle: replayed closed-loop states (the run with the plant's masses x 1.2, t = 15-17 s, 2000 consecutive steps,
-each law stepping through them in order so its updates, schedule and integral states run as in a simulation),
+each law stepping through them in order so its updates, schedule and integral states run as in a simulation; after
+the last state a fresh copy of the law starts again),
 against one RNEA, the paper's compiled step and its Python step, all in this one process, interleaved.
 """
 
 from __future__ import annotations
 
 import argparse
+import copy
 import platform
 import sys
 import time
@@ -121,15 +123,16 @@ def adaptive_table(repeat: int) -> None:
             print(f"({name}: the compiled step is not installed or is older than its source; Python step timed)")
 
     def replay(c):
-        pos = {"k": 0, "lap": 0.0}
+        pristine = copy.deepcopy(c)
+        pos = {"k": 0, "c": c}
 
-        def call():  # the next recorded state, in order; each lap continues at a later t (so updates keep running)
+        def call():  # the next recorded state, in order; after the last, a fresh copy starts again (no time jump)
             k = pos["k"]
             t, q, v = states[k]
-            c.step(t + pos["lap"], q, v)
+            pos["c"].step(t, q, v)
             k += 1
             if k == len(states):
-                k, pos["lap"] = 0, pos["lap"] + 2.0
+                k, pos["c"] = 0, copy.deepcopy(pristine)
             pos["k"] = k
 
         return call

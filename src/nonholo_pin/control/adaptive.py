@@ -195,6 +195,8 @@ class AdaptiveController:
             o += r
         #: How many updates the projection moved.
         self.projections = 0
+        self._float_path = all(b.projection in ("planar-cone", "nonnegative") for b in self.bodies)
+        self._gamma_list = self._gamma.tolist()
         self.rho = 1.0 if schedule is None else 0.0
         self._pi0 = rg.model_parameters(model)
         self._F = np.zeros(E.shape[0])
@@ -273,17 +275,38 @@ class AdaptiveController:
         """Euler step of theta_hat and the integral states from the last committed step to t (once per new t)."""
         if self._t_last is not None and t > self._t_last:
             h = t - self._t_last
-            if self._pending_theta is not None:
-                th = self._project(self.theta_hat + h * self._pending_theta)
+            pend = self._pending_theta
+            if pend is not None:
+                th = self._project_floats(self.theta_hat.tolist(), pend, h) if self._float_path else None
+                if th is None:
+                    th = self._project(self.theta_hat + h * np.asarray(pend))
                 self.theta_hat = th
                 self._dtheta = th - self.theta0
-                self._delta = self.embedding.dot(self._dtheta)
+                self._delta = None  # the full-column change, made when the Python step or the energy term needs it
             if self._pending_xi is not None:
                 p0, p1 = self._pending_xi
                 self._xi = (self._xi[0] + h * p0, self._xi[1] + h * p1)
         if self._t_last is None or t > self._t_last:
             self._t_last = t
             self._pending_theta = self._pending_xi = None
+
+    def _delta_full(self) -> np.ndarray:
+        if self._delta is None:
+            self._delta = self.embedding.dot(self._dtheta)
+        return self._delta
+
+    def _project_floats(self, theta: list, pend, h: float) -> np.ndarray | None:
+        """theta + h pend on floats, where every body's estimate is inside its set (the common case); else None."""
+        th = [a + h * b for a, b in zip(theta, pend)]
+        for b, sl, lim in self._proj:
+            if b.projection == "planar-cone":
+                m, hx, hy, izz = th[sl]
+                m_min, i_min = lim
+                if not (m >= m_min and izz >= i_min and (m - m_min) * (izz - i_min) >= hx * hx + hy * hy):
+                    return None
+            elif th[sl.start] < 0.0:
+                return None
+        return np.array(th)
 
     def _project(self, th: np.ndarray) -> np.ndarray:
         """Each body's estimate onto its physical set (exact in the Gamma^-1 metric for the cone and the mass)."""
@@ -433,9 +456,9 @@ class AdaptiveController:
             Y2 = pin.computeJointTorqueRegressor(model, self._d2, q, vm, a_star)
             Ysl = 2.0 * Y1 - Y2
             if self.law == "nominal-gain":
-                w = w + Ysl.dot(self._delta)
+                w = w + Ysl.dot(self._delta_full())
             else:
-                w = w + pin.computeJointTorqueRegressor(model, self._d3, q, v, a_des).dot(self._delta)
+                w = w + pin.computeJointTorqueRegressor(model, self._d3, q, v, a_des).dot(self._delta_full())
             g = self._ET.dot(sv.dot(Ysl))
             if commit and self.schedule is not None:
                 ey = max(map(abs, y)) / self.schedule
@@ -533,11 +556,12 @@ class AdaptiveController:
                     r_new = 1.0 / (1.0 + ey * ey)
                     if r_new > self.rho:
                         self.rho = r_new
-                pend = (-self.rho) * (self._gamma * g)
+                c = -self.rho
+                pend = [c * ga * gi for ga, gi in zip(self._gamma_list, g.tolist())]
                 if self.leak:
-                    pend = pend - self.leak * (self.theta_hat - self.theta0)
+                    pend = [p - self.leak * d for p, d in zip(pend, self._dtheta.tolist())]
                 if self.composite:
-                    pend = pend - self._composite_term(t, q, v, tau)
+                    pend = [p - gc for p, gc in zip(pend, self._composite_term(t, q, v, tau).tolist())]
                 self._pending_theta = pend
         return AdaptiveOutput(tau, out[sl], self._no_lam_d, out[sx], out[sxd], out[sy], out[su], out[suc], out[sz],
                               False, self.theta_hat, None if self.integral is None else np.array(self._xi), self.rho)
@@ -554,7 +578,7 @@ class AdaptiveController:
             self._W = a * self._W + prev[3].dot(self.B.T @ pin.difference(model, prev[1], q))
         self._prev = (t, q.copy(), np.array(K), tau.copy())
         Fa = self._ET.dot(self._F)
-        e = self._F.dot(self._pi0 + self._delta) - self._W
+        e = self._F.dot(self._pi0 + self._delta_full()) - self._W
         GF = self._gamma * Fa
         return GF * (self.composite * e / (1e-9 + Fa.dot(GF)))
 
