@@ -331,3 +331,12 @@ def test_target_noise_600s_bounded_with_sigma_modification(diffdrive, circle):
     late = t >= 300
     slopes = [abs(np.polyfit(t[late] / 60.0, th[late, i], 1)[0]) for i in range(th.shape[1])]
     assert all(s < 0.01 * max(1.0, abs(th[-1, i])) for i, s in enumerate(slopes))
+
+
+def test_a_slow_controller_keeps_the_adaptation_stable(diffdrive, circle):
+    """At 10 Hz the update is scaled by (1 ms / 100 ms)^2: the law converges as at 1 kHz (unscaled, gamma 3e5 over a
+    100 ms hold diverged)."""
+    law = make_controller("paper-adaptive", nh.MotionForceController(diffdrive, circle, torque_limits="urdf"))
+    run = _run(diffdrive, circle, law, 25.0, control_rate_hz=10.0)
+    a = run.arrays
+    assert a["position_error"][a["t"] >= 20.0].max() < 1e-4

@@ -35,7 +35,7 @@ from .references import U1_MIN
 
 __all__ = ["AdaptiveController", "AdaptiveOutput", "AdaptedBody", "adapted_bodies", "equivalent_parameters",
            "DEFAULT_ADAPT_GAIN", "DEFAULT_PAYLOAD_GAIN", "DEFAULT_SCHEDULE_M", "DEFAULT_INTEGRAL_BAND",
-           "DEFAULT_INTEGRAL_GAIN", "ADAPT_LAWS"]
+           "DEFAULT_INTEGRAL_GAIN", "ADAPT_LAWS", "GAIN_PERIOD_S"]
 
 #: The gain schedule's y0 (m): rho = max over the past of 1 / (1 + (max |y_i| / y0)^2).
 DEFAULT_SCHEDULE_M = 0.02
@@ -46,6 +46,9 @@ DEFAULT_INTEGRAL_GAIN = 0.75
 #: The adaptive laws: "nominal-gain" (the paper's law plus Y_r (theta_hat - theta_0)) and "ce" (the paper's law on
 #: the estimated model, one more regressor call).
 ADAPT_LAWS = ("nominal-gain", "ce")
+#: The control period (s) the adaptation gains are given for: over a longer period h the update is scaled by
+#: (GAIN_PERIOD_S / h)^2, which keeps the adaptation loop's bandwidth (~ sqrt(gamma)) a fixed fraction of the rate.
+GAIN_PERIOD_S = 1e-3
 _INV_SQRT8 = 1.0 / math.sqrt(8.0)
 
 
@@ -277,6 +280,8 @@ class AdaptiveController:
             h = t - self._t_last
             pend = self._pending_theta
             if pend is not None:
+                if h > GAIN_PERIOD_S * (1.0 + 1e-9):  # a slower controller: the same bandwidth relative to its rate
+                    h = h * (GAIN_PERIOD_S / h) ** 2
                 th = self._project_floats(self.theta_hat.tolist(), pend, h) if self._float_path else None
                 if th is None:
                     th = self._project(self.theta_hat + h * np.asarray(pend))
@@ -285,6 +290,7 @@ class AdaptiveController:
                 self._delta = None  # the full-column change, made when the Python step or the energy term needs it
             if self._pending_xi is not None:
                 p0, p1 = self._pending_xi
+                h = t - self._t_last
                 self._xi = (self._xi[0] + h * p0, self._xi[1] + h * p1)
         if self._t_last is None or t > self._t_last:
             self._t_last = t
