@@ -137,19 +137,25 @@ def adaptive_table(repeat: int) -> None:
 
         return call
 
-    fns = {"pin.rnea": lambda: pin.rnea(model, data, q0, v0, a0),
-           "pin.computeJointTorqueRegressor": lambda: pin.computeJointTorqueRegressor(model, data, q0, v0, a0)}
-    fns.update({name: replay(c) for name, c in laws.items()})
-    us = interleaved_median_us(fns, repeat)
-    rnea, comp, py = us["pin.rnea"], us["paper step (compiled)"], us["paper step (Python)"]
-    print(f"robot diffdrive (nv = {robot.nv}), circle, replayed states (mass x 1.2, t = 15-17 s)\n")
+    base = ["paper step (compiled)", "paper step (Python)"]
+    groups = [base + ["adaptive, chassis (compiled)", "adaptive, chassis (Python)"],
+              base + [n for n in laws if n not in base and not n.startswith("adaptive, chassis")]]
+    print(f"robot diffdrive (nv = {robot.nv}), circle, replayed states (mass x 1.2, t = 15-17 s); two groups, each "
+          "interleaved on its own (fewer operations per round: less cache competition between them)\n")
     print(f"| {'operation':<40} | {'median [us]':>11} | {'x rnea':>7} | {'x paper compiled':>16} | "
           f"{'x paper Python':>14} |")
     print(f"|{'-' * 42}|{'-' * 12}:|{'-' * 8}:|{'-' * 17}:|{'-' * 15}:|")
-    for name, u in us.items():
-        kernel = laws[name].kernel if name in laws else ""
-        label = name if not kernel or kernel in name or "paper" in name else f"{name} [{kernel}]"
-        print(f"| {label:<40} | {u:>11.1f} | {u / rnea:>7.1f} | {u / comp:>16.2f} | {u / py:>14.2f} |")
+    for i, group in enumerate(groups):
+        fns = {"pin.rnea": lambda: pin.rnea(model, data, q0, v0, a0)}
+        if i == 0:
+            fns["pin.computeJointTorqueRegressor"] = lambda: pin.computeJointTorqueRegressor(model, data, q0, v0, a0)
+        fns.update({name: replay(laws[name]) for name in group})
+        us = interleaved_median_us(fns, repeat)
+        rnea, comp, py = us["pin.rnea"], us["paper step (compiled)"], us["paper step (Python)"]
+        for name, u in us.items():
+            kernel = laws[name].kernel if name in laws else ""
+            label = name if not kernel or kernel in name.lower() else f"{name} [{kernel}]"
+            print(f"| {label:<40} | {u:>11.1f} | {u / rnea:>7.1f} | {u / comp:>16.2f} | {u / py:>14.2f} |")
 
 
 def whole_run(duration: float = 25.0, runs: int = 3) -> None:

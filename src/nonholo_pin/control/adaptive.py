@@ -173,6 +173,7 @@ class AdaptiveController:
         self.fixed_parameters = tuple(n for b in self.bodies for n in b.fixed)
         self.theta0 = np.concatenate([b.theta0 for b in self.bodies]) if self.bodies else np.zeros(0)
         self.theta_hat = self.theta0.copy()
+        self._theta_list = self.theta0.tolist()
         self._gamma = np.concatenate([b.gamma for b in self.bodies]) if self.bodies else np.zeros(0)
         E = np.zeros((10 * (model.njoints - 1), p))
         o = 0
@@ -190,7 +191,7 @@ class AdaptiveController:
             lim = None
             if b.projection == "planar-cone":
                 m0, hx0, hy0, i0 = b.theta0
-                lim = (0.1 * m0, 0.1 * (i0 - (hx0 * hx0 + hy0 * hy0) / m0))
+                lim = (float(0.1 * m0), float(0.1 * (i0 - (hx0 * hx0 + hy0 * hy0) / m0)))  # floats: the fast path
             elif b.projection == "pseudo-inertia":
                 S = np.diag([1.0 / METRIC_LENGTH] * 3 + [1.0])
                 lim = 1e-3 * float(np.linalg.eigvalsh(S @ rg.pseudo_inertia(b.base) @ S)[0])
@@ -199,6 +200,9 @@ class AdaptiveController:
         #: How many updates the projection moved.
         self.projections = 0
         self._float_path = all(b.projection in ("planar-cone", "nonnegative") for b in self.bodies)
+        # the float path's checks: (first index, m_min, I_min) of each planar cone, the index of each payload mass
+        self._cones = [(sl.start, *lim) for b, sl, lim in self._proj if b.projection == "planar-cone"]
+        self._masses = [sl.start for b, sl, _ in self._proj if b.projection == "nonnegative"]
         self._gamma_list = self._gamma.tolist()
         self.rho = 1.0 if schedule is None else 0.0
         self._pi0 = rg.model_parameters(model)
@@ -241,6 +245,7 @@ class AdaptiveController:
         if self.plan.frame is not None:
             k.set_frame(*self.plan.frame)
         r, m = self.plan.r, self.plan.m
+        self._g_slice = slice(r + m + 3 * self.transform.n + 3 * self.plan.k, None)
         self._kernel_views = (slice(0, r), slice(r, r + m)) + tuple(
             slice(r + m + v.start, r + m + v.stop) for v in self.plan.views)
         self._kernel_frame = self._kernel_hold = self._kernel_target = None
@@ -282,9 +287,10 @@ class AdaptiveController:
             if pend is not None:
                 if h > GAIN_PERIOD_S * (1.0 + 1e-9):  # a slower controller: the same bandwidth relative to its rate
                     h = h * (GAIN_PERIOD_S / h) ** 2
-                th = self._project_floats(self.theta_hat.tolist(), pend, h) if self._float_path else None
+                th = self._project_floats(self._theta_list, pend, h) if self._float_path else None
                 if th is None:
                     th = self._project(self.theta_hat + h * np.asarray(pend))
+                    self._theta_list = th.tolist()
                 self.theta_hat = th
                 self._dtheta = th - self.theta0
                 self._delta = None  # the full-column change, made when the Python step or the energy term needs it
@@ -304,14 +310,14 @@ class AdaptiveController:
     def _project_floats(self, theta: list, pend, h: float) -> np.ndarray | None:
         """theta + h pend on floats, where every body's estimate is inside its set (the common case); else None."""
         th = [a + h * b for a, b in zip(theta, pend)]
-        for b, sl, lim in self._proj:
-            if b.projection == "planar-cone":
-                m, hx, hy, izz = th[sl]
-                m_min, i_min = lim
-                if not (m >= m_min and izz >= i_min and (m - m_min) * (izz - i_min) >= hx * hx + hy * hy):
-                    return None
-            elif th[sl.start] < 0.0:
+        for i, m_min, i_min in self._cones:
+            m, hx, hy, izz = th[i:i + 4]
+            if not (m >= m_min and izz >= i_min and (m - m_min) * (izz - i_min) >= hx * hx + hy * hy):
                 return None
+        for i in self._masses:
+            if th[i] < 0.0:
+                return None
+        self._theta_list = th
         return np.array(th)
 
     def _project(self, th: np.ndarray) -> np.ndarray:
@@ -543,10 +549,11 @@ class AdaptiveController:
             self.hold_position = hold
         st, sl, sx, sy, su, suc, sz, sxd = self._kernel_views
         tau = out[st]
-        y = out[sy].tolist()
         if commit and self._t_last == t:
+            y = out[sy].tolist()
+            ey = max(abs(y[0]), abs(y[1]), abs(y[2]))
             if self.integral is not None:
-                if not self._ki_on and max(map(abs, y)) < self.integral_band:
+                if not self._ki_on and ey < self.integral_band:
                     self._ki_on = True
                     self.integral_started = float(t)
                 if self._ki_on:
@@ -556,14 +563,13 @@ class AdaptiveController:
                 else:
                     self._pending_xi = (0.0, 0.0)
             if self.bodies:
-                g = out[len(out) - len(self.theta0):]
                 if self.schedule is not None:
-                    ey = max(map(abs, y)) / self.schedule
+                    ey /= self.schedule
                     r_new = 1.0 / (1.0 + ey * ey)
                     if r_new > self.rho:
                         self.rho = r_new
                 c = -self.rho
-                pend = [c * ga * gi for ga, gi in zip(self._gamma_list, g.tolist())]
+                pend = [c * ga * gi for ga, gi in zip(self._gamma_list, out[self._g_slice].tolist())]
                 if self.leak:
                     pend = [p - self.leak * d for p, d in zip(pend, self._dtheta.tolist())]
                 if self.composite:
