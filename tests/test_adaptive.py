@@ -333,6 +333,28 @@ def test_target_noise_600s_bounded_with_sigma_modification(diffdrive, circle):
     assert all(s < 0.01 * max(1.0, abs(th[-1, i])) for i, s in enumerate(slopes))
 
 
+@pytest.mark.slow
+def test_target_sine_mass_estimate_within_2_percent(diffdrive):
+    """Sine path, mass x 1.2, 25 s, composite term 10/s: the chassis mass estimate within 2 % of what the base's
+    motion shows, m_eq = the plant's chassis mass + each wheel's added m_w + I_spin / r^2 (from the URDF's values: a
+    wheel translates with the chassis and spins at v / r, so its mass cannot be told from the chassis's)."""
+    from nonholo_pin.control.presets import make_reference
+
+    reference = make_reference("sine", vehicle=diffdrive.vehicle)
+    law = make_controller("paper-adaptive", nh.MotionForceController(diffdrive, reference, torque_limits="urdf"),
+                          composite=10.0)
+    run = nh.run_tracking(diffdrive, reference, law, duration=25.0, faults=nh.Faults(plant_mass_scale=1.2))
+    model = diffdrive.model
+    chassis = model.inertias[diffdrive.root_joint_id].mass
+    wheels = sum(model.inertias[w.joint_id].mass + w.axis_local @ model.inertias[w.joint_id].inertia @ w.axis_local
+                 / w.radius**2 for w in diffdrive.wheels)
+    m_eq = 1.2 * chassis + 0.2 * wheels
+    assert m_eq == pytest.approx(15.6, rel=1e-12)
+    m_hat = run.arrays["theta_hat"][:, 0]
+    assert abs(m_hat[-1] - m_eq) <= 0.02 * m_eq
+    assert abs(m_hat[0] - m_eq) > 0.15 * m_eq  # it started 20 % off: the estimate moved there
+
+
 def test_a_slow_controller_keeps_the_adaptation_stable(diffdrive, circle):
     """At 10 Hz the update is scaled by (1 ms / 100 ms)^2: the law converges as at 1 kHz (unscaled, gamma 3e5 over a
     100 ms hold diverged)."""
