@@ -27,7 +27,8 @@ clock and by the process's CPU time (the latter does not count the time other jo
 circle: replayed closed-loop states (the run with the plant's masses x 1.2, t = 15-17 s, 2000 consecutive steps,
 each law stepping through them in order so its updates, schedule and integral states run as in a simulation; after
 the last state a fresh copy of the law starts again),
-against one RNEA, the paper's compiled step and its Python step, all in this one process, interleaved.
+against one RNEA, the paper's compiled step and its Python step, all in this one process, interleaved in two
+groups (the chassis law; the other options), each with the RNEA and the paper's two steps.
 """
 
 from __future__ import annotations

@@ -101,6 +101,59 @@ def test_slotine_li_regressor_gives_pinocchio_coriolis_and_a_skew_d_dot_minus_2c
         assert np.abs(N + N.T).max() < 1e-6 * max(1.0, abs(C).max())
 
 
+def test_pseudo_inertia_is_pinocchios():
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        pi = pin.Inertia.Random().toDynamicParameters() + 0.1 * rng.standard_normal(10)
+        J = pin.PseudoInertia.FromDynamicParameters(pi).toMatrix()
+        assert np.allclose(rg.pseudo_inertia(pi), J, atol=1e-14)
+
+
+def test_planar_cone_projection_satisfies_the_projection_inequality():
+    """p = P(x) onto the convex cone {(m - m_min)(I - i_min) >= |h|^2, m >= m_min} in the metric Gamma^-1 of
+    planar_gain: p is in the set, a point inside is kept, and (x - p)' W (c - p) <= 0 for every c of the set (the
+    characterisation of the projection onto a closed convex set), on sampled c."""
+    L, m_min, i_min = 0.3, 1.25, 0.027
+    W = 1.0 / rg.planar_gain(1.0, L)
+    rng = np.random.default_rng(4)
+    a = rng.uniform(0, 20, 3000)
+    b = rng.uniform(0, 1, 3000)
+    u = rng.standard_normal((3000, 2))
+    u *= (rng.uniform(0, 1, 3000) ** 0.5 / np.linalg.norm(u, axis=1))[:, None]
+    u[:500] /= np.linalg.norm(u[:500], axis=1)[:, None]  # some on the boundary
+    C = np.column_stack([m_min + a, np.sqrt(a * b)[:, None] * u, i_min + b])
+    moved = 0
+    for _ in range(40):
+        x = np.array([rng.uniform(-5, 20), *rng.uniform(-3, 3, 2), rng.uniform(-0.5, 1.0)])
+        p, was_moved = rg.project_planar_cone(x, L, m_min, i_min)
+        m, hx, hy, izz = p
+        assert m >= m_min - 1e-12 and (m - m_min) * (izz - i_min) >= hx * hx + hy * hy - 1e-9
+        inside = x[0] >= m_min and (x[0] - m_min) * (x[3] - i_min) >= x[1] ** 2 + x[2] ** 2
+        assert was_moved == (not inside) and (inside <= np.array_equal(p, x))
+        moved += was_moved
+        assert np.max((C - p) @ (W * (x - p))) <= 1e-9 * max(1.0, np.abs(x).max()) ** 2
+    assert moved >= 10
+
+
+def test_pseudo_inertia_projection_is_the_nearest_in_the_scaled_metric():
+    """The projected scaled pseudo-inertia Js has eigenvalues >= eps and <Jx - Jp, C - Jp>_F <= 0 for sampled C with
+    eigenvalues >= eps (the nearest such matrix in the Frobenius norm)."""
+    L, eps = 0.3, 1e-3
+    s = np.array([1 / L] * 3 + [1.0])
+    rng = np.random.default_rng(5)
+    for _ in range(10):
+        pi = pin.Inertia.Random().toDynamicParameters() + rng.standard_normal(10)
+        p, moved = rg.project_pseudo_inertia(pi, L, eps)
+        Jx = s[:, None] * rg.pseudo_inertia(pi) * s[None, :]
+        Jp = s[:, None] * rg.pseudo_inertia(p) * s[None, :]
+        assert np.linalg.eigvalsh(Jp)[0] >= eps * (1 - 1e-9)
+        assert moved == (np.linalg.eigvalsh(Jx)[0] < eps)
+        for _ in range(200):
+            A = rng.standard_normal((4, 4))
+            C = A @ A.T * rng.uniform(0, 2) + eps * np.eye(4)
+            assert np.sum((Jx - Jp) * (C - Jp)) <= 1e-9 * max(1.0, np.abs(Jx).max()) ** 2
+
+
 def test_chassis_identifiability_and_fixed_parameters(diffdrive):
     (body,) = adapted_bodies(diffdrive, ["chassis"])
     assert body.names == ("chassis.m", "chassis.mcx", "chassis.mcy", "chassis.Izz")
