@@ -53,18 +53,24 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the tests' oracl
 from tests.oracles.control_step import step_reference  # noqa: E402
 
 
+#: The clock of :func:`interleaved_median_us`: wall time, or with ``--cpu-clock`` this thread's CPU time (which does
+#: not count the time other jobs hold the cores: the figures of a loaded machine).
+CLOCK = {"clock": time.perf_counter}
+
+
 def interleaved_median_us(fns: dict, repeat: int, inner: int = 100) -> dict[str, float]:
     """Median over ``repeat`` rounds of the per-call time of ``inner`` calls of each function, in
     microseconds; every round times each function once, in turn."""
+    clock = CLOCK["clock"]
     for fn in fns.values():
         fn()  # warm up
     samples = {name: np.empty(repeat) for name in fns}
     for i in range(repeat):
         for name, fn in fns.items():
-            t0 = time.perf_counter()
+            t0 = clock()
             for _ in range(inner):
                 fn()
-            samples[name][i] = (time.perf_counter() - t0) / inner
+            samples[name][i] = (clock() - t0) / inner
     return {name: float(np.median(s) * 1e6) for name, s in samples.items()}
 
 
@@ -75,7 +81,10 @@ def main() -> None:
     p.add_argument("--run", action="store_true", help="also time the whole 25 s diffdrive circle run")
     p.add_argument("--adaptive", action="store_true", help="also time the adaptive law's step (diffdrive circle)")
     p.add_argument("--adaptive-only", action="store_true", help="only the adaptive law's table")
+    p.add_argument("--cpu-clock", action="store_true", help="time by this thread's CPU time, not the wall clock")
     args = p.parse_args()
+    if args.cpu_clock:
+        CLOCK["clock"] = time.thread_time
     if args.adaptive_only:
         adaptive_table(args.repeat)
         return

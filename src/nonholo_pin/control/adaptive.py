@@ -173,7 +173,6 @@ class AdaptiveController:
         self.fixed_parameters = tuple(n for b in self.bodies for n in b.fixed)
         self.theta0 = np.concatenate([b.theta0 for b in self.bodies]) if self.bodies else np.zeros(0)
         self.theta_hat = self.theta0.copy()
-        self._theta_list = self.theta0.tolist()
         self._gamma = np.concatenate([b.gamma for b in self.bodies]) if self.bodies else np.zeros(0)
         E = np.zeros((10 * (model.njoints - 1), p))
         o = 0
@@ -203,7 +202,6 @@ class AdaptiveController:
         # the float path's checks: (first index, m_min, I_min) of each planar cone, the index of each payload mass
         self._cones = [(sl.start, *lim) for b, sl, lim in self._proj if b.projection == "planar-cone"]
         self._masses = [sl.start for b, sl, _ in self._proj if b.projection == "nonnegative"]
-        self._gamma_list = self._gamma.tolist()
         self.rho = 1.0 if schedule is None else 0.0
         self._pi0 = rg.model_parameters(model)
         self._F = np.zeros(E.shape[0])
@@ -287,10 +285,9 @@ class AdaptiveController:
             if pend is not None:
                 if h > GAIN_PERIOD_S * (1.0 + 1e-9):  # a slower controller: the same bandwidth relative to its rate
                     h = h * (GAIN_PERIOD_S / h) ** 2
-                th = self._project_floats(self._theta_list, pend, h) if self._float_path else None
-                if th is None:
-                    th = self._project(self.theta_hat + h * np.asarray(pend))
-                    self._theta_list = th.tolist()
+                th = self.theta_hat + h * pend
+                if not (self._float_path and self._inside(th.tolist())):
+                    th = self._project(th)
                 self.theta_hat = th
                 self._dtheta = th - self.theta0
                 self._delta = None  # the full-column change, made when the Python step or the energy term needs it
@@ -307,18 +304,17 @@ class AdaptiveController:
             self._delta = self.embedding.dot(self._dtheta)
         return self._delta
 
-    def _project_floats(self, theta: list, pend, h: float) -> np.ndarray | None:
-        """theta + h pend on floats, where every body's estimate is inside its set (the common case); else None."""
-        th = [a + h * b for a, b in zip(theta, pend)]
+    def _inside(self, th: list) -> bool:
+        """Whether every body's estimate (floats) is inside its set, for the planar cones and payload masses (the
+        common case: no projection to make)."""
         for i, m_min, i_min in self._cones:
             m, hx, hy, izz = th[i:i + 4]
             if not (m >= m_min and izz >= i_min and (m - m_min) * (izz - i_min) >= hx * hx + hy * hy):
-                return None
+                return False
         for i in self._masses:
             if th[i] < 0.0:
-                return None
-        self._theta_list = th
-        return np.array(th)
+                return False
+        return True
 
     def _project(self, th: np.ndarray) -> np.ndarray:
         """Each body's estimate onto its physical set (exact in the Gamma^-1 metric for the cone and the mass)."""
@@ -568,12 +564,11 @@ class AdaptiveController:
                     r_new = 1.0 / (1.0 + ey * ey)
                     if r_new > self.rho:
                         self.rho = r_new
-                c = -self.rho
-                pend = [c * ga * gi for ga, gi in zip(self._gamma_list, out[self._g_slice].tolist())]
+                pend = (-self.rho) * (self._gamma * out[self._g_slice])
                 if self.leak:
-                    pend = [p - self.leak * d for p, d in zip(pend, self._dtheta.tolist())]
+                    pend -= self.leak * self._dtheta
                 if self.composite:
-                    pend = [p - gc for p, gc in zip(pend, self._composite_term(t, q, v, tau).tolist())]
+                    pend -= self._composite_term(t, q, v, tau)
                 self._pending_theta = pend
         return AdaptiveOutput(tau, out[sl], self._no_lam_d, out[sx], out[sxd], out[sy], out[su], out[suc], out[sz],
                               False, self.theta_hat, None if self.integral is None else np.array(self._xi), self.rho)
