@@ -52,7 +52,6 @@ from nonholo_pin.sim.scenario import initial_state, run_tracking
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the tests' oracles: the reference steps
 from tests.oracles.control_step import step_reference  # noqa: E402
 
-
 #: The clock of :func:`interleaved_median_us`: wall time, or with ``--cpu-clock`` this thread's CPU time (which does
 #: not count the time other jobs hold the cores: the figures of a loaded machine).
 CLOCK = {"clock": time.perf_counter}
