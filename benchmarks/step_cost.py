@@ -23,11 +23,18 @@ batches. ``--run`` adds the whole diffdrive circle (25 s, ``run_tracking`` as ``
 runs it, three times, interleaved with the same run on the Python controller step and on both Python steps):
 its real-time factor by wall
 clock and by the process's CPU time (the latter does not count the time other jobs hold the cores).
+``--adaptive`` adds the adaptive law's step (nonholo_pin.control.adaptive, docs/adaptive.md) on the diffdrive
+circle: replayed closed-loop states (the run with the plant's masses x 1.2, t = 15-17 s, 2000 consecutive steps,
+each law stepping through them in order so its updates, schedule and integral states run as in a simulation; after
+the last state a fresh copy of the law starts again),
+against one RNEA, the paper's compiled step and its Python step, all in this one process, interleaved in two
+groups (the chassis law; the other options), each with the RNEA and the paper's two steps.
 """
 
 from __future__ import annotations
 
 import argparse
+import copy
 import platform
 import sys
 import time
@@ -45,19 +52,24 @@ from nonholo_pin.sim.scenario import initial_state, run_tracking
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the tests' oracles: the reference steps
 from tests.oracles.control_step import step_reference  # noqa: E402
 
+#: The clock of :func:`interleaved_median_us`: wall time, or with ``--cpu-clock`` this thread's CPU time (which does
+#: not count the time other jobs hold the cores: the figures of a loaded machine).
+CLOCK = {"clock": time.perf_counter}
+
 
 def interleaved_median_us(fns: dict, repeat: int, inner: int = 100) -> dict[str, float]:
     """Median over ``repeat`` rounds of the per-call time of ``inner`` calls of each function, in
     microseconds; every round times each function once, in turn."""
+    clock = CLOCK["clock"]
     for fn in fns.values():
         fn()  # warm up
     samples = {name: np.empty(repeat) for name in fns}
     for i in range(repeat):
         for name, fn in fns.items():
-            t0 = time.perf_counter()
+            t0 = clock()
             for _ in range(inner):
                 fn()
-            samples[name][i] = (time.perf_counter() - t0) / inner
+            samples[name][i] = (clock() - t0) / inner
     return {name: float(np.median(s) * 1e6) for name, s in samples.items()}
 
 
@@ -66,7 +78,15 @@ def main() -> None:
     p.add_argument("--robot", nargs="+", default=["diffdrive", "carlike", "tiago"])
     p.add_argument("--repeat", type=int, default=100)
     p.add_argument("--run", action="store_true", help="also time the whole 25 s diffdrive circle run")
+    p.add_argument("--adaptive", action="store_true", help="also time the adaptive law's step (diffdrive circle)")
+    p.add_argument("--adaptive-only", action="store_true", help="only the adaptive law's table")
+    p.add_argument("--cpu-clock", action="store_true", help="time by this thread's CPU time, not the wall clock")
     args = p.parse_args()
+    if args.cpu_clock:
+        CLOCK["clock"] = time.thread_time
+    if args.adaptive_only:
+        adaptive_table(args.repeat)
+        return
     print(f"numpy {np.__version__}, pinocchio {pin.__version__}, Python {platform.python_version()}, "
           f"{args.repeat} interleaved rounds of 100 calls, median\n")
     for name in args.robot:
@@ -74,6 +94,77 @@ def main() -> None:
         print()
     if args.run:
         whole_run()
+    if args.adaptive:
+        adaptive_table(args.repeat)
+
+
+def adaptive_table(repeat: int) -> None:
+    """The adaptive step's cost on the diffdrive circle (module docstring), against one RNEA and the paper's steps."""
+    from nonholo_pin.control.adaptive import AdaptiveController
+
+    robot = nh.load_robot("diffdrive")
+    reference = make_reference("circle", vehicle=robot.vehicle)
+    record = AdaptiveController(MotionForceController(robot, reference, torque_limits="urdf"), ["chassis"])
+    run = run_tracking(robot, reference, record, duration=17.0, faults=nh.Faults(plant_mass_scale=1.2))
+    keep = run.arrays["t"] >= 15.0
+    states = list(zip(run.arrays["t"][keep][:2000], run.arrays["q"][keep][:2000], run.arrays["v"][keep][:2000]))
+    model, data = robot.model, robot.model.createData()
+    t0, q0, v0 = states[0]
+    a0 = np.random.default_rng(0).normal(size=robot.nv)
+
+    def law(kernel, **kw):
+        return AdaptiveController(MotionForceController(robot, reference, torque_limits="urdf", kernel=kernel), **kw)
+
+    laws = {
+        "paper step (compiled)": MotionForceController(robot, reference, torque_limits="urdf"),
+        "paper step (Python)": MotionForceController(robot, reference, torque_limits="urdf", kernel="python"),
+        "adaptive, chassis (compiled)": law("auto", adapt=["chassis"]),
+        "adaptive, chassis (Python)": law("python", adapt=["chassis"]),
+        "adaptive + integral 0.75 (compiled)": law("auto", adapt=["chassis"], integral=0.75),
+        "adaptive + integral 0.75 (Python)": law("python", adapt=["chassis"], integral=0.75),
+        "integral 0.75 only (compiled)": law("auto", adapt=None, integral=0.75),
+        "integral 0.75 only (Python)": law("python", adapt=None, integral=0.75),
+        "adaptive, ce law (Python)": law("auto", adapt=["chassis"], law="ce"),
+        "adaptive + composite 10/s (compiled)": law("auto", adapt=["chassis"], composite=10.0),
+    }
+    for name, c in laws.items():
+        if "compiled" in name and c.kernel != "compiled":
+            print(f"({name}: the compiled step is not installed or is older than its source; Python step timed)")
+
+    def replay(c):
+        pristine = copy.deepcopy(c)
+        pos = {"k": 0, "c": c}
+
+        def call():  # the next recorded state, in order; after the last, a fresh copy starts again (no time jump)
+            k = pos["k"]
+            t, q, v = states[k]
+            pos["c"].step(t, q, v)
+            k += 1
+            if k == len(states):
+                k, pos["c"] = 0, copy.deepcopy(pristine)
+            pos["k"] = k
+
+        return call
+
+    base = ["paper step (compiled)", "paper step (Python)"]
+    groups = [base + ["adaptive, chassis (compiled)", "adaptive, chassis (Python)"],
+              base + [n for n in laws if n not in base and not n.startswith("adaptive, chassis")]]
+    print(f"robot diffdrive (nv = {robot.nv}), circle, replayed states (mass x 1.2, t = 15-17 s); two groups, each "
+          "interleaved on its own (fewer operations per round: less cache competition between them)\n")
+    print(f"| {'operation':<40} | {'median [us]':>11} | {'x rnea':>7} | {'x paper compiled':>16} | "
+          f"{'x paper Python':>14} |")
+    print(f"|{'-' * 42}|{'-' * 12}:|{'-' * 8}:|{'-' * 17}:|{'-' * 15}:|")
+    for i, group in enumerate(groups):
+        fns = {"pin.rnea": lambda: pin.rnea(model, data, q0, v0, a0)}
+        if i == 0:
+            fns["pin.computeJointTorqueRegressor"] = lambda: pin.computeJointTorqueRegressor(model, data, q0, v0, a0)
+        fns.update({name: replay(laws[name]) for name in group})
+        us = interleaved_median_us(fns, repeat)
+        rnea, comp, py = us["pin.rnea"], us["paper step (compiled)"], us["paper step (Python)"]
+        for name, u in us.items():
+            kernel = laws[name].kernel if name in laws else ""
+            label = name if not kernel or kernel in name.lower() else f"{name} [{kernel}]"
+            print(f"| {label:<40} | {u:>11.1f} | {u / rnea:>7.1f} | {u / comp:>16.2f} | {u / py:>14.2f} |")
 
 
 def whole_run(duration: float = 25.0, runs: int = 3) -> None:
