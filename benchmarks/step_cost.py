@@ -1,17 +1,18 @@
 """Median cost of one controller step, one simulation step and one pin.rnea call, from one process.
 
-    python benchmarks/step_cost.py [--robot diffdrive carlike tiago] [--repeat 100] [--run]
+    python benchmarks/step_cost.py [--robot diffdrive carlike racecar tiago] [--repeat 100] [--run]
 
 The controller step is MotionForceController.step (chained transform, virtual law, one RNEA, force
 split) as the controller takes it by default (``kernel="auto"``: the compiled step of
 nonholo_pin.control.compiled_control where it is installed and fits the robot), and its Python step
 (``python_step``) beside it;
 the simulation step is one RK4 step of the constrained plant (four KKT solves) as the plant takes
-it by default (``rk4="auto"``: the compiled step of nonholo_pin.sim.compiled_step where it is installed and
-J is constant), its Python step (``rk4="python"``) with the plant's own KKT solver (``kkt="auto"``) and,
+it by default (``rk4="auto"``: the compiled step of nonholo_pin.sim.compiled_step where it is installed: J
+constant, or steered wheels on the planar root), its Python step (``rk4="python"``) with the plant's own KKT solver (``kkt="auto"``) and,
 side by side, with the checked Python Schur-complement solve (``kkt="python"``, the tests' oracle where the
-C++ one is used; for a steered robot, whose default is the Python solve, the C++ one its rank certificate
-allows, ``kkt="cpp"``). Each fast path is timed against
+C++ one is used; for a robot with one steering joint whose default is the Python solve, the C++ one its rank
+certificate allows, ``kkt="cpp"``). ``racecar`` is the MIT racecar of tests/data/robots (an Ackermann car: two
+steered front wheels held by a linkage), where that copy has it. Each fast path is timed against
 the implementation it replaced, kept in the library as the tests' oracle
 (``tests/oracles/control_step.step_reference``, ``ConstrainedPlant.rk4_step_reference`` and
 ``ConstrainedPlant.acceleration``): "previous" columns. "its Pinocchio calls only" is what an RK4 step with
@@ -45,6 +46,10 @@ from nonholo_pin.sim.scenario import initial_state, run_tracking
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the tests' oracles: the reference steps
 from tests.oracles.control_step import step_reference  # noqa: E402
 
+#: Robots by name: a shipped or known name, or the racecar's description in the tests' data.
+SOURCES = {"racecar": Path(__file__).resolve().parents[1] / "tests" / "data" / "robots" / "racecar" /
+           "racecar_description" / "urdf" / "racecar.xacro"}
+
 
 def interleaved_median_us(fns: dict, repeat: int, inner: int = 100) -> dict[str, float]:
     """Median over ``repeat`` rounds of the per-call time of ``inner`` calls of each function, in
@@ -63,13 +68,16 @@ def interleaved_median_us(fns: dict, repeat: int, inner: int = 100) -> dict[str,
 
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--robot", nargs="+", default=["diffdrive", "carlike", "tiago"])
+    p.add_argument("--robot", nargs="+", default=["diffdrive", "carlike", "racecar", "tiago"])
     p.add_argument("--repeat", type=int, default=100)
     p.add_argument("--run", action="store_true", help="also time the whole 25 s diffdrive circle run")
     args = p.parse_args()
     print(f"numpy {np.__version__}, pinocchio {pin.__version__}, Python {platform.python_version()}, "
           f"{args.repeat} interleaved rounds of 100 calls, median\n")
     for name in args.robot:
+        if name in SOURCES and not SOURCES[name].exists():
+            print(f"{name}: {SOURCES[name]} is not in this copy (tests/data/robots/README.md, Licences)\n")
+            continue
         table(name, args.repeat)
         print()
     if args.run:
@@ -110,7 +118,7 @@ def whole_run(duration: float = 25.0, runs: int = 3) -> None:
 
 
 def table(name: str, repeat: int) -> None:
-    robot = nh.load_robot(name)
+    robot = nh.load_robot(SOURCES.get(name, name))
     reference = make_reference(robot.vehicle.default_reference, vehicle=robot.vehicle)
     ctrl = MotionForceController(robot, reference)
     plant = ConstrainedPlant(robot, ctrl.B)
@@ -152,7 +160,8 @@ def table(name: str, repeat: int) -> None:
         ops.append(("  its Pinocchio calls only", pinocchio_calls_only, None))
     ops.append((f"  one KKT solve ({plant.kkt})", lambda: plant._kkt(q, v, plant.B.dot(tau)),
                 lambda: plant.acceleration(q, v, tau)))
-    if plant.kkt == "python" and robot.vehicle.steering_expansion is not None:  # steered: the certified C++ KKT
+    ex = robot.vehicle.steering_expansion
+    if plant.kkt == "python" and ex is not None and len(ex.steering) == 1:  # one steering joint: the certified C++
         cpp_plant = ConstrainedPlant(robot, ctrl.B, kkt="cpp")
         ops += [
             ("simulation step (RK4, cpp KKT)", lambda: cpp_plant.rk4_step(q, v, tau, 1e-3),
@@ -174,7 +183,7 @@ def table(name: str, repeat: int) -> None:
             fns[(i, "old")] = old
     us = interleaved_median_us(fns, repeat)
     base = us[(0, "new")]
-    print(f"robot {name} (nv = {robot.nv})\n")
+    print(f"robot {name} ({robot.vehicle.name}, nv = {robot.nv}, plant step {plant.rk4} on the {plant.kkt} KKT)\n")
     print(f"| {'operation':<40} | {'median [us]':>11} | {'x rnea':>7} | {'previous [us]':>13} | {'x rnea':>7} "
           f"| {'speed-up':>8} |")
     print(f"|{'-' * 42}|{'-' * 12}:|{'-' * 8}:|{'-' * 14}:|{'-' * 8}:|{'-' * 9}:|")

@@ -280,7 +280,7 @@ def test_anchored_reference_moves_the_kernels_frame():
 
 
 @needs_kernel
-def test_what_the_kernel_does_not_fit_takes_the_python_step_or_is_refused():
+def test_what_the_kernel_does_not_fit_takes_the_python_step_or_is_refused(monkeypatch):
     car = nh.load_robot("carlike", root="xyyaw")
     sine = make_reference("sine", vehicle=car.vehicle)
     assert MotionForceController(car, sine).kernel == "python"
@@ -296,13 +296,29 @@ def test_what_the_kernel_does_not_fit_takes_the_python_step_or_is_refused():
     with pytest.raises(OptionError, match="kernel must be") as err:
         MotionForceController(robot, circle, kernel="fast")
     assert (err.value.option, err.value.value) == ("kernel", "fast")
-    # a joint model the kernel does not rebuild (a continuous wheel about an unaligned axis)
+    # a joint model the kernel does not rebuild: auto takes the Python step, "compiled" is refused saying which
     three = nh.load_robot(str(DATA / "three_support.urdf"))
     circle = make_reference("circle", vehicle=three.vehicle)
+    monkeypatch.delitem(kernels.JOINT_TYPES, "JointModelRevoluteUnboundedUnaligned")
     assert MotionForceController(three, circle).kernel == "python"
     with pytest.raises(OptionError, match="is a JointModelRevoluteUnboundedUnaligned") as err:
         MotionForceController(three, circle, kernel="compiled")
     assert (err.value.option, err.value.value) == ("kernel", "compiled")
+
+
+@needs_kernel
+def test_a_continuous_wheel_about_an_unaligned_axis_is_rebuilt_and_steps_as_the_oracle():
+    """three_support's wheels spin about an axis no coordinate axis is (Pinocchio's RevoluteUnboundedUnaligned):
+    the kernel rebuilds that joint from its motion subspace; its step is the reference step's at random states."""
+    three = nh.load_robot(str(DATA / "three_support.urdf"))
+    assert any(three.model.joints[j].shortname() == "JointModelRevoluteUnboundedUnaligned"
+               for j in range(1, three.model.njoints))
+    fast, slow = _controllers(three, make_reference("circle", vehicle=three.vehicle))
+    assert fast.kernel == "compiled"
+    rng = np.random.default_rng(41)
+    for q, v in _random_states(three, rng, 30, spread=0.3):
+        _same_output(fast.step(0.7, q, v), step_reference(slow, 0.7, q, v))
+    assert fast.fallbacks == 0
 
 
 @needs_kernel

@@ -10,6 +10,7 @@ the textbook RK4 stage by stage (ConstrainedPlant.rk4_step_reference's scheme). 
 from __future__ import annotations
 
 import pickle
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
@@ -29,6 +30,7 @@ from .conftest import check_installed_where_required, needs_compiled
 
 TOL = 1e-12
 DT = 1e-3
+RACECAR = Path(__file__).parent / "data" / "robots" / "racecar" / "racecar_description" / "urdf" / "racecar.xacro"
 needs_kernel = needs_compiled(compiled_step.unavailable_reason)
 
 
@@ -176,10 +178,78 @@ def test_plant_chooses_and_refuses_the_compiled_step():
     assert (err.value.option, err.value.value) == ("rk4", "fast")
     car = nh.load_robot("carlike")
     car_ctrl = MotionForceController(car, make_reference("sine", vehicle=car.vehicle))
-    assert ConstrainedPlant(car, car_ctrl.B).rk4 == "python"  # J depends on the steering angle
-    with pytest.raises(OptionError, match="needs a constant constraint Jacobian") as err:
+    assert ConstrainedPlant(car, car_ctrl.B).rk4 == "compiled"  # the steering sums on the planar root
+    assert ConstrainedPlant(car, car_ctrl.B, rk4="python").rk4 == "python"
+    car = nh.load_robot("carlike", root="xyyaw")  # world-frame velocity: no steering sums, the Python step
+    assert ConstrainedPlant(car, car_ctrl.B).rk4 == "python"
+    with pytest.raises(OptionError, match="or steered wheels on the planar root") as err:
         ConstrainedPlant(car, car_ctrl.B, rk4="compiled")
     assert (err.value.option, err.value.value) == ("rk4", "compiled")
+
+
+def _steered_oracle(robot, B, kb, q, v, tau, dt):
+    """The textbook RK4 of a steered plant on the Python KKT solve, J and its drift from the frame-Jacobian
+    builders (constraint_jacobian_generic, constraint_drift_generic), Baumgarte k_b J v and, on a linkage row,
+    k_b^2 / 4 h(q) (the plant's documented gains)."""
+    model, cons = robot.model, robot.constraints
+
+    def acc(qq, vv):
+        J = robot.constraint_jacobian_generic(qq)
+        gamma = robot.constraint_drift_generic(qq, vv) + kb * (J @ vv)
+        if cons.linkage is not None:
+            gamma[cons.linkage_row] += 0.25 * kb * kb * cons.linkage.value(*cons.linkage.angles(qq))
+        return constrained_forward_dynamics(model, model.createData(), qq, vv, B @ tau, J, gamma)
+
+    def rate(delta, vv):
+        Jr = pin.dIntegrate(model, q, delta, pin.ArgumentPosition.ARG1)
+        out = vv.copy()
+        out[:3] = np.linalg.solve(Jr[:3, :3], vv[:3])
+        return out
+
+    a1, lam1 = acc(q, v)
+    ks, accs, a, k = [v], [a1], a1, v
+    for c in (0.5 * dt, 0.5 * dt, dt):
+        d = c * k
+        vi = v + c * a
+        a = acc(pin.integrate(model, q, d), vi)[0]
+        k = rate(d, vi)
+        ks.append(k)
+        accs.append(a)
+    w = np.array([1.0, 2.0, 2.0, 1.0]) * dt / 6.0
+    return (pin.integrate(model, q, sum(wi * ki for wi, ki in zip(w, ks))), v + sum(wi * ai for wi, ai in zip(w, accs)),
+            a1, lam1)
+
+
+@needs_kernel
+@pytest.mark.parametrize("source", ["carlike", "racecar"])
+def test_steered_kernel_step_equals_the_textbook_rk4_on_the_frame_jacobian_builders(source):
+    """The compiled steered step (J and drift as steering sums, linkage row with its Baumgarte terms) against the
+    textbook RK4 on the generic builders, at random states on and off the linkage. Tolerance 1e-11 relative:
+    the builders agree to about 1e-13 (Pinocchio's frame accelerations against the closed-form sums), and the
+    racecar's light steering hinges (cond D 1.5e4) carry that to 2.2e-12 in the accelerations (measured when
+    written; the carlike 1e-13). Against the plant's own textbook step (rk4_step_reference, the same sums) the
+    recorded states of test_fast_paths hold 1e-12."""
+    if source == "racecar":
+        if not RACECAR.exists():
+            pytest.skip("the racecar is not in this copy of the tests (tests/data/robots/README.md, Licences)")
+        source = RACECAR
+    robot = nh.load_robot(source)
+    ctrl = MotionForceController(robot, make_reference("sine", vehicle=robot.vehicle))
+    plant = ConstrainedPlant(robot, ctrl.B)
+    assert plant.rk4 == "compiled"
+    rng = np.random.default_rng(17)
+    for off in (0.0, 1e-3):
+        for _ in range(8):
+            q = robot.random_configuration(rng)
+            for name in robot.steering_joints:
+                q[robot.model.joints[robot.model.getJointId(name)].idx_q] += off * rng.normal()
+            v = robot.null_space(q) @ rng.normal(scale=0.5, size=robot.nv - robot.m) + off * rng.normal(size=robot.nv)
+            tau = rng.normal(size=ctrl.B.shape[1])
+            got = plant._kernel.step(q, v, tau, DT)
+            want = _steered_oracle(robot, ctrl.B, plant.kb, q, v, tau, DT)
+            assert _rel(pin.difference(robot.model, want[0], got[0]), np.zeros(robot.nv)) <= 1e-11
+            for x, y in zip(got[1:], want[1:]):
+                assert _rel(x, y) <= 1e-11
 
 
 @needs_kernel

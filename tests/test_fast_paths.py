@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, fields
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
@@ -31,7 +32,6 @@ from nonholo_pin.control.controller import ControlOutput, MotionForceController
 from nonholo_pin.control.presets import joint_preset, make_reference
 from nonholo_pin.model.dynamics import constrained_acceleration_cpp, constrained_forward_dynamics
 from nonholo_pin.model.frames import Frame
-from nonholo_pin.model.steering import steering_basis
 from nonholo_pin.sim import compiled_step
 from nonholo_pin.sim.constrained_plant import ConstrainedPlant
 from nonholo_pin.sim.scenario import initial_state
@@ -40,6 +40,8 @@ from .oracles.control_step import step_reference
 
 TOL = 1e-12
 DT = 1e-3
+#: The MIT racecar (an Ackermann car): its xacro as published (tests/data/robots/racecar).
+RACECAR = Path(__file__).parent / "data" / "robots" / "racecar" / "racecar_description" / "urdf" / "racecar.xacro"
 
 
 def _close(a, b, tol=TOL) -> float:
@@ -96,12 +98,16 @@ CASES = {
     "diffdrive-reanchored": lambda: _scenario("diffdrive", lambda r: _Reanchored(origin=(0.1, 0.0, 0.05))),
     "carlike-sine": lambda: _scenario("carlike", "sine"),
     "carlike-sine-xyyaw": lambda: _scenario("carlike", "sine", root="xyyaw"),
+    "racecar-sine": lambda: _scenario(RACECAR, "sine"),
+    "racecar-sine-xyyaw": lambda: _scenario(RACECAR, "sine", root="xyyaw"),
     "tiago_no_hand-circle-arm": lambda: _scenario("tiago_no_hand", "circle", preset=True),
 }
 
 
 @pytest.fixture(scope="module", params=list(CASES))
 def recorded(request):
+    if request.param.startswith("racecar") and not RACECAR.exists():
+        pytest.skip("the racecar is not in this copy of the tests (tests/data/robots/README.md, Licences)")
     robot, ctrl, q0, v0 = CASES[request.param]()
     return request.param, robot, ctrl, _recorded(robot, ctrl, q0, v0, 600)
 
@@ -126,8 +132,13 @@ def test_fast_rk4_step_equals_the_reference_step_on_recorded_states(recorded):
     _, robot, ctrl, states = recorded
     # rk4 "auto": the compiled step where it is installed (constant J); "python": _rk4_constant / _rk4_held
     for kkt, rk4 in (("auto", "auto"), ("auto", "python"), ("python", "auto"), ("cpp", "auto")):
+        if kkt == "cpp" and len(robot.steering_joints) > 1:  # no rank certificate over two steering joints
+            with pytest.raises(nh.OptionError, match="proven over one steering joint's range only"):
+                ConstrainedPlant(robot, ctrl.B, kkt=kkt, rk4=rk4)
+            continue
         plant = ConstrainedPlant(robot, ctrl.B, kkt=kkt, rk4=rk4)
-        if rk4 == "auto" and plant._constant_cpp and compiled_step.unavailable_reason() is None:
+        steered = not robot.constant and robot.root == "planar"  # the compiled steered step (its own checked solve)
+        if rk4 == "auto" and (plant._constant_cpp or steered) and compiled_step.unavailable_reason() is None:
             assert plant.rk4 == "compiled"  # the compiled step is the one compared here
         for t, q, v, tau in states[::25]:
             q1, v1 = plant.rk4_step(q, v, tau, DT)
@@ -243,15 +254,14 @@ def test_steering_expansion_against_the_frame_jacobian_builder(root):
         q = car.random_configuration(rng)
         q[ex.idx_q] = rng.uniform(-1.0, 1.0)
         q = car.configuration_from_state(np.r_[0.0, 0.0, 0.0, car.vehicle.state(q)[3]], q)  # heading 0: J_b = J
-        phi = ex.phi(q)
-        b = np.array(steering_basis(phi))
+        b = np.array(ex.basis(q))
         J_generic = car.constraint_jacobian_generic(q)
         _close(ex.jacobian(b), J_generic, 1e-13)
         R = ex.null_space(b)
         assert np.abs(J_generic @ R).max() <= 1e-13
         _close(R, car.null_space_body(q), 1e-13)
         v_b = R @ rng.normal(size=2) + 1e-3 * rng.normal(size=car.nv)
-        _close(ex.drift(phi, v_b), car.constraints.drift_generic(q, v_b) if root == "planar"
+        _close(ex.drift(q, v_b), car.constraints.drift_generic(q, v_b) if root == "planar"
                else car.constraint_drift_body(q, v_b), 1e-9)
         nu, nu_dot = rng.normal(size=2), rng.normal(size=2)
         _close(ex.body_acceleration(R, ex.acceleration_matrix(b), car.vehicle.state(q), v_b, nu, nu_dot),
@@ -268,7 +278,7 @@ def test_square_force_split_equals_the_kkt_split():
     for _ in range(30):
         q = car.random_configuration(rng)
         w = rng.normal(scale=5.0, size=car.nv)
-        b = np.array(steering_basis(ex.phi(q)))
+        b = np.array(ex.basis(q))
         tau, lam = split.solve(b, w)
         tau_ref, lam_ref = allocate(car.null_space_body(q), car.constraint_jacobian_body(q), ctrl.B, w, None)
         _close(tau, tau_ref, 1e-12)
@@ -281,7 +291,8 @@ def test_steering_rank_bound_is_a_lower_bound_and_refuses_dependent_rows():
     car = nh.load_robot("carlike")
     ex = car.vehicle.steering_expansion
     bound = ConstrainedPlant.steering_rank_bound(ex, -math.pi, math.pi)
-    sampled = min(np.linalg.svd(ex.jacobian(steering_basis(p)), compute_uv=False)[-1]
+    assert ex.jacobian_names[:3] == [("one",), ("cos", 0), ("sin", 0)]
+    sampled = min(np.linalg.svd(ex.jacobian([1.0, math.cos(p), math.sin(p)]), compute_uv=False)[-1]
                   for p in np.random.default_rng(12).uniform(-math.pi, math.pi, 2000))
     assert 0.0 < bound <= sampled
 

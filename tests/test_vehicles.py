@@ -560,12 +560,12 @@ def test_four_steered_wheels_are_refused(tmp_path):
     path = tmp_path / "four_forks.urdf"
     path.write_text(_four_steered_urdf())
     wheels = [f"wheel_{k}_joint" for k in range(4)]
-    with pytest.raises(nh.VehicleError, match=r"no vehicle class fits the wheels found \(0 fixed, 4 steered") as info:
+    # four-wheel steering is said as such, with what was found (the verdict), whatever class is asked for
+    with pytest.raises(nh.VehicleError, match=r"four-wheel steering: 4 steered wheels \(wheel_0_joint, ") as info:
         nh.load_robot(path)
     assert "0 fixed" in info.value.found and "4 steered" in info.value.found
     assert all(w in info.value.found for w in wheels)
-    with pytest.raises(nh.VehicleError,
-                       match=r"cannot form a carlike: a carlike needs a rear axle of two wheels") as info:
+    with pytest.raises(nh.VehicleError, match=r"four-wheel steering.*steer one front axle") as info:
         nh.load_robot(path, vehicle="carlike")
     assert all(w in info.value.found for w in wheels)
 

@@ -32,7 +32,10 @@ def arrays_per_sample(robot, reference, controller, log, outputs, lam_d_of_t) ->
         qf = np.array([robot.free_positions(q) for q in log.q])
         qf_d = np.array([controller.joint_reference(t)[0] for t in log.t])
         joint_error = qf - qf_d
-    return {
+    extra = {}
+    if robot.constraints.linkage is not None:
+        extra["linkage_residual"] = np.array([robot.constraints.linkage_value(q) for q in log.q])
+    return extra | {
         "t": log.t,
         "q": log.q,
         "v": log.v,
@@ -65,7 +68,7 @@ def contact_arrays_per_sample(robot, loads, log, friction, B) -> dict[str, np.nd
         base = np.array([robot.body_force(q, f)[:3] for q, f in zip(log.q, F)])
     normal = normal_forces_per_sample(loads, log.q, log.v, log.a, base)
     k = len(robot.wheels)  # the wheels come first among the supports
-    forces = wheel_forces(robot.constraints, log.lam, normal[:, :k])
+    forces = wheel_forces(robot.constraints, log.lam, normal[:, :k], log.q)
     return {"normal_force": normal, "friction_use": friction_use(forces, normal[:, :k], friction)}
 
 

@@ -67,6 +67,15 @@ def robot_summary(robot) -> str:
         lines.append(f"supports   {len(loads.supports)}, mass {loads.mass:.3f} kg; normal forces at rest "
                      f"(equal-springs distribution){'' if margin > 0 else ': TIPS OVER at rest (a force < 0)'}:")
         lines.extend("  " + line for line in loads.describe())
+    lk = robot.constraints.linkage
+    if lk is not None:
+        from ..sim.mujoco_model import LINKAGE_DEGREE
+
+        _, err = lk.polynomial(v.max_steering, LINKAGE_DEGREE)
+        lines.append(f"linkage    h = L sin(dL - dR) - W sin dL sin dR, L {lk.wheelbase:.4f} m, W {lk.width:.4f} m: a "
+                     f"holonomic row of J; on MuJoCo a joint equality {lk.right.name} = polynomial of degree "
+                     f"{LINKAGE_DEGREE} in {lk.left.name}, fitted over |phi| <= {v.max_steering:.4f} rad: largest "
+                     f"error {err:.2g} rad")
     lines.append(f"constraint rank m = {robot.m} ({', '.join(robot.constraint_labels)})")
     if robot.dropped_rows:
         lines.append(f"  dropped as dependent: {', '.join(robot.dropped_rows)}")

@@ -6,9 +6,10 @@
 // velocity) without a force objective, for two structures:
 //   constant: nu = P v, v' = R nu', [tau; lambda] = K w, with the unicycle's heading or x-aligned chained
 //     form (n = 3) and any free joints;
-//   steered: one steering joint, R_b, E and the force split's square matrices as sums over the steering
-//     basis b(phi) (SteeringSnapshot: one product b @ stack refills them), the projection
-//     nu = (R^T W R)^-1 R^T W v, and the car's chained form (n = 4).
+//   steered: one steering joint (the tricycle) or two held by a linkage (the Ackermann car), R_b, E and the
+//     force split's square matrices as sums over the steering basis b(q, phi) = f_a(q) g_c(phi) (model/steering.py;
+//     SteeringSnapshot: one product b @ stack refills them), the projection nu = (R^T W R)^-1 R^T W v, and the
+//     car's chained form (n = 4) on phi, the steering joint's angle or the linked joints' bicycle angle.
 // The reference and the free joints' target stay Python callables: their values at t come in as arguments.
 //
 // The step returns None, and the caller takes its Python step, wherever the Python step would refuse or
@@ -63,14 +64,23 @@ struct ControlKernel {
   VectorXd hold, zeros;                // the free joints' held target, (nf,)
   VectorXd nu, nu_dot, a;
   int r, m, k, nf, n;
-  // steered structure (empty stack: constant): SteeringSnapshot's stack (5, total) and its layout, the
-  // projection's weights, the steering joint, the car's wheelbase and the yaw-rate column of its base map
+  // steered structure (empty stack: constant): SteeringSnapshot's stack (p, total) and its layout, the basis
+  // (SteeringExpansion.products of the J functions f: 0 one, 1 cos / 2 sin of steering joint idx, 3 / 4 the
+  // linkage's dh/d dL, dh/d dR, and the map functions g: 0 one, 1 tan phi, 2 / 3 the linked joints' rates
+  // g_L, g_R), the steering joints, the linkage (L, W, its joints among them), the car's wheelbase and the
+  // yaw-rate column of its base map
   bool steered = false;
   MatrixXd stack;
   VectorXd buf, ybuf;
-  int a_cols = 0, off_rtw = 0, off_ft = 0, off_t = 0, steer_q = 0, steer_v = 0;
-  double steer_sign = 1.0, wheelbase = 1.0, max_steering = 0.0;
+  int a_cols = 0, off_rtw = 0, off_ft = 0, off_t = 0, n_map = 3;
+  double wheelbase = 1.0, max_steering = 0.0;
   Eigen::Vector3d m1 = Eigen::Vector3d::Zero();
+  std::vector<int> fkind, fidx, gkind, pa, pc, sq, sv;
+  std::vector<double> ssign, fv, gv, dang;
+  VectorXd bv;
+  bool linked = false;
+  int jl = 0, jr = 1;
+  double lL = 0.0, la = 0.0, lW = 0.0;
   Eigen::PartialPivLU<MatrixXd> lu;
   MatrixXd GR;
 
@@ -109,27 +119,101 @@ struct ControlKernel {
     a.resize(nv);
   }
 
-  // the steered structure (transform kCar): SteeringSnapshot._stack (5, total) whose product with b(phi) is
-  // [A (nv, k + 4 + nv) | R^T W (k, nv) | F^T (nv, nv) | B^T R_b (r, k)], each row-major; m constraint rows
-  void set_steered(const MatrixXd& stack_, int m_, int steer_q_, int steer_v_, double sign, double L,
+  // the steered structure (transform kCar): SteeringSnapshot._stack (p, total) whose product with b is
+  // [A (nv, k + 1 + e) | R^T W (k, nv) | F^T (nv, nv) | B^T R_b (r, k)], each row-major, e = n_map + ns nv;
+  // m constraint rows; the basis as above
+  void set_steered(const MatrixXd& stack_, int m_, const std::vector<int>& fkind_, const std::vector<int>& fidx_,
+                   const std::vector<int>& gkind_, const std::vector<int>& pa_, const std::vector<int>& pc_,
+                   const std::vector<int>& sq_, const std::vector<int>& sv_, const std::vector<double>& ssign_,
+                   int n_map_, bool linked_, double L_link, double W_link, int jl_, int jr_, double L,
                    double max_steering_, const Eigen::Vector3d& m1_) {
-    const int nv = model.nv;
+    const int nv = model.nv, ns = static_cast<int>(sq_.size());
     if (transform != kCar || k != 2)
       throw std::invalid_argument("the steered structure goes with the car's chained form, without free joints");
-    a_cols = k + 4 + nv;
+    if (ns < 1 || sv_.size() != sq_.size() || ssign_.size() != sq_.size() || fidx_.size() != fkind_.size() ||
+        pa_.size() != pc_.size() || n_map_ != (linked_ ? 5 : 3))
+      throw std::invalid_argument("the steering basis: one sign per joint, one index per function, n_map 3 (5 linked)");
+    for (int j = 0; j < ns; ++j)
+      if (sq_[j] < 0 || sq_[j] >= model.nq || sv_[j] < 0 || sv_[j] >= nv)
+        throw std::invalid_argument("a steering joint's index is outside q, v");
+    for (size_t a = 0; a < fkind_.size(); ++a)
+      if (fkind_[a] < 0 || fkind_[a] > 4 || ((fkind_[a] == 1 || fkind_[a] == 2) && (fidx_[a] < 0 || fidx_[a] >= ns)) ||
+          (fkind_[a] >= 3 && !linked_))
+        throw std::invalid_argument("a J function is unknown, or names a joint or linkage that is not there");
+    for (int c : gkind_)
+      if (c < 0 || c > 3 || (c >= 2 && !linked_))
+        throw std::invalid_argument("a map function is unknown, or names a linkage that is not there");
+    for (size_t i = 0; i < pa_.size(); ++i)
+      if (pa_[i] < 0 || pa_[i] >= static_cast<int>(fkind_.size()) || pc_[i] < 0 ||
+          pc_[i] >= static_cast<int>(gkind_.size()))
+        throw std::invalid_argument("a basis product names a function that is not there");
+    if (linked_ && (jl_ < 0 || jl_ >= ns || jr_ < 0 || jr_ >= ns))
+      throw std::invalid_argument("the linkage's joints are not among the steering joints");
+    const int p = static_cast<int>(pa_.size());
+    a_cols = k + 1 + n_map_ + ns * nv;
     off_rtw = nv * a_cols, off_ft = off_rtw + k * nv, off_t = off_ft + nv * nv;
-    if (stack_.rows() != 5 || stack_.cols() != off_t + r * k || k + m_ != nv || steer_v_ < 0 || steer_v_ >= nv ||
-        steer_q_ < 0 || steer_q_ >= model.nq)
-      throw std::invalid_argument("the steering stack must be (5, " + std::to_string(off_t + r * k) +
-                                  ") with k + m = nv and the steering joint inside q, v");
+    if (stack_.rows() != p || stack_.cols() != off_t + r * k || k + m_ != nv)
+      throw std::invalid_argument("the steering stack must be (" + std::to_string(p) + ", " +
+                                  std::to_string(off_t + r * k) + ") with k + m = nv");
     steered = true;
-    stack = stack_.transpose();  // (total, 5): buf = stack b, one product as SteeringSnapshot.update
-    m = m_, steer_q = steer_q_, steer_v = steer_v_, steer_sign = sign, wheelbase = L, max_steering = max_steering_;
-    m1 = m1_;
+    stack = stack_.transpose();  // (total, p): buf = stack b, one product as SteeringSnapshot.update
+    m = m_, wheelbase = L, max_steering = max_steering_, m1 = m1_, n_map = n_map_;
+    fkind = fkind_, fidx = fidx_, gkind = gkind_, pa = pa_, pc = pc_, sq = sq_, sv = sv_, ssign = ssign_;
+    linked = linked_, lL = L_link, lW = W_link, la = 0.5 * W_link, jl = jl_, jr = jr_;
+    fv.assign(fkind.size(), 0.0), gv.assign(gkind.size(), 0.0), dang.assign(ns, 0.0);
+    bv.resize(p);
     buf.resize(stack.rows());
     ybuf = VectorXd::Zero(a_cols);
     GR.resize(k, k + 1);
     lu = Eigen::PartialPivLU<MatrixXd>(nv);
+  }
+
+  // AckermannLinkage.rates: (g_L, g_R) at phi
+  void linkage_rates(double phi, double& gL, double& gR) const {
+    const double sp = std::sin(phi), cp = std::cos(phi), L2 = lL * lL, ls = L2 * sp * sp;
+    gL = L2 / (std::pow(lL * cp - la * sp, 2.0) + ls), gR = L2 / (std::pow(lL * cp + la * sp, 2.0) + ls);
+  }
+
+  // AckermannLinkage.rate_slopes: (g_L', g_R') at phi
+  void linkage_slopes(double phi, double& dgL, double& dgR) const {
+    const double sp = std::sin(phi), cp = std::cos(phi), L2 = lL * lL, ls = L2 * sp * sp;
+    const double rl = std::pow(lL * cp - la * sp, 2.0) + ls, rr = std::pow(lL * cp + la * sp, 2.0) + ls;
+    const double c2 = std::cos(2.0 * phi), s2 = std::sin(2.0 * phi);
+    const double drl = -2.0 * la * lL * c2 + la * la * s2, drr = 2.0 * la * lL * c2 + la * la * s2;
+    dgL = -L2 * drl / (rl * rl), dgR = -L2 * drr / (rr * rr);
+  }
+
+  // phi of the state: the steering joint's angle, or the linked joints' bicycle angle
+  // (AckermannLinkage.bicycle_angle_floats); the joints' angles are left in dang
+  double steering_angle(VecRef q) {
+    for (size_t j = 0; j < sq.size(); ++j) dang[j] = ssign[j] * q[sq[j]];
+    if (!linked) return dang[0];
+    const double dL = dang[jl], dR = dang[jr];
+    const double sL = std::sin(dL), cL = std::cos(dL), sR = std::sin(dR), cR = std::cos(dR);
+    return std::atan(0.5 * (lL * sL / (lL * cL + la * sL) + lL * sR / (lL * cR - la * sR)));
+  }
+
+  // b = f_a(q) g_c(phi) over the products (SteeringExpansion.basis), into bv; dang from steering_angle, the linked
+  // joints' then on the linkage at phi (Ackermann.kinematic_configuration: the law's model)
+  void basis(double phi) {
+    double hL = 0.0, hR = 0.0, gL = 0.0, gR = 0.0;
+    if (linked) {  // AckermannLinkage.wheel_angles, .gradient and .rates
+      const double sp = std::sin(phi), cp = std::cos(phi);
+      dang[jl] = std::atan2(lL * sp, lL * cp - la * sp), dang[jr] = std::atan2(lL * sp, lL * cp + la * sp);
+      const double dL = dang[jl], dR = dang[jr], cd = std::cos(dL - dR);
+      hL = lL * cd - lW * std::cos(dL) * std::sin(dR);
+      hR = -lL * cd - lW * std::sin(dL) * std::cos(dR);
+      linkage_rates(phi, gL, gR);
+    }
+    for (size_t a = 0; a < fkind.size(); ++a) {
+      const int kd = fkind[a];
+      fv[a] = kd == 0 ? 1.0 : kd == 1 ? std::cos(dang[fidx[a]]) : kd == 2 ? std::sin(dang[fidx[a]]) : kd == 3 ? hL : hR;
+    }
+    for (size_t c = 0; c < gkind.size(); ++c) {
+      const int kd = gkind[c];
+      gv[c] = kd == 0 ? 1.0 : kd == 1 ? std::tan(phi) : kd == 2 ? gL : gR;
+    }
+    for (size_t i = 0; i < pa.size(); ++i) bv[i] = fv[pa[i]] * gv[pc[i]];
   }
 
   void set_frame(double x0, double y0, double th0, double c, double s) {
@@ -160,13 +244,12 @@ struct ControlKernel {
       sy = -fs * dx + fc * dy;
       th -= fth0;
     }
-    const double phi = steered ? steer_sign * q[steer_q] : 0.0;
+    const double phi = steered ? steering_angle(q) : 0.0;
     if (transform != kHeading && std::abs(wrap_angle(th)) > max_heading) return py::none();
     if (transform == kCar && std::abs(phi) > max_steering) return py::none();
     if (steered) {  // SteeringSnapshot.update and .inputs
-      const double cp = std::cos(phi), sp = std::sin(phi);
-      const double b[5] = {1.0, cp, sp, sp / cp, 1.0 / cp};
-      buf.noalias() = stack * Eigen::Map<const Eigen::Matrix<double, 5, 1>>(b);
+      basis(phi);
+      buf.noalias() = stack * bv;
       const RowMap A(buf.data(), model.nv, a_cols), RtW(buf.data() + off_rtw, k, model.nv);
       GR.leftCols(k).noalias() = RtW * A.leftCols(k);
       GR.col(k).noalias() = RtW * v;
@@ -240,12 +323,20 @@ struct ControlKernel {
       nu_dot[2 + f] = (qddd[f] - kq * (qfd - qdd[f])) - kz[2 + f] * zf;
       ou[2 + f] = qfd, ouc[2 + f] = ucf, oz[2 + f] = zf;
     }
-    if (steered) {  // SteeringSnapshot.body_acceleration: A (nu', 0, base_map_dot, phi' v)
+    if (steered) {  // SteeringSnapshot.body_acceleration: A (nu', 0, map_dot, d_j' v)
       const RowMap A(buf.data(), model.nv, a_cols);
       const double cp = std::cos(phi);
+      const int nv = model.nv;
       ybuf.head(k) = nu_dot;
       ybuf.segment<3>(k + 1) = m1 * (nu[0] * nu[1] / (wheelbase * cp * cp));
-      ybuf.tail(model.nv) = (steer_sign * v[steer_v]) * v;
+      if (linked) {  // Ackermann.map_dot: the linked joints' g' phi'^2
+        double dgL, dgR;
+        linkage_slopes(phi, dgL, dgR);
+        const double w2 = nu[1] * nu[1];
+        ybuf[k + 4] = ssign[jl] * dgL * w2, ybuf[k + 5] = ssign[jr] * dgR * w2;
+      }
+      for (size_t j = 0; j < sq.size(); ++j)
+        ybuf.segment(k + 1 + n_map + static_cast<Eigen::Index>(j) * nv, nv) = (ssign[j] * v[sv[j]]) * v;
       a.noalias() = A * ybuf;
     } else {
       a.noalias() = R * nu_dot;

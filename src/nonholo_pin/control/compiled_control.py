@@ -16,7 +16,7 @@ from ..errors import OptionError
 from ..model import kernels
 from ..model.chained import CarXAligned, Heading, XAligned
 from ..model.roots import PlanarRoot
-from ..model.vehicles import CarLike, Vehicle
+from ..model.vehicles import Ackermann, CarLike, Vehicle
 from .joint_target import JointTarget
 
 _control_kernel, _IMPORT_ERROR = kernels.import_kernel(f"{__package__}._control_kernel")
@@ -24,6 +24,11 @@ _SOURCE = Path(__file__).with_name("_control_kernel.cpp")
 
 # the chained transforms the kernel has, by its codes for them (exact types: a subclass may change the maps)
 _TRANSFORMS = {Heading: 0, XAligned: 1, CarXAligned: 2}
+# the steered vehicles whose steering angle, map functions and map_dot the kernel has (exact types, as above)
+_STEERED = (CarLike, Ackermann)
+# the steering basis' functions by the kernel's codes (SteeringExpansion.jacobian_names, .map_names)
+_J_FUNCTIONS = {"one": 0, "cos": 1, "sin": 2, "linkage": 3}
+_MAP_FUNCTIONS = {("one",): 0, ("tan",): 1, ("rate", 0): 2, ("rate", 1): 3}
 
 
 def unavailable_reason() -> str | None:
@@ -40,7 +45,7 @@ def unfit_reason(controller) -> str | None:
     if type(tr) not in _TRANSFORMS:
         return (f"its chained form is {type(tr).__name__}; the kernel has {', '.join(t.__name__ for t in _TRANSFORMS)}")
     if type(tr) is CarXAligned:
-        if type(vehicle) is not CarLike or plan.steering is None or plan.steering.allocation is None:
+        if type(vehicle) not in _STEERED or plan.steering is None or plan.steering.allocation is None:
             return "its steered vehicle has no steering expansion or square force split (the generic path)"
         if tr.wheelbase != vehicle.wheelbase or plan.nf:
             return "its chained form's wheelbase is not its vehicle's, or it has free joints"
@@ -105,9 +110,16 @@ def control_kernel(controller):
         if steered:
             st = plan.steering
             ex = st.expansion
-            kernel.set_steered(np.asarray(st.stack, dtype=float), int(plan.m), int(ex.idx_q), int(ex.idx_v),
-                               float(ex.sign), float(tr.wheelbase), float(tr.max_steering),
-                               np.asarray(st.yaw_rate_map, dtype=float))
+            fkind = [_J_FUNCTIONS[n[0]] + (int(n[1]) if n[0] == "linkage" else 0) for n in ex.jacobian_names]
+            fidx = [int(n[1]) if n[0] in ("cos", "sin") else 0 for n in ex.jacobian_names]
+            gkind = [_MAP_FUNCTIONS[n] for n in ex.map_names]
+            joints, lk = ex.steering, ex.linkage
+            link = (False, 0.0, 0.0, 0, 0) if lk is None else (True, lk.wheelbase, lk.width, *ex.linkage_joints)
+            kernel.set_steered(np.asarray(st.stack, dtype=float), int(plan.m), fkind, fidx, gkind,
+                               [a for a, _ in ex.products], [c for _, c in ex.products],
+                               [int(j.idx_q) for j in joints], [int(j.idx_v) for j in joints],
+                               [float(j.sign) for j in joints], int(ex.n_map), *link, float(tr.wheelbase),
+                               float(tr.max_steering), np.asarray(st.yaw_rate_map, dtype=float))
         return kernel
 
     kernel, why = kernels.build(make, model)

@@ -242,7 +242,8 @@ class MotionForceController:
         if not self.plan.varying_allocation:
             return self.allocation.solve(w_b, lam_d)
         r = self.robot
-        return allocate(r.null_space_body(q), r.constraint_jacobian_body(q), r.body_force(q, self.B), w_b, lam_d, t)
+        return allocate(r.null_space_body(q), r.vehicle.kinematic_jacobian_body(q), r.body_force(q, self.B), w_b, lam_d,
+                        t)
 
     def step(self, t: float, q: np.ndarray, v: np.ndarray) -> ControlOutput:
         """One control step at time t (s) and state (q, v) in the model's coordinates.
@@ -334,7 +335,7 @@ class MotionForceController:
         if P is not None:
             nu = P.dot(v_b)
         elif steer is not None:
-            steer.update(s[3] if len(s) > 3 else steer.expansion.phi(q))
+            steer.update(s[3], qv)
             nu = steer.inputs(v_b)
         else:
             nu = robot.inputs_from_velocity(q, v_b)

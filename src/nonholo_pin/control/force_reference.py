@@ -102,24 +102,20 @@ class ConstraintForceAlongReference:
         R = c.plan.R
         if R is not None:
             return Q, nu @ R.T, nu_dot @ R.T, None
-        maps = self._steered_maps(Q)
+        maps = self._steered_maps(Q, world[:, 3])
         R, _, E, ex = maps
         V = np.einsum("nik,nk->ni", R, nu)
-        # v_b' = R nu' + E (base_map_dot, phi' v_b) (SteeringExpansion.body_acceleration, row by row in one product)
-        bmd = np.array([robot.vehicle.base_map_dot(s, n) for s, n in zip(world, nu)], dtype=float).reshape(len(Q), 3)
-        rate = ex.sign * V[:, ex.idx_v]
-        A = np.einsum("nik,nk->ni", R, nu_dot) + np.einsum("nij,nj->ni", E, np.hstack((bmd, rate[:, None] * V)))
+        # v_b' = R nu' + E (map_dot, d_j' v_b) (SteeringExpansion.body_acceleration, row by row in one product)
+        A = np.einsum("nik,nk->ni", R, nu_dot) + np.einsum("nij,nj->ni", E, ex.acceleration_inputs_many(world, V, nu))
         return Q, V, A, maps
 
-    def _steered_maps(self, Q: np.ndarray):
-        """(R_b (N, nv, k), J_b (N, m, nv), E (N, nv, 3 + nv), expansion) at the steering angles of Q's rows."""
+    def _steered_maps(self, Q: np.ndarray, phi: np.ndarray):
+        """(R_b (N, nv, k), J_b (N, m, nv), E (N, nv, e), expansion) at Q's rows (N, nq) and steering angles phi."""
         ex = self._steer
-        phi = ex.sign * Q[:, ex.idx_q]
-        cs, sn = np.cos(phi), np.sin(phi)
-        b = np.column_stack((np.ones_like(phi), cs, sn, sn / cs, 1.0 / cs))  # steering_basis on a column
-        N = len(Q)
-        return ((b @ ex.R_stack).reshape(N, ex.nv, ex.k), (b[:, :3] @ ex.J_stack).reshape(N, ex.m, ex.nv),
-                (b[:, :3] @ ex.E_stack).reshape(N, ex.nv, 3 + ex.nv), ex)
+        b = ex.basis_many(Q, phi)
+        N, pJ = len(Q), ex.p_J
+        return ((b @ ex.R_stack).reshape(N, ex.nv, ex.k), (b[:, :pJ] @ ex.J_stack).reshape(N, ex.m, ex.nv),
+                (b[:, :pJ] @ ex.E_stack).reshape(N, ex.nv, ex.e_width), ex)
 
 
 def joint_targets_many(controller, times: np.ndarray, q_template: np.ndarray | None = None):

@@ -56,6 +56,8 @@ inline pinocchio::JointIndex add_joint(pinocchio::Model& model, const std::strin
   if (type == "pz") return model.addJoint(parent, JointModelPZ(), M, name);
   if (type == "revolute_unaligned") return model.addJoint(parent, JointModelRevoluteUnaligned(axis), M, name);
   if (type == "prismatic_unaligned") return model.addJoint(parent, JointModelPrismaticUnaligned(axis), M, name);
+  if (type == "revolute_unbounded_unaligned")  // a continuous joint about -x, -y, -z or any other axis
+    return model.addJoint(parent, JointModelRevoluteUnboundedUnaligned(axis), M, name);
   throw std::invalid_argument("joint type '" + type + "' is not in the compiled kernels");
 }
 

@@ -16,6 +16,7 @@ from pathlib import Path
 from types import ModuleType
 
 import numpy as np
+import pinocchio as pin
 
 __all__ = ["JOINT_TYPES", "import_kernel", "source_digest", "unavailable_reason", "model_arguments", "rebuilt_mismatch",
            "build"]
@@ -27,6 +28,7 @@ JOINT_TYPES = {
     "JointModelRUBX": "rubx", "JointModelRUBY": "ruby", "JointModelRUBZ": "rubz",
     "JointModelPX": "px", "JointModelPY": "py", "JointModelPZ": "pz",
     "JointModelRevoluteUnaligned": "revolute_unaligned", "JointModelPrismaticUnaligned": "prismatic_unaligned",
+    "JointModelRevoluteUnboundedUnaligned": "revolute_unbounded_unaligned",
 }
 
 _HEADER = Path(__file__).with_name("_rebuilt_model.hpp")
@@ -85,6 +87,7 @@ def model_arguments(model) -> tuple[tuple | None, str | None]:
     """
     joints = range(1, model.njoints)
     types, axes = [], []
+    subspace = None
     for j in joints:
         jm = model.joints[j]
         kind = JOINT_TYPES.get(jm.shortname())
@@ -92,7 +95,15 @@ def model_arguments(model) -> tuple[tuple | None, str | None]:
             return None, (f"joint {model.names[j]!r} is a {jm.shortname()}, which the compiled kernels do not "
                           f"rebuild (they have {', '.join(sorted(JOINT_TYPES))})")
         types.append(kind)
-        axes.append(np.asarray(jm.extract().axis, dtype=float) if kind.endswith("_unaligned") else np.zeros(3))
+        if kind.endswith("_unaligned"):  # the axis is the joint's motion subspace (Python has no .axis for all)
+            if subspace is None:
+                data = model.createData()
+                pin.forwardKinematics(model, data, pin.neutral(model))
+                subspace = data.joints
+            S = np.asarray(subspace[j].S, dtype=float).reshape(6)
+            axes.append(S[:3].copy() if kind == "prismatic_unaligned" else S[3:].copy())
+        else:
+            axes.append(np.zeros(3))
     inertias = [model.inertias[j] for j in joints]
     return (types, [int(model.parents[j]) for j in joints], [model.jointPlacements[j].homogeneous for j in joints],
             axes, [I.mass for I in inertias], [I.lever for I in inertias], [I.inertia for I in inertias],

@@ -61,15 +61,27 @@ def _xyyaw_set_poses(Q, x, y, th):
 _BATCHED_ROOTS = {PlanarRoot: (_planar_poses, _planar_set_poses), XYYawRoot: (_xyyaw_poses, _xyyaw_set_poses)}
 
 
-def _lock_joints(xml: str, names: set[str]) -> str:
-    """URDF text with the named joints made fixed (casters: supports, no constraint)."""
-    if not names:
+def _lock_joints(xml: str, names: set[str], steering: set[str] = frozenset()) -> str:
+    """URDF text with the named joints made fixed (casters: supports, no constraint), and the continuous joints among
+    ``steering`` made revolute without position limits (+-1e9 rad, as a continuous joint has none): the steering
+    angle is then one coordinate of q, as for a revolute steering joint."""
+    if not names and not steering:
         return xml
     tree = ET.fromstring(xml.encode("utf-8"))
+    changed = False
     for j in tree.findall("joint"):
         if j.get("name") in names:
             j.set("type", "fixed")
-    return ET.tostring(tree, encoding="unicode")
+            changed = True
+        elif j.get("name") in steering and j.get("type") == "continuous":
+            j.set("type", "revolute")
+            lim = j.find("limit")
+            if lim is None:
+                lim = ET.SubElement(j, "limit", effort="0", velocity="0")
+            lim.set("lower", "-1e9")
+            lim.set("upper", "1e9")
+            changed = True
+    return ET.tostring(tree, encoding="unicode") if changed else xml
 
 
 class Robot:
@@ -113,8 +125,9 @@ class Robot:
         self.root_coordinates = root_coordinates(root)
         self.layout = layout
         locked = {w.joint for w in layout.casters} | {w.mount for w in layout.casters} | set(self.passive_joints)
-        #: The URDF text the model describes before the root is added (casters' joints fixed).
-        self.locked_xml = _lock_joints(source.xml, locked)
+        #: The URDF text the model describes before the root is added (casters' joints fixed, continuous steering
+        #: joints revolute).
+        self.locked_xml = _lock_joints(source.xml, locked, {w.mount for w in layout.steered})
         self.model, self.xml = self.root_coordinates.build_model(self.locked_xml)
         self.data = self.model.createData()
         self.urdf = parse_urdf(source.xml, str(source.path)) if urdf is None else urdf
@@ -123,10 +136,11 @@ class Robot:
         order = vehicle_class.ordered(layout)
         radius_of = {w.joint: w.radius for w in layout.rolling}  # load_robot made sure every radius is known
         self.wheels = find_wheels(self.model, order, [radius_of[n] for n in order], self.root_joint_id)
-        steering = find_steering(self.model, [w.mount for w in layout.steered])
+        steering = find_steering(self.model, list(dict.fromkeys(w.mount for w in layout.steered)))
         self.steering_joints = [st.name for st in steering]
         self.joints = JointLayout(self.model, [w.idx_v for w in self.wheels], [st.idx_v for st in steering])
-        self.constraints = RollingConstraints(self.model, self.wheels, steering)
+        linkage = vehicle_class.linkage_for(layout, {st.name: st for st in steering})
+        self.constraints = RollingConstraints(self.model, self.wheels, steering, linkage)
         self.vehicle = vehicle_class.from_layout(layout, self.root_coordinates, self.joints, self.constraints,
                                                  {st.name: st for st in steering})
         self.constant = self.constraints.constant
@@ -248,6 +262,9 @@ class Robot:
         x, y = rng.uniform(-xy_range, xy_range, 2)
         s = self.vehicle.state(q)
         s[:3] = x, y, rng.uniform(-np.pi, np.pi)
+        shape = self.vehicle.random_shape(rng)  # joints held by a linkage: a steering state, then the joints
+        if shape is not None:
+            s[3] = shape
         return self.vehicle.configuration(q, s)
 
     # ------------------------------------------------------------------ batched read-outs (module docstring)
@@ -485,6 +502,7 @@ def load_robot(
             raise VehicleError(f"steering joints {missing} carry none of the wheels found ({layout.found()}); "
                                "name the joint each steered wheel hangs on", found=layout.found())
     cls = select_vehicle(layout, vehicle)
+    _refuse_steering_mimic(urdf, layout, src.path)
     rolling = {w.joint for w in layout.rolling + layout.casters} | {w.mount for w in layout.steered + layout.casters}
     passive = [j.name for j in urdf.robot.joints if j.type in ("revolute", "continuous", "prismatic")
                and j.name not in rolling and (j.mimic is not None or (j.limit is not None and j.limit.effort == 0))]
@@ -492,6 +510,42 @@ def load_robot(
         warnings.warn(f"{src.path}: joints {passive} have no motor (effort 0, or a <mimic>): no law drives them, so "
                       "the model holds them still", UserWarning, stacklevel=2)
     return Robot(src, root, layout, cls, urdf, snapped=snapped, moved=moved, supports=extra, passive=passive)
+
+
+def _refuse_steering_mimic(urdf, layout, path) -> None:
+    """A ``<mimic>`` on a steering joint is refused: it couples the joints linearly, q_2 = m q_1 + o.
+
+    With m = 1 (in the physical angles) and o = 0 it is parallel steering: on a turn the front axles are parallel and
+    meet the rear axle line nowhere, so the wheels cannot roll without slipping. Any other linear law meets the
+    Ackermann relation cot dR - cot dL = W / L at isolated angles only: the ideal model would lock the base (its
+    rolling rows change rank off the relation), a friction plant would scrub. The library holds the linkage itself
+    (a holonomic constraint, model/linkage.py), so the description needs no mimic.
+    """
+    up = {w.mount: float(np.sign(w.mount_axis[2])) for w in layout.steered}  # the physical angle is up * joint's
+    steering = set(up)
+    if len(steering) < 2:  # a tricycle's one steering joint: nothing of the car is coupled
+        return
+    for name in sorted(steering):
+        j = urdf.joint_map[name]
+        if j.mimic is None:
+            continue
+        mult = 1.0 if j.mimic.multiplier is None else float(j.mimic.multiplier)
+        offset = 0.0 if j.mimic.offset is None else float(j.mimic.offset)
+        other = urdf.joint_map.get(j.mimic.joint)
+        found = f"steering joint {name!r} mimics {j.mimic.joint!r} (multiplier {mult:g}, offset {offset:g})"
+        if other is not None and j.mimic.joint in steering:
+            # physical angles: the axes' directions turn the joints' multiplier into the angles'
+            if abs(mult * up[name] * up[j.mimic.joint] - 1.0) < 1e-9 and abs(offset) < 1e-12:
+                raise VehicleError(
+                    f"{path}: parallel steering: {found}, so both front wheels turn by the same angle. Parallel "
+                    "wheels cannot roll without slipping on a turn: their axles never meet the rear axle line in one "
+                    "point (an Ackermann car's do: cot dR - cot dL = W / L). Remove the <mimic> and the library holds "
+                    "the Ackermann linkage itself", joint=name, found=layout.found())
+        raise VehicleError(
+            f"{path}: {found}. A <mimic> is a linear coupling, and the Ackermann relation cot dR - cot dL = W / L is "
+            "not linear: the wheels would roll without slipping at isolated angles only, so it is refused rather than "
+            "used. Remove the <mimic>: the library holds the Ackermann linkage itself as a constraint",
+            joint=name, found=layout.found())
 
 
 def _support_point(p) -> tuple[float, float]:

@@ -1,6 +1,6 @@
-"""The compiled RK4 step of a constant-J plant: ``_rk4_kernel``, built at install time by hatch_build.py;
-:meth:`~nonholo_pin.sim.constrained_plant.ConstrainedPlant.rk4_step` in one C++ call. Where the wheel was built
-without a compiler, :func:`unavailable_reason` says why and the plant takes its Python step. See
+"""The compiled RK4 step of a constant-J or a steered plant: ``_rk4_kernel``, built at install time by
+hatch_build.py; :meth:`~nonholo_pin.sim.constrained_plant.ConstrainedPlant.rk4_step` in one C++ call. Where the
+wheel was built without a compiler, :func:`unavailable_reason` says why and the plant takes its Python step. See
 docs/performance.md ("Compiled kernels").
 """
 
@@ -9,6 +9,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+import pinocchio as pin
 
 from ..errors import OptionError
 from ..model import kernels
@@ -20,6 +21,68 @@ _SOURCE = Path(__file__).with_name("_rk4_kernel.cpp")
 def unavailable_reason() -> str | None:
     """None if the compiled step can be used, else why not (and what to do)."""
     return kernels.unavailable_reason(_rk4_kernel, _IMPORT_ERROR, _SOURCE, "the compiled RK4 step")
+
+
+#: The J terms' functions (RollingConstraints.jacobian_terms) by the kernel's codes for them.
+_FUNCTIONS = {"one": 0, "cos": 1, "sin": 2}
+
+
+def _function_codes(names) -> tuple[list[int], list[int]]:
+    """(kind, index) per J term for the kernel: 0 one, 1 cos / 2 sin of steering joint index, 3 / 4 the linkage
+    row's dh/d dL, dh/d dR."""
+    kinds, idx = [], []
+    for name in names:
+        if name[0] == "linkage":
+            kinds.append(3 + int(name[1]))
+            idx.append(0)
+        else:
+            kinds.append(_FUNCTIONS[name[0]])
+            idx.append(int(name[1]) if len(name) > 1 else 0)
+    return kinds, idx
+
+
+def steered_rk4(model, B: np.ndarray, expansion, baumgarte: float, position_gain: float):
+    """The compiled RK4 step for steered wheels on the planar root: J and its drift per stage as the steering
+    sums of ``expansion`` (:class:`~nonholo_pin.model.steering.SteeringExpansion`), Baumgarte's k_b J v and, on a
+    linkage row, k_p h.
+
+    Parameters
+    ----------
+    model : pinocchio.Model
+        Planar root (joint 1) and joints of the types in :data:`nonholo_pin.model.kernels.JOINT_TYPES`.
+    B : ndarray, shape (nv, r)
+    expansion : SteeringExpansion
+    baumgarte, position_gain : float
+        k_b (1/s) and k_p (1/s^2).
+
+    Returns
+    -------
+    kernel
+        As :func:`constant_jacobian_rk4`'s.
+
+    Raises
+    ------
+    OptionError
+        As :func:`constant_jacobian_rk4`.
+    """
+    ex = expansion
+    J0 = ex.jacobian(ex.constraints.jacobian_functions(pin.neutral(model)))
+    kernel = constant_jacobian_rk4(model, B, J0, baumgarte, True)
+    kinds, idx = _function_codes(ex.jacobian_names)
+    lk = ex.linkage
+    joints = ex.steering
+    if lk is None:
+        link = (-1, 0.0, 0.0, 0, 0)
+    else:
+        link = (int(ex.linkage_row), lk.wheelbase, lk.width, *ex.linkage_joints)
+    try:
+        kernel.set_steered(np.asarray(ex.J_stack, dtype=float), int(ex.m), kinds, idx, [st.idx_q for st in joints],
+                           [st.idx_v for st in joints], [float(st.sign) for st in joints],
+                           np.asarray(ex.J_rot, dtype=float), *link, float(position_gain))
+    except ValueError as exc:
+        raise OptionError(f"the compiled RK4 step refuses these steering sums: {exc}; use rk4='python'",
+                          option="rk4", value="compiled") from None
+    return kernel
 
 
 def constant_jacobian_rk4(model, B: np.ndarray, J: np.ndarray, baumgarte: float, lie: bool):

@@ -15,7 +15,7 @@ from ..model.dynamics import (
     constrained_forward_dynamics,
     constrained_forward_dynamics_cpp,
 )
-from .compiled_step import constant_jacobian_rk4
+from .compiled_step import constant_jacobian_rk4, steered_rk4
 from .plant import Plant
 
 __all__ = ["ConstrainedPlant"]
@@ -30,7 +30,9 @@ class ConstrainedPlant(Plant):
     B : ndarray, shape (nv, r)
         Actuation matrix.
     baumgarte : float
-        k_b in 1/s: J v decays as exp(-k_b t) if it ever leaves zero.
+        k_b in 1/s: J v decays as exp(-k_b t) if it ever leaves zero; a holonomic row (an Ackermann linkage
+        h(q) = 0) also gets the position term k_b^2 / 4 h, so that h'' + k_b h' + k_b^2 h / 4 = 0 (critically
+        damped at k_b / 2).
     kkt : {"auto", "cpp", "python"}
         The KKT solver: Pinocchio's C++ ``forwardDynamics`` (about 4x faster on the diffdrive, 1.5x on
         tiago), or our own checked Schur-complement solve. ``"auto"``: C++ where the robot's rolling
@@ -81,6 +83,10 @@ class ConstrainedPlant(Plant):
         self.data = robot.model.createData()
         self.B = np.asarray(B, dtype=float)
         self.kb = float(baumgarte)
+        #: Baumgarte's position gain on a holonomic row, 1/s^2.
+        self.kp = 0.25 * self.kb * self.kb
+        cons = robot.constraints
+        self._link_row = cons.linkage_row
         # A Lie-group correction is needed only for non-vector-space joints with nv > 1 (the planar
         # root); unbounded revolute joints commute, so their Jr is the identity.
         self._lie = robot.root_coordinates.lie_group
@@ -89,8 +95,9 @@ class ConstrainedPlant(Plant):
         self._J_const = robot.constraint_jacobian(robot.neutral()) if robot.constant and self._body else None
         self._J_body, self._drift_body = robot.constraints.jacobian_body, robot.constraints.drift_body
         auto = kkt == "auto"
-        if auto:  # C++ where the rows' independence is proven once (constant J, or over the steering range)
-            kkt = ("cpp" if HAS_CPP_KKT and (robot.constant or robot.vehicle.steering_expansion is not None)
+        ex = robot.vehicle.steering_expansion
+        if auto:  # C++ where the rows' independence is proven once (constant J, or over one steering joint's range)
+            kkt = ("cpp" if HAS_CPP_KKT and (robot.constant or (ex is not None and len(ex.steering) == 1))
                    else "python")
         if kkt == "cpp":
             try:
@@ -110,16 +117,24 @@ class ConstrainedPlant(Plant):
         # constant J and the C++ solve (every shipped robot but the car): _rk4_constant
         self._constant_cpp = self._kbJ is not None and self.kkt == "cpp"
         self._kernel = None
-        if rk4 != "python" and self._constant_cpp:
+        if rk4 != "python" and (self._constant_cpp or self._steer is not None):
             try:
-                self._kernel = constant_jacobian_rk4(self.model, self.B, self._J_const, self.kb, self._lie)
+                self._kernel = self._make_kernel()
             except OptionError:
                 if rk4 == "compiled":
                     raise
         elif rk4 == "compiled":
             raise OptionError(f"{robot.source.path}: the compiled RK4 step needs a constant constraint Jacobian "
-                              f"and the C++ KKT solve (this plant: constant J {self._kbJ is not None}, kkt "
-                              f"{self.kkt!r}); use rk4='auto' or 'python'", option="rk4", value="compiled")
+                              f"and the C++ KKT solve, or steered wheels on the planar root (this plant: constant J "
+                              f"{self._kbJ is not None}, kkt {self.kkt!r}, steering sums "
+                              f"{self._steer is not None}); use rk4='auto' or 'python'", option="rk4",
+                              value="compiled")
+
+    def _make_kernel(self):
+        """The compiled RK4 step (:mod:`~nonholo_pin.sim.compiled_step`): constant J, or the steering sums."""
+        if self._steer is not None:
+            return steered_rk4(self.model, self.B, self._steer, self.kb, self.kp)
+        return constant_jacobian_rk4(self.model, self.B, self._J_const, self.kb, self._lie)
 
     @property
     def rk4(self) -> str:
@@ -137,6 +152,11 @@ class ConstrainedPlant(Plant):
             raise OptionError(f"the constraint rows are dependent (singular values {sv}); the C++ KKT "
                               "solve cannot be used", option="kkt", value="cpp")
         ex = robot.vehicle.steering_expansion
+        if ex is not None and len(ex.steering) > 1:
+            raise OptionError(f"the constraint rows' independence is proven over one steering joint's range only, and "
+                              f"this {robot.vehicle.name} has {len(ex.steering)}: the C++ KKT solve (which reports "
+                              "no failure) cannot be used, use kkt='python' (the compiled RK4 step checks its own "
+                              "solves)", option="kkt", value="cpp")
         if ex is not None:  # the C++ solve reports no failure: the rows must be independent at EVERY angle
             lo, hi = robot.model.lowerPositionLimit[ex.idx_q], robot.model.upperPositionLimit[ex.idx_q]
             lo, hi = sorted((ex.sign * max(lo, -math.pi), ex.sign * min(hi, math.pi)))
@@ -166,10 +186,7 @@ class ConstrainedPlant(Plant):
 
     def __setstate__(self, state: dict) -> None:
         self.__dict__.update(state)
-        if self._kernel:
-            self._kernel = constant_jacobian_rk4(self.model, self.B, self._J_const, self.kb, self._lie)
-        else:
-            self._kernel = None
+        self._kernel = self._make_kernel() if self._kernel else None
 
     def state(self) -> tuple[np.ndarray, np.ndarray]:
         return self._q, self._v
@@ -194,10 +211,13 @@ class ConstrainedPlant(Plant):
         return self.robot.constraint_jacobian(q) @ v
 
     def constraint_velocity_many(self, Q: np.ndarray, V: np.ndarray) -> np.ndarray:
-        """J(q) v at N states (N, m), m/s: for a constant J one product for the whole run (equal to the
-        per-state J.dot(v) to rounding, not always bit for bit)."""
+        """J(q) v at N states (N, m), m/s: for a constant J one product for the whole run, for steered wheels on the
+        planar root J_body on all rows at once (equal to the per-state J.dot(v) to rounding, not always bit for
+        bit)."""
         if self._J_const is not None:
             return V @ self._J_const.T
+        if self._body:  # body-frame velocity: J = J_body at each row's steering joints
+            return np.einsum("nij,nj->ni", self.robot.constraints.jacobian_body_many(Q), V)
         return super().constraint_velocity_many(Q, V)
 
     def acceleration(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -211,6 +231,8 @@ class ConstrainedPlant(Plant):
         else:
             J = self.robot.constraint_jacobian(q)
             gamma = self.robot.constraint_drift(q, v) + self.kb * (J @ v)
+        if self._link_row is not None:  # Baumgarte's position term on the holonomic row
+            gamma[self._link_row] += self.kp * self.robot.constraints.linkage_value(q)
         return self._solve(self.model, self.data, q, v, self.B @ tau, J, gamma)
 
     @staticmethod
@@ -237,16 +259,16 @@ class ConstrainedPlant(Plant):
             J, gamma = self._J_const, self._kbJ.dot(v)
         elif self._steer is not None:
             st = self._steer
-            phi = st.sign * float(q[st.idx_q])
-            c, sn = math.cos(phi), math.sin(phi)
-            J = st.jacobian((1.0, c, sn))
-            gamma = st.drift(phi, v) + self.kb * J.dot(v)
+            J = st.jacobian(st.constraints.jacobian_functions(q))
+            gamma = st.drift(q, v) + self.kb * J.dot(v)
         elif self._body:
             J = self._J_body(q)
             gamma = self._drift_body(q, v) + self.kb * (J @ v)
         else:
             J = self.robot.constraint_jacobian(q)
             gamma = self.robot.constraint_drift(q, v) + self.kb * (J @ v)
+        if self._link_row is not None:  # Baumgarte's position term on the holonomic row
+            gamma[self._link_row] += self.kp * self.robot.constraints.linkage_value(q)
         if self.kkt == "cpp":
             return constrained_acceleration_cpp(self.model, self.data, q, v, f, J, gamma), self.data.lambda_c
         return constrained_forward_dynamics(self.model, self.data, q, v, f, J, gamma)

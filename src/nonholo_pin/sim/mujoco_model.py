@@ -39,6 +39,8 @@ __all__ = [
     "require_mujoco",
     "ROOT_JOINT",
     "GROUND_GEOM",
+    "LINKAGE_EQUALITY",
+    "linkage_polynomial",
 ]
 
 HAS_MUJOCO = mujoco is not None
@@ -249,6 +251,13 @@ class MujocoModel:
         Links whose impossible inertia was replaced (see :func:`repair_inertia`).
     xml : str
         The URDF text MuJoCo compiled.
+    linkage_equality : int or None
+        Id of the joint equality holding a steering linkage (q_R = sum_i a_i q_L^i, :func:`linkage_polynomial`),
+        None without one.
+    linkage_polynomial : ndarray or None
+        Its coefficients a_0..a_4 (joint coordinates).
+    linkage_fit_error_rad : float or None
+        The polynomial's largest error against the linkage over the steering range, rad.
     """
 
     model: object
@@ -260,6 +269,9 @@ class MujocoModel:
     actuators: list
     repaired_inertias: list
     xml: str
+    linkage_equality: int | None = None
+    linkage_polynomial: np.ndarray | None = None
+    linkage_fit_error_rad: float | None = None
 
 
 def _compile_error(source, exc: Exception, joints=()) -> RobotLoadError:
@@ -333,6 +345,36 @@ def _add_motors(spec, robot, B: np.ndarray, base_body) -> list[str]:
         else:
             act.ctrllimited = mujoco.mjtLimited.mjLIMITED_FALSE
     return names
+
+
+#: The name of the joint equality holding a steering linkage.
+LINKAGE_EQUALITY = "nonholo_linkage"
+#: Degree of the polynomial MuJoCo's joint equality holds (its data has room for degree 4).
+LINKAGE_DEGREE = 4
+
+
+def linkage_polynomial(robot) -> tuple[np.ndarray, float] | None:
+    """(coefficients a_0..a_4, largest error rad) of the steering linkage as MuJoCo's joint equality holds it,
+    q_R = sum_i a_i q_L^i in the joints' coordinates, fitted over the car's steering range (|phi| <= its
+    max_steering), or None for a robot without a linkage."""
+    lk = robot.constraints.linkage
+    if lk is None:
+        return None
+    return lk.polynomial(robot.vehicle.max_steering, LINKAGE_DEGREE)
+
+
+def _add_linkage(spec, robot, tc: float):
+    """The steering linkage as a joint equality (joint1 = the right steering joint, a polynomial of joint2 = the
+    left one), as stiff as the contacts (solref (tc, 1)); (coefficients, fit error) or None."""
+    fit = linkage_polynomial(robot)
+    if fit is None:
+        return None
+    lk = robot.constraints.linkage
+    data = np.zeros(int(mujoco.mjNEQDATA))
+    data[: LINKAGE_DEGREE + 1] = fit[0]
+    spec.add_equality(name=LINKAGE_EQUALITY, type=int(mujoco.mjtEq.mjEQ_JOINT), objtype=int(mujoco.mjtObj.mjOBJ_JOINT),
+                      name1=lk.right.name, name2=lk.left.name, data=data.tolist(), solref=[tc, 1.0])
+    return fit
 
 
 def _robot_geom(geom, friction: float, condim: int, tc: float) -> None:
@@ -425,6 +467,7 @@ def build_mujoco_model(robot, B: np.ndarray, *, friction: float, contact_timecon
                              pos=[x, y, robot.ground_height + _POINT_RADIUS])
         _robot_geom(ball, 0.0, 1, tc)
     _add_motors(spec, robot, B, base)
+    linkage = _add_linkage(spec, robot, tc)
     opt = spec.option
     opt.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
     opt.impratio = float(impratio)
@@ -465,6 +508,9 @@ def build_mujoco_model(robot, B: np.ndarray, *, friction: float, contact_timecon
         actuators=[model.actuator(i).name for i in range(model.nu)],
         repaired_inertias=repaired,
         xml=xml,
+        linkage_equality=None if linkage is None else model.equality(LINKAGE_EQUALITY).id,
+        linkage_polynomial=None if linkage is None else linkage[0],
+        linkage_fit_error_rad=None if linkage is None else linkage[1],
     )
 
 

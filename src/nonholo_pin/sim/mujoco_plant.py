@@ -167,6 +167,14 @@ class MujocoPlant(Plant):
             self._J_all_body = J_all
             self._P = self._projection(J_all)
         self._nw = len(robot.wheels)
+        # a steering linkage: MuJoCo's joint equality q_R = poly(q_L) holds it; its force is projected on the
+        # linkage row (J_h) of lambda, the rolling rows' on the others
+        cons = robot.constraints
+        self._link_row = cons.linkage_row
+        #: The linkage polynomial's largest error over the steering range, rad (None without a linkage).
+        self.linkage_fit_error_rad = self.mj.linkage_fit_error_rad
+        if self._link_row is not None:
+            self._link_poly = np.polynomial.polynomial.polyder(self.mj.linkage_polynomial)
         self._n_supports = len(self.mj.support_names)
         self._c = np.zeros(2 * self._nw)
         self._role = self.mj.geom_support.tolist()
@@ -201,8 +209,9 @@ class MujocoPlant(Plant):
         return int(n)
 
     def _projection(self, J_all: np.ndarray) -> np.ndarray:
-        """P (m, 2w) with lambda = P c = (J J^T)^-1 J J_all^T c (J = the kept rows of J_all): the exact
-        solution of J^T lambda = J_all^T c, the dropped rows being combinations of the kept ones."""
+        """P (m_r, 2w) with lambda = P c = (J J^T)^-1 J J_all^T c (J = the kept rolling rows of J_all): the exact
+        solution of J^T lambda = J_all^T c, the dropped rows being combinations of the kept ones (a linkage row has
+        no column in common with them: its multiplier is projected apart, :meth:`_linkage_force`)."""
         J = J_all[self._rows]
         return np.linalg.solve(J @ J.T, J @ J_all.T)
 
@@ -363,7 +372,28 @@ class MujocoPlant(Plant):
             c[2 * k + 1] = s * (a0 * Fx[k] + a1 * Fy[k])
         P = self._P if self._constant else self._projection(
             rolling_jacobian(self.robot.model, self._jdata, self._wheels, q))
-        return P @ c, np.array(normal), stray
+        lam = P @ c
+        if self._link_row is not None:
+            lam = np.append(lam, self._linkage_force(q))
+        return lam, np.array(normal), stray
+
+    def _linkage_force(self, q: np.ndarray) -> float:
+        """The joint equality's force projected on the linkage row: its generalized force F on the two steering
+        joints (efc_J^T f: (-poly'(q_L), 1) f for q_R - poly(q_L) = 0) read as J_h^T lambda_h, lambda_h = J_h . F /
+        |J_h|^2 (N; J_h the linkage row at q)."""
+        d = self.data
+        rows = np.nonzero((d.efc_type == int(mujoco.mjtConstraint.mjCNSTR_EQUALITY))
+                          & (d.efc_id == self.mj.linkage_equality))[0]
+        if not rows.size:
+            return 0.0
+        f = float(d.efc_force[rows[0]])
+        lk = self.robot.constraints.linkage
+        # efc_J is MuJoCo's at the step's start: the left joint's angle there (a revolute joint: its q entry)
+        slope = float(np.polynomial.polynomial.polyval(float(q[lk.left.idx_q]), self._link_poly))
+        J_h = self.robot.constraints.linkage_gradient(q)
+        F_L, F_R = -slope * f, f  # on the joints' own coordinates, as the model's v for one-coordinate joints
+        num = J_h[lk.left.idx_v] * F_L + J_h[lk.right.idx_v] * F_R
+        return num / float(J_h @ J_h)
 
     def _wheel_slip(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         if self._constant:

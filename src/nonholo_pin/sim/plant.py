@@ -22,10 +22,14 @@ class Plant(ABC):
         ``"kkt"`` or ``"mujoco"`` (recorded in the summary as ``plant``).
     extra_fields : tuple of str
         Names of the per-step arrays :meth:`extra` returns (logged in ``SimulationLog.extra``).
+    linkage_fit_error_rad : float or None
+        How far the plant's own steering linkage departs from the model's (a fitted stand-in, rad), or None where it
+        holds the model's (the ideal plant) or the robot has none.
     """
 
     name: str = "plant"
     extra_fields: tuple[str, ...] = ()
+    linkage_fit_error_rad: float | None = None
 
     @abstractmethod
     def reset(self, q: np.ndarray, v: np.ndarray) -> None:

@@ -108,7 +108,10 @@ def tracking_arrays(robot, reference, controller, log, outputs, lam_d_of_t,
     joint_error = np.zeros((len(log.t), 0))
     if controller.nf:
         joint_error = robot.free_positions_many(log.q) - targets[0]
-    return {
+    extra = {}
+    if robot.constraints.linkage is not None:  # the holonomic residual h(q) of a steering linkage, m
+        extra["linkage_residual"] = robot.constraints.linkage_values_many(log.q)
+    return extra | {
         "t": log.t,
         "q": log.q,
         "v": log.v,
@@ -146,7 +149,7 @@ def contact_arrays(robot, loads, log, friction, B) -> dict[str, np.ndarray]:
     if loads is None:  # no stance: nothing to balance the motion against
         return {"normal_force": np.full((len(log.t), 0), np.nan), "friction_use": np.full((len(log.t), k), np.nan)}
     normal = loads.normal_forces_many(log.q, log.v, log.a, base)
-    forces = wheel_forces(robot.constraints, log.lam, normal[:, :k])
+    forces = wheel_forces(robot.constraints, log.lam, normal[:, :k], log.q)
     return {"normal_force": normal, "friction_use": friction_use(forces, normal[:, :k], friction)}
 
 
@@ -216,6 +219,7 @@ def run_summary(robot, reference, controller, a, ref_check, duration, dt, offset
         "max_force_error_N": float(np.abs(a["lam"][last_quarter] - a["lam_d"][last_quarter]).max()),
         "max_lambda_mismatch_N": float(np.abs(a["lam"] - a["lam_controller"]).max()),
         "max_constraint_violation": float(a["constraint_violation"].max()),
+        "max_linkage_residual_m": float(np.abs(a["linkage_residual"]).max()) if "linkage_residual" in a else None,
         "final_joint_error_max": float(np.abs(a["joint_error"][-1]).max()) if a["joint_error"].size else 0.0,
         "constraint_labels": robot.constraint_labels,
         "wall_time_s": wall,

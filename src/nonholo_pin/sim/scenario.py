@@ -203,6 +203,7 @@ def run_tracking(robot, reference, controller=None, plant: PlantOptions | None =
                                  if x.joint is not None]
     summary.update(wiring.summary())
     summary["plant"] = log.plant
+    summary["linkage_fit_error_rad"] = sim_plant.linkage_fit_error_rad
     if log.plant != "kkt":
         summary.update(contact_summary(arrays))
     if hasattr(reference, "summary"):  # a path's length, curvature, re-anchorings
