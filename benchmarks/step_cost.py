@@ -1,6 +1,6 @@
 """Median cost of one controller step, one simulation step and one pin.rnea call, from one process.
 
-    python benchmarks/step_cost.py [--robot diffdrive carlike racecar tiago] [--repeat 100] [--run]
+    python benchmarks/step_cost.py [--robot diffdrive carlike racecar tiago] [--repeat 100] [--best] [--run]
 
 The controller step is MotionForceController.step (chained transform, virtual law, one RNEA, force
 split) as the controller takes it by default (``kernel="auto"``: the compiled step of
@@ -8,7 +8,8 @@ nonholo_pin.control.compiled_control where it is installed and fits the robot), 
 (``python_step``) beside it;
 the simulation step is one RK4 step of the constrained plant (four KKT solves) as the plant takes
 it by default (``rk4="auto"``: the compiled step of nonholo_pin.sim.compiled_step where it is installed: J
-constant, or steered wheels on the planar root), its Python step (``rk4="python"``) with the plant's own KKT solver (``kkt="auto"``) and,
+constant, or steered wheels on the planar root), its Python step (``rk4="python"``) with the plant's own KKT
+solver (``kkt="auto"``) and,
 side by side, with the checked Python Schur-complement solve (``kkt="python"``, the tests' oracle where the
 C++ one is used; for a robot with one steering joint whose default is the Python solve, the C++ one its rank
 certificate allows, ``kkt="cpp"``). ``racecar`` is the MIT racecar of tests/data/robots (an Ackermann car: two
@@ -20,10 +21,11 @@ the C++ KKT cannot do without: four times ``integrate``, ``crba``, ``nonLinearEf
 ``forwardDynamics(f, J, gamma)``, with nothing between them; the rest of the step's cost is Python. The
 rnea call on the same model is the baseline every ratio is taken against. The operations are
 interleaved batch by batch (the machine may be shared) and each figure is the median over the
-batches. ``--run`` adds the whole diffdrive circle (25 s, ``run_tracking`` as ``nonholo-pin track``
-runs it, three times, interleaved with the same run on the Python controller step and on both Python steps):
-its real-time factor by wall
-clock and by the process's CPU time (the latter does not count the time other jobs hold the cores).
+batches; ``--best`` takes the fastest batch instead (where other jobs hold the cores for much of the time, the
+median mixes their share in, and the fastest batch is what the code itself costs). ``--run`` adds the whole
+diffdrive circle (25 s, ``run_tracking`` as ``nonholo-pin track`` runs it, three times, interleaved with the
+same run on the Python controller step and on both Python steps): its real-time factor by wall clock and by
+the process's CPU time (the latter does not count the time other jobs hold the cores).
 """
 
 from __future__ import annotations
@@ -51,9 +53,9 @@ SOURCES = {"racecar": Path(__file__).resolve().parents[1] / "tests" / "data" / "
            "racecar_description" / "urdf" / "racecar.xacro"}
 
 
-def interleaved_median_us(fns: dict, repeat: int, inner: int = 100) -> dict[str, float]:
-    """Median over ``repeat`` rounds of the per-call time of ``inner`` calls of each function, in
-    microseconds; every round times each function once, in turn."""
+def interleaved_median_us(fns: dict, repeat: int, inner: int = 100, best: bool = False) -> dict[str, float]:
+    """Median (``best``: minimum) over ``repeat`` rounds of the per-call time of ``inner`` calls of each function,
+    in microseconds; every round times each function once, in turn."""
     for fn in fns.values():
         fn()  # warm up
     samples = {name: np.empty(repeat) for name in fns}
@@ -63,22 +65,24 @@ def interleaved_median_us(fns: dict, repeat: int, inner: int = 100) -> dict[str,
             for _ in range(inner):
                 fn()
             samples[name][i] = (time.perf_counter() - t0) / inner
-    return {name: float(np.median(s) * 1e6) for name, s in samples.items()}
+    stat = np.min if best else np.median
+    return {name: float(stat(s) * 1e6) for name, s in samples.items()}
 
 
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--robot", nargs="+", default=["diffdrive", "carlike", "racecar", "tiago"])
     p.add_argument("--repeat", type=int, default=100)
+    p.add_argument("--best", action="store_true", help="the fastest round instead of the median (a busy machine)")
     p.add_argument("--run", action="store_true", help="also time the whole 25 s diffdrive circle run")
     args = p.parse_args()
     print(f"numpy {np.__version__}, pinocchio {pin.__version__}, Python {platform.python_version()}, "
-          f"{args.repeat} interleaved rounds of 100 calls, median\n")
+          f"{args.repeat} interleaved rounds of 100 calls, {'fastest round' if args.best else 'median'}\n")
     for name in args.robot:
         if name in SOURCES and not SOURCES[name].exists():
             print(f"{name}: {SOURCES[name]} is not in this copy (tests/data/robots/README.md, Licences)\n")
             continue
-        table(name, args.repeat)
+        table(name, args.repeat, args.best)
         print()
     if args.run:
         whole_run()
@@ -117,7 +121,7 @@ def whole_run(duration: float = 25.0, runs: int = 3) -> None:
     print(f"final configurations of the three runs differ by at most {gap:.1e} (m, rad)")
 
 
-def table(name: str, repeat: int) -> None:
+def table(name: str, repeat: int, best: bool = False) -> None:
     robot = nh.load_robot(SOURCES.get(name, name))
     reference = make_reference(robot.vehicle.default_reference, vehicle=robot.vehicle)
     ctrl = MotionForceController(robot, reference)
@@ -181,10 +185,11 @@ def table(name: str, repeat: int) -> None:
         fns[(i, "new")] = new
         if old is not None:
             fns[(i, "old")] = old
-    us = interleaved_median_us(fns, repeat)
+    us = interleaved_median_us(fns, repeat, best=best)
     base = us[(0, "new")]
     print(f"robot {name} ({robot.vehicle.name}, nv = {robot.nv}, plant step {plant.rk4} on the {plant.kkt} KKT)\n")
-    print(f"| {'operation':<40} | {'median [us]':>11} | {'x rnea':>7} | {'previous [us]':>13} | {'x rnea':>7} "
+    stat = "best [us]" if best else "median [us]"
+    print(f"| {'operation':<40} | {stat:>11} | {'x rnea':>7} | {'previous [us]':>13} | {'x rnea':>7} "
           f"| {'speed-up':>8} |")
     print(f"|{'-' * 42}|{'-' * 12}:|{'-' * 8}:|{'-' * 14}:|{'-' * 8}:|{'-' * 9}:|")
     for i, (label, _, old) in enumerate(ops):

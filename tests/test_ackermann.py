@@ -230,7 +230,8 @@ def test_the_steering_sums_are_the_generic_builders_on_and_off_the_linkage(varia
 
 @pytest.mark.parametrize("kw, words", [
     ({"mimic": 1.0}, ["parallel steering", "cannot roll without slipping on a turn", "Remove the <mimic>"]),
-    ({"mimic": 0.8}, ["mimics 'front_left_hinge_joint' (multiplier 0.8", "linear coupling", "refused rather than used"]),
+    ({"mimic": 0.8}, ["mimics 'front_left_hinge_joint' (multiplier 0.8", "linear coupling",
+                      "refused rather than used"]),
     ({"four": True}, ["four-wheel steering: 4 steered wheels", "rear_left_wheel_joint", "steer one front axle"]),
     ({"asym": 0.02}, ["symmetric about the rear axle's centre line"]),
 ])
@@ -271,7 +272,8 @@ def test_the_linkage_closed_forms_against_finite_differences():
         assert lk.rate_slopes(phi) == pytest.approx(fd2, abs=1e-7)
     rng = np.random.default_rng(34)
     for dL, dR in rng.uniform(-1.2, 1.2, (30, 2)):
-        g = ((lk.value(dL + h, dR) - lk.value(dL - h, dR)) / (2 * h), (lk.value(dL, dR + h) - lk.value(dL, dR - h)) / (2 * h))
+        g = ((lk.value(dL + h, dR) - lk.value(dL - h, dR)) / (2 * h),
+             (lk.value(dL, dR + h) - lk.value(dL, dR - h)) / (2 * h))
         assert lk.gradient(dL, dR) == pytest.approx(g, abs=1e-9)
         hll = (lk.gradient(dL + h, dR)[0] - lk.gradient(dL - h, dR)[0]) / (2 * h)
         hlr = (lk.gradient(dL, dR + h)[0] - lk.gradient(dL, dR - h)[0]) / (2 * h)
@@ -376,6 +378,34 @@ def test_lambda_holds_the_linkage_force_and_the_plant_agrees(racecar):
     assert np.abs(a["linkage_residual"]).max() <= 1e-13
     assert run.summary["max_linkage_residual_m"] == pytest.approx(float(np.abs(a["linkage_residual"]).max()))
     assert run.summary["linkage_fit_error_rad"] is None  # the ideal plant holds the model's own linkage
+
+
+@pytest.mark.parametrize("rk4", ["auto", "python"])
+def test_a_start_off_the_linkage_is_pulled_onto_it_critically_damped(racecar, rk4):
+    """Baumgarte on the holonomic row: J_h v' + J_h' v + k_b J_h v + k_b^2 / 4 h = 0 is h'' + k_b h' + k_b^2 h / 4 = 0
+    (J_h v = h' for one-coordinate joints), so from h(0) = h0, h'(0) = w0 the plant's h is the closed form
+    (h0 + (w0 + a h0) t) exp(-a t), a = k_b / 2, here with no torque, the car rolling, the right wheel 2 mrad off."""
+    from nonholo_pin.control.presets import make_reference
+    from nonholo_pin.sim.constrained_plant import ConstrainedPlant
+
+    ctrl = nh.MotionForceController(racecar, make_reference("sine", vehicle=racecar.vehicle))
+    plant = ConstrainedPlant(racecar, ctrl.B, rk4=rk4)
+    cons, (left, right) = racecar.constraints, racecar.vehicle.steering_joints
+    q = racecar.configuration_from_state(np.array([0.0, 0.0, 0.0, 0.3]))
+    q[right.idx_q] += right.sign * 2e-3
+    v = racecar.null_space(racecar.vehicle.kinematic_configuration(q)) @ np.array([0.4, 0.2])
+    v[left.idx_v] += 0.05  # h'(0) != 0 too
+    J_h = cons.linkage_gradient(q)
+    h0, w0, a = cons.linkage_value(q), float(J_h @ v), 0.5 * plant.kb
+    assert abs(h0) > 1e-4 and abs(w0) > 1e-3
+    plant.reset(q, v)
+    worst, dt = 0.0, 1e-3
+    for i in range(1, 1001):
+        plant.step(np.zeros(ctrl.B.shape[1]), dt)
+        t = i * dt
+        h = cons.linkage_value(plant.state()[0])
+        worst = max(worst, abs(h - (h0 + (w0 + a * h0) * t) * math.exp(-a * t)))
+    assert worst <= 1e-9 * abs(h0)
 
 
 @pytest.mark.parametrize("reference", ["sine", "path"])

@@ -95,6 +95,13 @@ def _oracle(model, B, J, kb, q, v, tau, dt, lie):
     def acc(qq, vv):
         return constrained_forward_dynamics(model, data, qq, vv, f, J, kb * (J @ vv))
 
+    return _textbook_rk4(model, acc, q, v, dt, lie)
+
+
+def _textbook_rk4(model, acc, q, v, dt, lie):
+    """(q+, v+, a_1, lambda_1) of the textbook RK4 with accelerations ``acc(q, v) -> (a, lambda)``, stage rates
+    k_i = Jr(delta_i)^-1 v_i on the planar root (``lie``)."""
+
     def rate(delta, vv):
         if not lie:
             return vv
@@ -200,24 +207,7 @@ def _steered_oracle(robot, B, kb, q, v, tau, dt):
             gamma[cons.linkage_row] += 0.25 * kb * kb * cons.linkage.value(*cons.linkage.angles(qq))
         return constrained_forward_dynamics(model, model.createData(), qq, vv, B @ tau, J, gamma)
 
-    def rate(delta, vv):
-        Jr = pin.dIntegrate(model, q, delta, pin.ArgumentPosition.ARG1)
-        out = vv.copy()
-        out[:3] = np.linalg.solve(Jr[:3, :3], vv[:3])
-        return out
-
-    a1, lam1 = acc(q, v)
-    ks, accs, a, k = [v], [a1], a1, v
-    for c in (0.5 * dt, 0.5 * dt, dt):
-        d = c * k
-        vi = v + c * a
-        a = acc(pin.integrate(model, q, d), vi)[0]
-        k = rate(d, vi)
-        ks.append(k)
-        accs.append(a)
-    w = np.array([1.0, 2.0, 2.0, 1.0]) * dt / 6.0
-    return (pin.integrate(model, q, sum(wi * ki for wi, ki in zip(w, ks))), v + sum(wi * ai for wi, ai in zip(w, accs)),
-            a1, lam1)
+    return _textbook_rk4(model, acc, q, v, dt, True)
 
 
 @needs_kernel

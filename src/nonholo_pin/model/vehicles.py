@@ -546,6 +546,22 @@ class SteeredCar(Vehicle):
         raise VehicleError(f"a {self.name} has no {name!r} chained form; it fits {', '.join(self.transforms)} "
                            "(the heading form exists for the differential drive only)", transform=name)
 
+    #: How many steered wheels the class drives, and how a mismatch names them.
+    steered_count, steered_words = 1, "one steered wheel"
+
+    @classmethod
+    def mismatch(cls, layout):
+        if len(layout.fixed) != 2:
+            return f"needs a rear axle of two wheels on the base, found {len(layout.fixed)} wheels on the base"
+        if len(layout.steered) != cls.steered_count:
+            return f"needs exactly {cls.steered_words}, found {len(layout.steered)}"
+        return _coaxial_reason(*layout.fixed) or cls._front_mismatch(layout)
+
+    @classmethod
+    @abstractmethod
+    def _front_mismatch(cls, layout) -> str | None:
+        """Why the steered wheels of a layout with a coaxial rear axle do not make this car, or None."""
+
     @staticmethod
     def _rear_axle(layout):
         """(left, right, forward unit (2,), midpoint (2,), track) of the rear axle, forward towards the steered
@@ -588,14 +604,7 @@ class CarLike(SteeredCar):
                          max_steering=max_steering)
 
     @classmethod
-    def mismatch(cls, layout):
-        if len(layout.fixed) != 2:
-            return f"needs a rear axle of two wheels on the base, found {len(layout.fixed)} wheels on the base"
-        if len(layout.steered) != 1:
-            return f"needs exactly one steered wheel, found {len(layout.steered)}"
-        reason = _coaxial_reason(*layout.fixed)
-        if reason:
-            return reason
+    def _front_mismatch(cls, layout):
         mid, lat, _ = _axle_geometry(*layout.fixed)
         d = layout.steered[0].centre[:2] - mid
         aside = abs(float(d @ lat))
@@ -677,19 +686,12 @@ class Ackermann(SteeredCar):
                          max_steering=max_steering)
 
     # -------------------------------------------------------------- recognition
+    steered_count, steered_words = 2, "two steered front wheels"
+
     @classmethod
-    def mismatch(cls, layout):
-        if len(layout.fixed) != 2:
-            return f"needs a rear axle of two wheels on the base, found {len(layout.fixed)} wheels on the base"
-        if len(layout.steered) != 2:
-            return f"needs exactly two steered front wheels, found {len(layout.steered)}"
-        reason = _coaxial_reason(*layout.fixed)
-        if reason:
-            return reason
+    def _front_mismatch(cls, layout):
         front = cls._front(layout)
-        if isinstance(front, str):
-            return front
-        return None
+        return front if isinstance(front, str) else None
 
     @classmethod
     def _front(cls, layout):
