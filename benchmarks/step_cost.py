@@ -1,17 +1,19 @@
 """Median cost of one controller step, one simulation step and one pin.rnea call, from one process.
 
-    python benchmarks/step_cost.py [--robot diffdrive carlike tiago] [--repeat 100] [--run]
+    python benchmarks/step_cost.py [--robot diffdrive carlike racecar tiago] [--repeat 100] [--best] [--run]
 
 The controller step is MotionForceController.step (chained transform, virtual law, one RNEA, force
 split) as the controller takes it by default (``kernel="auto"``: the compiled step of
 nonholo_pin.control.compiled_control where it is installed and fits the robot), and its Python step
 (``python_step``) beside it;
 the simulation step is one RK4 step of the constrained plant (four KKT solves) as the plant takes
-it by default (``rk4="auto"``: the compiled step of nonholo_pin.sim.compiled_step where it is installed and
-J is constant), its Python step (``rk4="python"``) with the plant's own KKT solver (``kkt="auto"``) and,
+it by default (``rk4="auto"``: the compiled step of nonholo_pin.sim.compiled_step where it is installed: J
+constant, or steered wheels on the planar root), its Python step (``rk4="python"``) with the plant's own KKT
+solver (``kkt="auto"``) and,
 side by side, with the checked Python Schur-complement solve (``kkt="python"``, the tests' oracle where the
-C++ one is used; for a steered robot, whose default is the Python solve, the C++ one its rank certificate
-allows, ``kkt="cpp"``). Each fast path is timed against
+C++ one is used; for a robot with one steering joint whose default is the Python solve, the C++ one its rank
+certificate allows, ``kkt="cpp"``). ``racecar`` is the MIT racecar of tests/data/robots (an Ackermann car: two
+steered front wheels held by a linkage), where that copy has it. Each fast path is timed against
 the implementation it replaced, kept in the library as the tests' oracle
 (``tests/oracles/control_step.step_reference``, ``ConstrainedPlant.rk4_step_reference`` and
 ``ConstrainedPlant.acceleration``): "previous" columns. "its Pinocchio calls only" is what an RK4 step with
@@ -19,16 +21,18 @@ the C++ KKT cannot do without: four times ``integrate``, ``crba``, ``nonLinearEf
 ``forwardDynamics(f, J, gamma)``, with nothing between them; the rest of the step's cost is Python. The
 rnea call on the same model is the baseline every ratio is taken against. The operations are
 interleaved batch by batch (the machine may be shared) and each figure is the median over the
-batches. ``--run`` adds the whole diffdrive circle (25 s, ``run_tracking`` as ``nonholo-pin track``
-runs it, three times, interleaved with the same run on the Python controller step and on both Python steps):
-its real-time factor by wall
-clock and by the process's CPU time (the latter does not count the time other jobs hold the cores).
+batches; ``--best`` takes the fastest batch instead (where other jobs hold the cores for much of the time, the
+median mixes their share in, and the fastest batch is what the code itself costs). ``--run`` adds the whole
+diffdrive circle (25 s, ``run_tracking`` as ``nonholo-pin track`` runs it, three times, interleaved with the
+same run on the Python controller step and on both Python steps): its real-time factor by wall clock and by
+the process's CPU time (the latter does not count the time other jobs hold the cores).
 ``--adaptive`` adds the adaptive law's step (nonholo_pin.control.adaptive, docs/adaptive.md) on the diffdrive
 circle: replayed closed-loop states (the run with the plant's masses x 1.2, t = 15-17 s, 2000 consecutive steps,
 each law stepping through them in order so its updates, schedule and integral states run as in a simulation; after
 the last state a fresh copy of the law starts again),
 against one RNEA, the paper's compiled step and its Python step, all in this one process, interleaved in two
-groups (the chassis law; the other options), each with the RNEA and the paper's two steps.
+groups (the chassis law; the other options), each with the RNEA and the paper's two steps. ``--cpu-clock`` times
+by this thread's CPU time instead of the wall clock.
 """
 
 from __future__ import annotations
@@ -56,10 +60,14 @@ from tests.oracles.control_step import step_reference  # noqa: E402
 #: not count the time other jobs hold the cores: the figures of a loaded machine).
 CLOCK = {"clock": time.perf_counter}
 
+#: Robots by name: a shipped or known name, or the racecar's description in the tests' data.
+SOURCES = {"racecar": Path(__file__).resolve().parents[1] / "tests" / "data" / "robots" / "racecar" /
+           "racecar_description" / "urdf" / "racecar.xacro"}
 
-def interleaved_median_us(fns: dict, repeat: int, inner: int = 100) -> dict[str, float]:
-    """Median over ``repeat`` rounds of the per-call time of ``inner`` calls of each function, in
-    microseconds; every round times each function once, in turn."""
+
+def interleaved_median_us(fns: dict, repeat: int, inner: int = 100, best: bool = False) -> dict[str, float]:
+    """Median (``best``: minimum) over ``repeat`` rounds of the per-call time of ``inner`` calls of each function,
+    in microseconds; every round times each function once, in turn."""
     clock = CLOCK["clock"]
     for fn in fns.values():
         fn()  # warm up
@@ -70,13 +78,15 @@ def interleaved_median_us(fns: dict, repeat: int, inner: int = 100) -> dict[str,
             for _ in range(inner):
                 fn()
             samples[name][i] = (clock() - t0) / inner
-    return {name: float(np.median(s) * 1e6) for name, s in samples.items()}
+    stat = np.min if best else np.median
+    return {name: float(stat(s) * 1e6) for name, s in samples.items()}
 
 
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--robot", nargs="+", default=["diffdrive", "carlike", "tiago"])
+    p.add_argument("--robot", nargs="+", default=["diffdrive", "carlike", "racecar", "tiago"])
     p.add_argument("--repeat", type=int, default=100)
+    p.add_argument("--best", action="store_true", help="the fastest round instead of the median (a busy machine)")
     p.add_argument("--run", action="store_true", help="also time the whole 25 s diffdrive circle run")
     p.add_argument("--adaptive", action="store_true", help="also time the adaptive law's step (diffdrive circle)")
     p.add_argument("--adaptive-only", action="store_true", help="only the adaptive law's table")
@@ -88,9 +98,12 @@ def main() -> None:
         adaptive_table(args.repeat)
         return
     print(f"numpy {np.__version__}, pinocchio {pin.__version__}, Python {platform.python_version()}, "
-          f"{args.repeat} interleaved rounds of 100 calls, median\n")
+          f"{args.repeat} interleaved rounds of 100 calls, {'fastest round' if args.best else 'median'}\n")
     for name in args.robot:
-        table(name, args.repeat)
+        if name in SOURCES and not SOURCES[name].exists():
+            print(f"{name}: {SOURCES[name]} is not in this copy (tests/data/robots/README.md, Licences)\n")
+            continue
+        table(name, args.repeat, args.best)
         print()
     if args.run:
         whole_run()
@@ -200,8 +213,8 @@ def whole_run(duration: float = 25.0, runs: int = 3) -> None:
     print(f"final configurations of the three runs differ by at most {gap:.1e} (m, rad)")
 
 
-def table(name: str, repeat: int) -> None:
-    robot = nh.load_robot(name)
+def table(name: str, repeat: int, best: bool = False) -> None:
+    robot = nh.load_robot(SOURCES.get(name, name))
     reference = make_reference(robot.vehicle.default_reference, vehicle=robot.vehicle)
     ctrl = MotionForceController(robot, reference)
     plant = ConstrainedPlant(robot, ctrl.B)
@@ -243,7 +256,8 @@ def table(name: str, repeat: int) -> None:
         ops.append(("  its Pinocchio calls only", pinocchio_calls_only, None))
     ops.append((f"  one KKT solve ({plant.kkt})", lambda: plant._kkt(q, v, plant.B.dot(tau)),
                 lambda: plant.acceleration(q, v, tau)))
-    if plant.kkt == "python" and robot.vehicle.steering_expansion is not None:  # steered: the certified C++ KKT
+    ex = robot.vehicle.steering_expansion
+    if plant.kkt == "python" and ex is not None and len(ex.steering) == 1:  # one steering joint: the certified C++
         cpp_plant = ConstrainedPlant(robot, ctrl.B, kkt="cpp")
         ops += [
             ("simulation step (RK4, cpp KKT)", lambda: cpp_plant.rk4_step(q, v, tau, 1e-3),
@@ -263,10 +277,11 @@ def table(name: str, repeat: int) -> None:
         fns[(i, "new")] = new
         if old is not None:
             fns[(i, "old")] = old
-    us = interleaved_median_us(fns, repeat)
+    us = interleaved_median_us(fns, repeat, best=best)
     base = us[(0, "new")]
-    print(f"robot {name} (nv = {robot.nv})\n")
-    print(f"| {'operation':<40} | {'median [us]':>11} | {'x rnea':>7} | {'previous [us]':>13} | {'x rnea':>7} "
+    print(f"robot {name} ({robot.vehicle.name}, nv = {robot.nv}, plant step {plant.rk4} on the {plant.kkt} KKT)\n")
+    stat = "best [us]" if best else "median [us]"
+    print(f"| {'operation':<40} | {stat:>11} | {'x rnea':>7} | {'previous [us]':>13} | {'x rnea':>7} "
           f"| {'speed-up':>8} |")
     print(f"|{'-' * 42}|{'-' * 12}:|{'-' * 8}:|{'-' * 14}:|{'-' * 8}:|{'-' * 9}:|")
     for i, (label, _, old) in enumerate(ops):

@@ -10,6 +10,7 @@ the textbook RK4 stage by stage (ConstrainedPlant.rk4_step_reference's scheme). 
 from __future__ import annotations
 
 import pickle
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
@@ -29,6 +30,7 @@ from .conftest import check_installed_where_required, needs_compiled
 
 TOL = 1e-12
 DT = 1e-3
+RACECAR = Path(__file__).parent / "data" / "robots" / "racecar" / "racecar_description" / "urdf" / "racecar.xacro"
 needs_kernel = needs_compiled(compiled_step.unavailable_reason)
 
 
@@ -92,6 +94,13 @@ def _oracle(model, B, J, kb, q, v, tau, dt, lie):
 
     def acc(qq, vv):
         return constrained_forward_dynamics(model, data, qq, vv, f, J, kb * (J @ vv))
+
+    return _textbook_rk4(model, acc, q, v, dt, lie)
+
+
+def _textbook_rk4(model, acc, q, v, dt, lie):
+    """(q+, v+, a_1, lambda_1) of the textbook RK4 with accelerations ``acc(q, v) -> (a, lambda)``, stage rates
+    k_i = Jr(delta_i)^-1 v_i on the planar root (``lie``)."""
 
     def rate(delta, vv):
         if not lie:
@@ -176,10 +185,61 @@ def test_plant_chooses_and_refuses_the_compiled_step():
     assert (err.value.option, err.value.value) == ("rk4", "fast")
     car = nh.load_robot("carlike")
     car_ctrl = MotionForceController(car, make_reference("sine", vehicle=car.vehicle))
-    assert ConstrainedPlant(car, car_ctrl.B).rk4 == "python"  # J depends on the steering angle
-    with pytest.raises(OptionError, match="needs a constant constraint Jacobian") as err:
+    assert ConstrainedPlant(car, car_ctrl.B).rk4 == "compiled"  # the steering sums on the planar root
+    assert ConstrainedPlant(car, car_ctrl.B, rk4="python").rk4 == "python"
+    car = nh.load_robot("carlike", root="xyyaw")  # world-frame velocity: no steering sums, the Python step
+    assert ConstrainedPlant(car, car_ctrl.B).rk4 == "python"
+    with pytest.raises(OptionError, match="or steered wheels on the planar root") as err:
         ConstrainedPlant(car, car_ctrl.B, rk4="compiled")
     assert (err.value.option, err.value.value) == ("rk4", "compiled")
+
+
+def _steered_oracle(robot, B, kb, q, v, tau, dt):
+    """The textbook RK4 of a steered plant on the Python KKT solve, J and its drift from the frame-Jacobian
+    builders (constraint_jacobian_generic, constraint_drift_generic), Baumgarte k_b J v and, on a linkage row,
+    k_b^2 / 4 h(q) (the plant's documented gains)."""
+    model, cons = robot.model, robot.constraints
+
+    def acc(qq, vv):
+        J = robot.constraint_jacobian_generic(qq)
+        gamma = robot.constraint_drift_generic(qq, vv) + kb * (J @ vv)
+        if cons.linkage is not None:
+            gamma[cons.linkage_row] += 0.25 * kb * kb * cons.linkage.value(*cons.linkage.angles(qq))
+        return constrained_forward_dynamics(model, model.createData(), qq, vv, B @ tau, J, gamma)
+
+    return _textbook_rk4(model, acc, q, v, dt, True)
+
+
+@needs_kernel
+@pytest.mark.parametrize("source", ["carlike", "racecar"])
+def test_steered_kernel_step_equals_the_textbook_rk4_on_the_frame_jacobian_builders(source):
+    """The compiled steered step (J and drift as steering sums, linkage row with its Baumgarte terms) against the
+    textbook RK4 on the generic builders, at random states on and off the linkage. Tolerance 1e-11 relative:
+    the builders agree to about 1e-13 (Pinocchio's frame accelerations against the closed-form sums), and the
+    racecar's light steering hinges (cond D 1.5e4) carry that to 2.2e-12 in the accelerations (measured when
+    written; the carlike 1e-13). Against the plant's own textbook step (rk4_step_reference, the same sums) the
+    recorded states of test_fast_paths hold 1e-12."""
+    if source == "racecar":
+        if not RACECAR.exists():
+            pytest.skip("the racecar is not in this copy of the tests (tests/data/robots/README.md, Licences)")
+        source = RACECAR
+    robot = nh.load_robot(source)
+    ctrl = MotionForceController(robot, make_reference("sine", vehicle=robot.vehicle))
+    plant = ConstrainedPlant(robot, ctrl.B)
+    assert plant.rk4 == "compiled"
+    rng = np.random.default_rng(17)
+    for off in (0.0, 1e-3):
+        for _ in range(8):
+            q = robot.random_configuration(rng)
+            for name in robot.steering_joints:
+                q[robot.model.joints[robot.model.getJointId(name)].idx_q] += off * rng.normal()
+            v = robot.null_space(q) @ rng.normal(scale=0.5, size=robot.nv - robot.m) + off * rng.normal(size=robot.nv)
+            tau = rng.normal(size=ctrl.B.shape[1])
+            got = plant._kernel.step(q, v, tau, DT)
+            want = _steered_oracle(robot, ctrl.B, plant.kb, q, v, tau, DT)
+            assert _rel(pin.difference(robot.model, want[0], got[0]), np.zeros(robot.nv)) <= 1e-11
+            for x, y in zip(got[1:], want[1:]):
+                assert _rel(x, y) <= 1e-11
 
 
 @needs_kernel

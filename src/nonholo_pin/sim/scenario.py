@@ -209,6 +209,7 @@ def run_tracking(robot, reference, controller=None, plant: PlantOptions | None =
     if law_summary is not None:
         summary.update(law_summary(wiring.plant_robot))
     summary["plant"] = log.plant
+    summary["linkage_fit_error_rad"] = sim_plant.linkage_fit_error_rad
     if log.plant != "kkt":
         summary.update(contact_summary(arrays))
     if hasattr(reference, "summary"):  # a path's length, curvature, re-anchorings
