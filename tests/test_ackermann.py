@@ -1,4 +1,4 @@
-"""The Ackermann car: two steered front wheels held by a linkage (model/linkage.py, vehicles.Ackermann).
+"""The Ackermann car: two steered front wheels held by a linkage (model/linkage.py, cars.Ackermann).
 
 A URDF generator (below, own code) describes one car several ways: steering axes up or down, steering joints
 revolute or continuous, spin axes flipped, all wheels driven; and cars that are refused: parallel steering (a

@@ -19,7 +19,7 @@ def cmd_info(args) -> int:
 def robot_summary(robot) -> str:
     """Human-readable model summary: joints, sizes, mass, what the geometry showed, the vehicle, constraints."""
     from ..control.presets import references_for
-    from ..model.vehicles import explain_vehicle
+    from ..model.recognition import explain_vehicle
 
     m = robot.model
     v = robot.vehicle

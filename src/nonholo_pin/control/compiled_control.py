@@ -14,9 +14,10 @@ import numpy as np
 
 from ..errors import OptionError
 from ..model import kernels
+from ..model.cars import Ackermann, CarLike
 from ..model.chained import CarXAligned, Heading, XAligned
 from ..model.roots import PlanarRoot
-from ..model.vehicles import Ackermann, CarLike, Vehicle
+from ..model.vehicles import Vehicle
 from .joint_target import JointTarget
 
 _control_kernel, _IMPORT_ERROR = kernels.import_kernel(f"{__package__}._control_kernel")

@@ -21,10 +21,11 @@ from .detection import CENTRE_TOL, WheelLayout, detect_wheels
 from .dynamics import rnea_many
 from .joints import JointLayout
 from .normalise import move_joint_origins_along_axes, snap_rotations
+from .recognition import select_vehicle
 from .roots import PlanarRoot, XYYawRoot, root_coordinates, root_link_name
 from .sources import UrdfSource, read_urdf
 from .urdf_params import parse_urdf
-from .vehicles import Vehicle, select_vehicle
+from .vehicles import Vehicle
 from .wheels import find_steering, find_wheels
 
 __all__ = ["Robot", "load_robot", "rnea_many", "DEFAULT_WHEELS"]
