@@ -13,7 +13,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from .track import add_plant_options, add_scenario_options, faults, plant_options
+from .track import add_plant_options, add_scenario_options, faults, feasibility_options, plant_options
 
 __all__ = ["add_compare_parser", "cmd_compare"]
 
@@ -68,7 +68,7 @@ def cmd_compare(args) -> int:
         robot, reference, args.controllers, duration=args.duration, dt=args.dt, offset=tuple(args.offset),
         equal=args.equal, peak_torque=args.peak_torque, Kz=args.kz, gains=gains_from_poles(poles, args.k1),
         q_joints=q_joints, joint_target=joint_target, torque_limits=args.torque_limit, friction=args.friction,
-        sampling=args.sampling, progress=say, plant=plant, faults=faults(args))
+        sampling=args.sampling, progress=say, plant=plant, faults=faults(args), **feasibility_options(args))
     title = f"{Path(str(robot.source.path)).stem}, {reference.name}, {args.duration:g} s"
     written = write_comparison(comparison, args.out, title)
     if not args.quiet:

@@ -127,11 +127,25 @@ def add_sweep_parser(sub, add_robot_options) -> None:
     p.set_defaults(func=cmd_sweep, sweep_track_actions=raw.actions)
 
 
+def _seed(args: argparse.Namespace) -> int:
+    """The seed of ``--offsets random:N:RADIUS``: --seed (also passed on to each case: the sensor noise's), else 0."""
+    text = getattr(args, "seed", "0")
+    try:
+        seed = int(text)
+    except ValueError:
+        seed = -1
+    if seed < 0:
+        from ..errors import SweepError
+
+        raise SweepError(f"--seed must be a whole number >= 0, got {text!r}", option="--seed", value=text)
+    return seed
+
+
 def cmd_sweep(args: argparse.Namespace) -> int:
     """Run ``nonholo-pin sweep`` (exit status 0 once every case has a row, failed cases included)."""
     texts = {name: getattr(args, f"sweep_{name}") for name in PARAMETERS
              if getattr(args, f"sweep_{name}", None) is not None}
-    cases = cross_product(base_argv(args, args.sweep_track_actions), parse_grid(texts))
+    cases = cross_product(base_argv(args, args.sweep_track_actions), parse_grid(texts, _seed(args)))
     bar = None
     if not args.quiet and sys.stderr.isatty():
         from tqdm import tqdm

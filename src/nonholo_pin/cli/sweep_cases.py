@@ -4,13 +4,17 @@ from __future__ import annotations
 
 import argparse
 import itertools
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+
+import numpy as np
 
 from ..errors import NonholoError, SweepError
 from ..sim.tuning import settling_time
 
-__all__ = ["SweepParameter", "PARAMETERS", "Case", "CaseOutcome", "parse_values", "parse_grid", "cross_product",
+__all__ = ["SweepParameter", "PARAMETERS", "Case", "CaseOutcome", "parse_values", "parse_grid", "random_offsets",
+           "parse_random_offsets", "RANDOM_PREFIX", "cross_product",
            "case_argv", "track_parser", "parse_case", "check_cases", "run_case", "run_case_on_one_thread"]
 
 
@@ -46,9 +50,11 @@ class SweepParameter:
 #: THE table of swept parameters: CSV column -> sweep option -> track option. A row here is all a
 #: new swept parameter needs (the CLI builds its options from it).
 PARAMETERS: dict[str, SweepParameter] = {p.name: p for p in (
-    SweepParameter("offset", "--offsets", "--offset", 3, "start offsets dx,dy,dth (m, m, rad)",
+    SweepParameter("offset", "--offsets", "--offset", 3,
+                   "start offsets dx,dy,dth (m, m, rad), or random:N:RADIUS (N starts uniform in a disc, any "
+                   "heading, from --seed)",
                    "0,0.5,0.3;0,-0.5,0", required=True),
-    SweepParameter("kz", "--kz", "--kz", 1, "backstepping gains Kz (1/s)", "5,10", required=True),
+    SweepParameter("kz", "--kz", "--kz", 1, "backstepping gains Kz (1/s)", "5,10"),
     SweepParameter("poles", "--poles", "--poles", None, "Sigma2 pole sets (s-time)", "-1.5,-1.5;-2,-2"),
     SweepParameter("friction", "--friction", "--friction", 1, "friction coefficients mu", "0.4,0.8"),
     SweepParameter("plant_mass_scale", "--plant-mass-scale", "--plant-mass-scale", 1,
@@ -100,12 +106,56 @@ def parse_values(name: str, text: str) -> list[tuple[float, ...]]:
     return values
 
 
-def parse_grid(texts: Mapping[str, str]) -> dict[str, list[tuple[float, ...]]]:
-    """``{name: list text}`` -> ``{name: values}`` (:func:`parse_values`), in the table's order."""
+#: ``--offsets random:N:RADIUS``: N starts drawn from a seed (:func:`random_offsets`).
+RANDOM_PREFIX = "random:"
+
+
+def random_offsets(n: int, radius: float, seed: int = 0) -> list[tuple[float, float, float]]:
+    """n start offsets (dx m, dy m, dth rad): position uniform in the disc of ``radius`` m, heading uniform in
+    [-pi, pi).
+
+    Drawn from ``numpy.random.default_rng(seed)`` in three draws of n: u, then phi, then the heading;
+    (dx, dy) = radius sqrt(u) (cos phi, sin phi) (uniform in area).
+    """
+    rng = np.random.default_rng(seed)
+    u = rng.uniform(0.0, 1.0, n)
+    phi = rng.uniform(0.0, 2 * np.pi, n)
+    th = rng.uniform(-np.pi, np.pi, n)
+    rho = radius * np.sqrt(u)
+    return [(float(a), float(b), float(c)) for a, b, c in zip(rho * np.cos(phi), rho * np.sin(phi), th)]
+
+
+def parse_random_offsets(text: str, seed: int = 0) -> list[tuple[float, ...]]:
+    """The offsets of ``random:N:RADIUS`` (:func:`random_offsets` with ``seed``).
+
+    Raises
+    ------
+    SweepError
+        Not ``random:N:RADIUS`` with a whole N >= 1 and a finite RADIUS > 0.
+    """
+    hint = 'give --offsets random:N:RADIUS, e.g. "random:30:3" (30 starts within 3 m, any heading)'
+    parts = text[len(RANDOM_PREFIX):].split(":")
+    try:
+        if len(parts) != 2:
+            raise ValueError
+        n, radius = int(parts[0]), float(parts[1])
+    except ValueError:
+        raise SweepError(f"--offsets: {text!r} is not random:N:RADIUS; {hint}", parameter="offset",
+                         value=text) from None
+    if n < 1 or not (math.isfinite(radius) and radius > 0):
+        raise SweepError(f"--offsets: {text!r} needs N >= 1 starts and a radius > 0 m; {hint}", parameter="offset",
+                         value=text)
+    return random_offsets(n, radius, seed)
+
+
+def parse_grid(texts: Mapping[str, str], seed: int = 0) -> dict[str, list[tuple[float, ...]]]:
+    """``{name: list text}`` -> ``{name: values}`` (:func:`parse_values`), in the table's order; offsets given as
+    ``random:N:RADIUS`` are drawn from ``seed`` (:func:`parse_random_offsets`)."""
     for name in texts:
         if name not in PARAMETERS:
             raise _unknown(name)
-    return {name: parse_values(name, texts[name]) for name in PARAMETERS if name in texts}
+    return {name: parse_random_offsets(texts[name], seed) if name == "offset" and texts[name].startswith(RANDOM_PREFIX)
+            else parse_values(name, texts[name]) for name in PARAMETERS if name in texts}
 
 
 @dataclass(frozen=True)
@@ -143,7 +193,7 @@ def cross_product(base_argv: Sequence[str], grid: Mapping[str, Sequence[tuple[fl
     Raises
     ------
     SweepError
-        Unknown parameter, a required one missing (offset, kz), an empty list, a duplicate value, or a
+        Unknown parameter, a required one missing (offset), an empty list, a duplicate value, or a
         swept option also in ``base_argv``.
     """
     for name in grid:

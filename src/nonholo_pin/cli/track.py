@@ -6,13 +6,14 @@ import argparse
 import sys
 from pathlib import Path
 
+from ..control.feasibility import DEFAULT_FRICTION_MARGIN, DEFAULT_NORMAL_FLOOR, FEASIBILITY_MODES
 from ..sim.scenario import DEFAULT_FRICTION
 from .options import robot_kwargs
 
 __all__ = [
     "add_track_parser", "add_scenario_options", "check_writable", "write_outputs", "add_plant_options",
     "add_run_options", "plant_options", "faults", "law_options", "build_scenario", "cmd_track", "run_from_args",
-    "format_summary", "limit_warnings", "PLANTS",
+    "format_summary", "limit_warnings", "PLANTS", "feasibility_options",
 ]
 
 
@@ -65,6 +66,16 @@ def add_scenario_options(p: argparse.ArgumentParser, add_robot_options, duration
     p.add_argument("--friction", type=float, default=DEFAULT_FRICTION, metavar="MU",
                    help="tyre-ground friction coefficient for friction use and slip prediction "
                    f"(default {DEFAULT_FRICTION:g})")
+    p.add_argument("--feasibility", choices=FEASIBILITY_MODES, default="on",
+                   help="on (default): each step's torque is the closest to the law's that keeps the actuator "
+                   "limits, every wheel within its friction cone and every support above its normal-force floor "
+                   "(where normal forces can be computed; the summary says why not); off: the law as it is")
+    p.add_argument("--friction-margin", type=float, default=DEFAULT_FRICTION_MARGIN, metavar="F",
+                   help="the filter's cones keep (1 - F) mu, 0 <= F < 1 "
+                   f"(default {DEFAULT_FRICTION_MARGIN:g})")
+    p.add_argument("--normal-floor", type=float, default=DEFAULT_NORMAL_FLOOR, metavar="F",
+                   help="the filter keeps every support's normal force above F times its static share, 0 <= F < 1 "
+                   f"(default {DEFAULT_NORMAL_FLOOR:g})")
     p.add_argument("--quiet", action="store_true", help="no progress bar, no table, no warnings")
     p.add_argument("--progress-delay", type=float, default=2.0, metavar="S",
                    help="show the progress bar (on a terminal) once a run has taken S s of wall time (default 2)")
@@ -167,6 +178,7 @@ def format_summary(summary: dict) -> str:
          else f"{summary['min_normal_force_N']:.2f}", "N"),
         ("peak friction use (mu = {:g})".format(summary["friction_coefficient"]),
          "-" if summary.get("peak_friction_use") is None else f"{summary['peak_friction_use']:.3f}", ""),
+        *_feasibility_rows(summary),
         ("force case", summary["force_case"], ""),
         *_contact_rows(summary),
         ("wall time", f"{summary['wall_time_s']:.2f}", "s"),
@@ -174,6 +186,15 @@ def format_summary(summary: dict) -> str:
     ]
     w = max(len(r[0]) for r in rows)
     return "\n".join(f"{name:<{w}}  {value} {unit}".rstrip() for name, value, unit in rows)
+
+
+def _feasibility_rows(summary: dict) -> list[tuple[str, str, str]]:
+    """The filter's rows where it ran (none where it is off: the table is the law's as it was)."""
+    if summary.get("feasibility") != "on":
+        return []
+    return [("feasibility filter: tau changed / QP", f"{100 * summary['feasibility_changed_fraction']:.1f} / "
+             f"{100 * summary['feasibility_qp_fraction']:.1f}", "%"),
+            ("feasibility filter: infeasible steps", f"{summary['feasibility_infeasible_steps']}", "")]
 
 
 def _contact_rows(summary: dict) -> list[tuple[str, str, str]]:
@@ -224,7 +245,13 @@ def run_from_args(args, progress=None):
     law = make_controller(getattr(args, "controller", "paper"), MotionForceController(robot, reference, **law_kw))
     return run_tracking(robot, reference, law, plant, duration=args.duration, dt=args.dt, offset=tuple(args.offset),
                         q_joints=q_joints, faults=faults(args), friction=args.friction, sampling=args.sampling,
-                        progress=progress)
+                        progress=progress, **feasibility_options(args))
+
+
+def feasibility_options(args) -> dict:
+    """run_tracking's feasibility keywords from the scenario options."""
+    return {"feasibility": args.feasibility, "friction_margin": args.friction_margin,
+            "normal_floor": args.normal_floor}
 
 
 def law_options(args, robot, poles, joint_target) -> dict:

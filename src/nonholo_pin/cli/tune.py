@@ -7,7 +7,8 @@ import shlex
 import sys
 from pathlib import Path
 
-from .track import _floats, add_scenario_options, build_scenario, format_summary
+from ..control.feasibility import DEFAULT_FRICTION_MARGIN, DEFAULT_NORMAL_FLOOR
+from .track import _floats, add_scenario_options, build_scenario, feasibility_options, format_summary
 
 __all__ = ["add_tune_parser", "cmd_tune"]
 
@@ -47,7 +48,12 @@ def _command(args, row) -> str:
               f"--offset={','.join(repr(o) for o in args.offset)}",
               "--duration", repr(args.duration), "--dt", repr(args.dt), "--poles", *[repr(p) for p in row["poles"]],
               "--k1", repr(row["k1"]), "--kz", repr(row["kz"]), "--torque-limit", str(args.torque_limit),
-              "--friction", repr(args.friction), "--out", str(Path(args.out) / "track")]
+              "--friction", repr(args.friction)]
+    if args.feasibility != "on":
+        parts += ["--feasibility", args.feasibility]
+    elif (args.friction_margin, args.normal_floor) != (DEFAULT_FRICTION_MARGIN, DEFAULT_NORMAL_FLOOR):
+        parts += ["--friction-margin", repr(args.friction_margin), "--normal-floor", repr(args.normal_floor)]
+    parts += ["--out", str(Path(args.out) / "track")]
     return shlex.join(parts)
 
 
@@ -89,8 +95,8 @@ def cmd_tune(args) -> int:
         result = tune_gains(robot, reference, offset=tuple(args.offset), duration=args.duration, dt=args.dt,
                             poles=poles, k1=args.k1, kz=args.kz, torque_limits=args.torque_limit,
                             friction=args.friction, settle_tol_m=args.settle_tol, kz_ratios=args.kz_ratios,
-                            progress=progress,
-                            joint_target=joint_target, q_joints=q_joints)
+                            progress=progress, joint_target=joint_target, q_joints=q_joints,
+                            **feasibility_options(args))
     finally:
         if bar is not None:
             bar.close()

@@ -7,6 +7,8 @@ The step, its force split and what saturation does to its guarantees: docs/contr
 
 from __future__ import annotations
 
+import copy
+import dataclasses
 import math
 from dataclasses import dataclass
 from operator import sub as _sub
@@ -210,6 +212,18 @@ class MotionForceController:
     def kernel(self) -> str:
         """"compiled" where :meth:`step` takes the compiled step, else "python"."""
         return "python" if self._kernel is None else "compiled"
+
+    def unbounded(self) -> MotionForceController:
+        """This law without its torque bound (a copy; self unchanged): for a filter downstream that keeps the
+        actuator box itself (:class:`~nonholo_pin.control.feasibility.FeasibilityFilter`)."""
+        if self.torque_bound is None:
+            return self
+        twin = copy.copy(self)
+        twin.torque_bound = None
+        twin.plan = dataclasses.replace(self.plan, bounds=None)
+        twin._init_fast_path()
+        twin._init_kernel()
+        return twin
 
     def __getstate__(self):
         state = self.__dict__.copy()

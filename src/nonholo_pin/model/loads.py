@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pinocchio as pin
 
-from ..errors import VehicleError
+from ..errors import OptionError, VehicleError
 from .dynamics import rnea_many
 
 __all__ = ["GroundLoads", "ground_loads", "stance_problem", "stance_text", "COLLINEAR_TOL"]
@@ -115,6 +115,7 @@ class GroundLoads:
         self._w = np.zeros(3)
         self._body_velocity = robot.root_coordinates.body_velocity
         self._body_acceleration = robot.root_coordinates.body_acceleration
+        self._accel_map = None  # (K W, E, lower-triangle indices) of acceleration_map, built on first use
 
     # ------------------------------------------------------------------ construction
     def _check_stance(self):
@@ -262,6 +263,35 @@ class GroundLoads:
         h = self.ground_height
         W = np.column_stack((t[:, 2], t[:, 3] + h * fy, t[:, 4] - h * fx))
         return W @ self._K.T
+
+    def acceleration_map(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(N_b (ns,), T (ns, nv)): the normal forces N(a) = N_b + T a at (q, v), affine in the acceleration.
+
+        The balance is one RNEA on the free-flyer model, affine in a: N_b is :meth:`normal_forces` at a = 0 and
+        T = K W M_ff[:6] E, with M_ff the free-flyer mass matrix at the planar pose, E the map of the robot's
+        acceleration into the free-flyer's and W taking the base wrench to (F_z, M_Gx, M_Gy) about the ground
+        point. Planar root with body-frame velocity only (``a`` is then the body-frame acceleration).
+
+        Raises
+        ------
+        OptionError
+            A root whose velocity is not in the body frame (the map would need the root's own Jacobian).
+        """
+        if not self.robot.root_coordinates.body_frame_velocity:
+            raise OptionError(f"the normal forces' acceleration map needs the planar root; this robot's root is "
+                              f"{self.robot.root!r}", option="root", value=self.robot.root)
+        nb = self.normal_forces(q, v, np.zeros(self.robot.nv))  # fills self._q, the free-flyer configuration
+        if self._accel_map is None:
+            h = self.ground_height
+            W = np.array([[0, 0, 1, 0, 0, 0], [0, h, 0, 1, 0, 0], [-h, 0, 0, 0, 1, 0]], dtype=float)
+            E = np.zeros((self.model.nv, self.robot.nv))
+            E[0, 0] = E[1, 1] = E[5, 2] = 1.0
+            E[self._vd, self._vs] = 1.0
+            self._accel_map = (self._K @ W, E, np.tril_indices(6, -1))
+        KW, E, low = self._accel_map
+        M6 = pin.crba(self.model, self.data, self._q)[:6].copy()  # upper triangle: complete the 6 x 6 block
+        M6[:, :6][low] = M6[:, :6].T[low]
+        return nb, KW @ (M6 @ E)
 
     def at_rest(self, q: np.ndarray | None = None) -> np.ndarray:
         """Normal forces (ns,) in N with v = a = 0 at q (default ``robot.neutral()``)."""

@@ -1,4 +1,5 @@
-"""A sweep's summary.png: the final position error and the settling time over the swept grid."""
+"""A sweep's summary.png: the final position error and the settling time over the swept grid; for a sweep of start
+offsets alone (a basin study), a map of the starts coloured by settling time."""
 
 from __future__ import annotations
 
@@ -10,7 +11,7 @@ import numpy as np
 
 from .results import atomic_write
 
-__all__ = ["Grid", "sweep_grid", "summary_figure", "write_summary_png"]
+__all__ = ["Grid", "sweep_grid", "summary_figure", "basin_figure", "write_summary_png"]
 
 
 def _text(value: tuple[float, ...]) -> str:
@@ -108,13 +109,103 @@ def _fmt(v: float) -> str:
     return f"{v:.2e}" if v != 0 and (abs(v) < 1e-2 or abs(v) >= 1e3) else f"{v:.3g}"
 
 
-def summary_figure(cases: Sequence, rows: Mapping[int, Mapping[str, str]]):
-    """The sweep's figure: per quantity of ``_PANELS``, lines over one varying parameter, or a heat map
-    over two or more (:func:`sweep_grid`). Returns the matplotlib Figure."""
+def _is_true(cell) -> bool:
+    return str(cell).strip().lower() == "true"
+
+
+def _positive(cell) -> bool:
+    try:
+        return float(cell) > 0.0
+    except (TypeError, ValueError):
+        return False
+
+
+def basin_figure(cases: Sequence, rows: Mapping[int, Mapping[str, str]]):
+    """A basin study's figure: each start (dx, dy) with an arrow along its heading offset, coloured by its
+    settling time; starts that failed, never settled, predict slip or tip-over, or touched the ground with other
+    parts (a friction plant) are marked. Returns the matplotlib Figure."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
+    off = np.array([c.values["offset"] for c in cases], dtype=float)
+    settle = np.full(len(cases), np.nan)
+    marks = {"failed": [], "never settled": [], "slip predicted": [], "tip-over predicted": [],
+             "other parts touched the ground": []}
+    for k, c in enumerate(cases):
+        row = rows.get(c.index)
+        if row is None:
+            continue
+        if row.get("status") != "ok":
+            marks["failed"].append(k)
+            continue
+        if row.get("settling_time_s", "") == "":
+            marks["never settled"].append(k)
+        else:
+            settle[k] = float(row["settling_time_s"])
+        if _is_true(row.get("slip_predicted")):
+            marks["slip predicted"].append(k)
+        if _is_true(row.get("tip_over_predicted")):
+            marks["tip-over predicted"].append(k)
+        if _positive(row.get("max_stray_contact_force_N")):
+            marks["other parts touched the ground"].append(k)
+    fig, ax = plt.subplots(figsize=(7.6, 6.4))
+    span = float(np.abs(off[:, :2]).max()) if len(off) else 1.0
+    length = 0.12 * max(span, 1e-3)
+    cmap = plt.get_cmap("viridis").with_extremes(bad="0.7")
+    ok = np.isfinite(settle)
+    colours = cmap((settle - np.nanmin(settle)) / max(np.ptp(settle[ok]), 1e-12)) if ok.any() else None
+    norm = matplotlib.colors.Normalize(*(np.nanmin(settle), np.nanmax(settle)) if ok.any() else (0.0, 1.0))
+    for k, (dx, dy, dth) in enumerate(off):
+        colour = colours[k] if ok[k] else "0.6"
+        ax.annotate("", xy=(dx + length * np.cos(dth), dy + length * np.sin(dth)), xytext=(dx, dy),
+                    arrowprops=dict(arrowstyle="->", color=colour, lw=1.4))
+    ax.scatter(off[ok, 0], off[ok, 1], c=settle[ok], cmap=cmap, norm=norm, s=28, zorder=3)
+    fig.colorbar(matplotlib.cm.ScalarMappable(norm=norm, cmap=cmap), ax=ax, label="settling time [s]")
+    styles = {"failed": dict(marker="X", color="k", s=90), "never settled": dict(marker="x", color="tab:red", s=90),
+              "slip predicted": dict(marker="o", facecolors="none", edgecolors="tab:orange", s=170, linewidths=1.6),
+              "tip-over predicted": dict(marker="s", facecolors="none", edgecolors="tab:red", s=230, linewidths=1.6),
+              "other parts touched the ground": dict(marker="D", facecolors="none", edgecolors="m", s=300,
+                                                     linewidths=1.6)}
+    for name, idx in marks.items():
+        if idx:
+            ax.scatter(off[idx, 0], off[idx, 1], label=f"{name} ({len(idx)})", zorder=4, **styles[name])
+    ax.plot(0.0, 0.0, "+", color="k", ms=12, label="the reference's start")
+    ax.set_aspect("equal")
+    pad = 1.15 * span + length
+    ax.set_xlim(-pad, pad)
+    ax.set_ylim(-pad, pad)
+    ax.set_xlabel("start offset dx [m]")
+    ax.set_ylabel("start offset dy [m]")
+    ax.legend(loc="upper left", fontsize=8, framealpha=0.8)
+    ax.grid(alpha=0.3)
+    failed, never = len(marks["failed"]), len(marks["never settled"])
+    ax.set_title(f"basin: {len(cases)} starts ({len(rows)} done, {failed} failed, {never} never settled); arrows: "
+                 "heading offset", fontsize=10)
+    fig.tight_layout()
+    return fig
+
+
+def _offsets_only(cases: Sequence) -> bool:
+    """A sweep over start offsets alone, with more than one (a basin study)."""
+    if not cases or "offset" not in cases[0].values:
+        return False
+    return all(n == "offset" or len(_distinct(cases, n)) == 1 for n in cases[0].values) \
+        and len(_distinct(cases, "offset")) > 1
+
+
+def summary_figure(cases: Sequence, rows: Mapping[int, Mapping[str, str]]):
+    """The sweep's figure: for start offsets alone, :func:`basin_figure`; else per quantity of ``_PANELS``, lines
+    over one varying parameter, or a heat map over two or more (:func:`sweep_grid`). Returns the matplotlib
+    Figure."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    if _offsets_only(cases):
+        return basin_figure(cases, rows)
 
     grids = [(sweep_grid(cases, rows, key), title) for key, title in _PANELS]
     heat = grids[0][0].values.shape[1] > 1

@@ -22,7 +22,7 @@ from ..model.limits import actuator_limits
 from ..model.limits import torque_limits as _torque_limits
 from .faults import Faults, check_faults
 from .plant_options import check_plant_options
-from .scenario import DEFAULT_FRICTION, run_tracking
+from .scenario import DEFAULT_FRICTION, DEFAULT_FRICTION_MARGIN, DEFAULT_NORMAL_FLOOR, run_tracking
 from .simulator import check_timing
 from .tuning import settling_time
 
@@ -329,7 +329,9 @@ def _scale_for_peak(run_at, target: float, first: tuple[float, float] | None = N
 def run_comparison(robot, reference, controllers=CONTROLLERS, *, duration: float = 25.0, dt: float = 1e-3,
                    offset=(0.0, 0.5, 0.3), equal: str = "bandwidth", peak_torque: float | None = None,
                    Kz=10.0, timing_samples: int = TIMING_SAMPLES, progress=None, plant=None, faults=None,
-                   friction: float = DEFAULT_FRICTION, q_joints=None, sampling: str = "zoh", **law) -> Comparison:
+                   friction: float = DEFAULT_FRICTION, q_joints=None, sampling: str = "zoh", feasibility: str = "on",
+                   friction_margin: float = DEFAULT_FRICTION_MARGIN, normal_floor: float = DEFAULT_NORMAL_FLOOR,
+                   **law) -> Comparison:
     """Run each controller on the same scenario and measure it (module docstring).
 
     Parameters
@@ -354,6 +356,9 @@ def run_comparison(robot, reference, controllers=CONTROLLERS, *, duration: float
         ``progress(message)`` before each run.
     plant, faults, friction, q_joints, sampling
         As for :func:`~nonholo_pin.sim.scenario.run_tracking`, the same for every law.
+    feasibility, friction_margin, normal_floor
+        As for :func:`~nonholo_pin.sim.scenario.run_tracking`: the filter wraps the paper's law (a baseline keeps
+        its own clipping); the unclipped runs that measure each law's peak torque run without it.
     **law
         The paper law's keywords (:class:`~nonholo_pin.control.controller.MotionForceController`: gains,
         torque_limits (default "urdf"), actuated, force_reference, joint_target, kernel); the baselines are
@@ -400,7 +405,9 @@ def run_comparison(robot, reference, controllers=CONTROLLERS, *, duration: float
         say(name if equal == "bandwidth" else f"{name}: velocity gain x {scale:.4g}" + (" (unclipped)" if over else ""))
         paper = MotionForceController(robot, reference, Kz=Kz0 * scale, **dict(law, **over))
         return run_tracking(robot, reference, make_controller(name, paper), plant, duration=duration, dt=dt,
-                            offset=offset, q_joints=q_joints, faults=faults, friction=friction, sampling=sampling)
+                            offset=offset, q_joints=q_joints, faults=faults, friction=friction, sampling=sampling,
+                            feasibility="off" if over else feasibility, friction_margin=friction_margin,
+                            normal_floor=normal_floor)
 
     scales = {n: 1.0 for n in names}
     target = None

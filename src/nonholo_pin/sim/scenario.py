@@ -8,11 +8,18 @@ from __future__ import annotations
 
 import time
 import warnings
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from ..control.controller import MotionForceController
+from ..control.feasibility import (
+    DEFAULT_FRICTION_MARGIN,
+    DEFAULT_NORMAL_FLOOR,
+    FeasibilityFilter,
+    check_feasibility_options,
+    feasibility_problem,
+)
 from ..control.force_reference import ConstraintForceAlongReference
 from ..control.references import check_reference
 from ..errors import OptionError, SimulationError
@@ -25,7 +32,7 @@ from .simulator import check_timing, simulate
 
 __all__ = ["TrackingRun", "Faults", "initial_state", "check_run", "run_tracking", "KKTPlantOptions",
            "MujocoPlantOptions",
-           "DEFAULT_FRICTION"]
+           "DEFAULT_FRICTION", "DEFAULT_FRICTION_MARGIN", "DEFAULT_NORMAL_FLOOR"]
 
 #: Tyre-ground friction coefficient assumed when none is given (rubber on dry concrete is about 0.8).
 DEFAULT_FRICTION = 0.8
@@ -94,7 +101,9 @@ def check_run(robot, reference, duration: float, dt: float, friction: float = DE
 def run_tracking(robot, reference, controller=None, plant: PlantOptions | None = None, *, duration: float = 25.0,
                  dt: float = 1e-3, offset=(0.0, 0.5, 0.3), q0: np.ndarray | None = None,
                  q_joints: np.ndarray | None = None, faults: Faults | None = None,
-                 friction: float = DEFAULT_FRICTION, sampling: str = "zoh", progress=None, **moved) -> TrackingRun:
+                 friction: float = DEFAULT_FRICTION, sampling: str = "zoh", progress=None, feasibility: str = "on",
+                 friction_margin: float = DEFAULT_FRICTION_MARGIN, normal_floor: float = DEFAULT_NORMAL_FLOOR,
+                 **moved) -> TrackingRun:
     """Run a tracking law on a simulated plant and log it.
 
     Parameters
@@ -126,6 +135,17 @@ def run_tracking(robot, reference, controller=None, plant: PlantOptions | None =
         The law held over each step (default) or evaluated at every RK4 stage (:func:`simulate`).
     progress : callable, optional
         ``progress(k, N)``: k of the N steps done (every ceil(N / 1000) steps and after the last).
+    feasibility : {"on", "off"}
+        "on" (default): the paper law's torque goes through the feasibility filter
+        (:class:`~nonholo_pin.control.feasibility.FeasibilityFilter`, docs/feasibility.md): the torque closest
+        to it that keeps the controller's actuator bounds, every wheel within its friction cone and every support
+        above its normal-force floor. Where the filter cannot be built (no stance, steered wheels, the x-y-yaw
+        root, actuators on the base, a baseline law) the run goes on without it and ``summary["feasibility_reason"]``
+        says why. "off": the law as it is (its own clipping to the bounds).
+    friction_margin : float
+        The filter's cones keep (1 - margin) mu, in [0, 1).
+    normal_floor : float
+        The filter keeps every support's normal force above this fraction of its static share, in [0, 1).
 
     Returns
     -------
@@ -135,7 +155,7 @@ def run_tracking(robot, reference, controller=None, plant: PlantOptions | None =
         desired); x, x_d, y (N+1, n); z (N+1, k); pose, pose_d (N+1, 3) (x m, y m, th rad); position_error
         (N+1,) m; heading_error (N+1,) rad; constraint_violation (N+1,) m/s = |J v|; normal_force (N+1,
         supports) N (the plant's masses; ``summary["supports"]`` order; negative: that support would lift);
-        friction_use (N+1, wheels) = |f_t| / (mu N); saturated (N+1,) bool.
+        friction_use (N+1, wheels) = |f_t| / (mu N); saturated (N+1,) bool (with the filter: it changed tau).
 
     Raises
     ------
@@ -160,6 +180,7 @@ def run_tracking(robot, reference, controller=None, plant: PlantOptions | None =
         where = "; ".join(f"{k} goes to {_MOVED.get(k, 'nowhere: run_tracking has no such option')}" for k in moved)
         raise OptionError(f"run_tracking takes built objects and option dataclasses: {where}",
                           option=", ".join(moved))
+    check_feasibility_options(feasibility, friction_margin, normal_floor)
     loads, ref_check = check_run(robot, reference, duration, dt, friction)
     plant = check_plant_options(plant)
     if q0 is None:
@@ -175,7 +196,8 @@ def run_tracking(robot, reference, controller=None, plant: PlantOptions | None =
         if c.nf and c.hold_position is None:
             c.hold_position = robot.free_positions(np.asarray(q0, dtype=float)).copy()
     lam_d_of_t = paper.force_reference or ConstraintForceAlongReference(paper, q0)
-    wiring = _Faults(robot, law, faults or Faults(), dt, sampling)
+    feasible = _Feasible(robot, loads, law, feasibility, friction, friction_margin, normal_floor)
+    wiring = _Faults(robot, law, faults or Faults(), dt, sampling, feasible.step)
     sim_plant = plant.build(wiring.plant_robot, paper.B, friction)
     outputs = []
     step, measure = wiring.step, wiring.measure
@@ -187,7 +209,7 @@ def run_tracking(robot, reference, controller=None, plant: PlantOptions | None =
 
     start = time.perf_counter()
     log = simulate(sim_plant, control, q0, v0, duration, dt, progress=progress, sampling=sampling,
-                   stage_controller=law)
+                   stage_controller=feasible.stage or law)
     # the paper law's outputs share one array per step (MotionForceController.step); a baseline's do not
     arrays = tracking_arrays(robot, reference, paper, log, outputs, lam_d_of_t, shared_views=law is paper)
     # the supports carry the plant's masses: under model mismatch, its own balance (the plant's URDF)
@@ -202,6 +224,7 @@ def run_tracking(robot, reference, controller=None, plant: PlantOptions | None =
     summary["snapped_joints"] = [{"joint": x.joint, "angle_rad": x.angle_rad} for x in robot.snapped
                                  if x.joint is not None]
     summary.update(wiring.summary())
+    summary.update(feasible.summary())
     summary["plant"] = log.plant
     if log.plant != "kkt":
         summary.update(contact_summary(arrays))
@@ -217,7 +240,7 @@ def run_tracking(robot, reference, controller=None, plant: PlantOptions | None =
 class _Faults:
     """What stands between the plant and the law: model mismatch, sampling, sensor noise."""
 
-    def __init__(self, robot, law, faults: Faults, dt: float, sampling: str):
+    def __init__(self, robot, law, faults: Faults, dt: float, sampling: str, step=None):
         # every value checked before anything is built (a bad one names its option)
         self.record = {"controller": law.name, **check_faults(
             faults.plant_mass_scale, faults.plant_com_shift, faults.control_rate_hz, faults.sensor_noise, dt,
@@ -232,9 +255,9 @@ class _Faults:
         self.plant_robot = robot
         if faults.plant_mass_scale != 1.0 or any(com_shift):
             self.plant_robot = perturbed_robot(robot, faults.plant_mass_scale, com_shift)
-        self.step = law.step
+        self.step = step or law.step
         if faults.control_rate_hz is not None:
-            self.step = SampledController(law.step, faults.control_rate_hz, dt)
+            self.step = SampledController(self.step, faults.control_rate_hz, dt)
         self.measure = None
         if any(noise):
             self.measure = SensorNoise(robot, noise, faults.seed).measure
@@ -243,3 +266,41 @@ class _Faults:
         return dict(self.record)
 
 
+
+
+class _Feasible:
+    """The law's step through the feasibility filter where it is on and can be built; else the law's own."""
+
+    def __init__(self, robot, loads, law, mode: str, friction: float, margin: float, floor: float):
+        self.filter, self.step, self.stage = None, None, None
+        self.mode, self.reason = mode, "feasibility='off'"
+        if mode != "on":
+            return
+        paper = law.paper
+        self.reason = ("a baseline law clips its own torques: the filter wraps the paper's law" if law is not paper
+                       else feasibility_problem(robot, loads, paper.B))
+        if self.reason is not None:
+            return
+        filt = self.filter = FeasibilityFilter(robot, loads, paper.B, paper.torque_bound, mu=friction, margin=margin,
+                                               floor_fraction=floor)
+        inner = paper.unbounded().step  # the filter keeps the actuator box itself, direction kept
+
+        def step(t, q, v):
+            out = inner(t, q, v)
+            tau, lam, changed = filt(q, v, out.tau)
+            if changed:
+                out = replace(out, tau=tau, lam=lam, saturated=True)
+            return out
+
+        def stage(t, q, v):
+            return filt(q, v, inner(t, q, v).tau, count=False)[0]
+
+        self.step, self.stage = step, stage
+
+    def summary(self) -> dict:
+        if self.filter is not None:
+            return self.filter.summary()
+        return {"feasibility": "off", "feasibility_reason": self.reason, "feasibility_changed_fraction": None,
+                "feasibility_scaled_fraction": None, "feasibility_qp_fraction": None,
+                "feasibility_infeasible_fraction": None, "feasibility_infeasible_steps": None,
+                "feasibility_max_violation_N": None}

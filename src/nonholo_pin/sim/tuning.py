@@ -12,7 +12,7 @@ import numpy as np
 from ..control.cascade import gains_from_poles
 from ..control.controller import DEFAULT_KZ, DEFAULT_POLES, MotionForceController
 from ..errors import GainError, OptionError, SimulationError, StateError, TrajectoryError
-from .scenario import DEFAULT_FRICTION, TrackingRun, run_tracking
+from .scenario import DEFAULT_FRICTION, DEFAULT_FRICTION_MARGIN, DEFAULT_NORMAL_FLOOR, TrackingRun, run_tracking
 
 __all__ = ["TuneResult", "tune_gains", "settling_time"]
 
@@ -86,7 +86,9 @@ def tune_gains(robot, reference, *, offset=(0.0, 0.5, 0.3), duration: float = 30
                poles=None, k1: float = 1.0, kz: float = DEFAULT_KZ, torque_limits="urdf",
                friction: float = DEFAULT_FRICTION,
                settle_tol_m: float = 1e-3, max_steps: int = 6, bisections: int = 3, kz_ratios=(1.0, 0.5, 0.25),
-               progress=None, plant=None, faults=None, q_joints=None, sampling: str = "zoh", **law) -> TuneResult:
+               progress=None, plant=None, faults=None, q_joints=None, sampling: str = "zoh", feasibility: str = "on",
+               friction_margin: float = DEFAULT_FRICTION_MARGIN, normal_floor: float = DEFAULT_NORMAL_FLOOR,
+               **law) -> TuneResult:
     """Search one gain scale for the fastest run that fits the limits (module docstring).
 
     Parameters
@@ -101,8 +103,9 @@ def tune_gains(robot, reference, *, offset=(0.0, 0.5, 0.3), duration: float = 30
         Ratios r tried for Kz = r s kz (module docstring).
     progress : callable, optional
         ``progress(done, expected)`` after each run (expected is an upper bound).
-    plant, faults, q_joints, sampling
-        As for :func:`~nonholo_pin.sim.scenario.run_tracking`.
+    plant, faults, q_joints, sampling, feasibility, friction_margin, normal_floor
+        As for :func:`~nonholo_pin.sim.scenario.run_tracking` (with the filter on, "saturated" counts the steps
+        where the filter changed the law's torque: a fitting run is one the filter never had to touch).
     **law
         The law's other keywords (:class:`~nonholo_pin.control.controller.MotionForceController`: joint_target,
         actuated, ...).
@@ -138,7 +141,9 @@ def tune_gains(robot, reference, *, offset=(0.0, 0.5, 0.3), duration: float = 30
                 law_s = MotionForceController(robot, reference, gains=gains_from_poles(s * base, s * k1),
                                               Kz=r * s * kz, torque_limits=torque_limits, **law)
                 run = run_tracking(robot, reference, law_s, plant, duration=duration, dt=dt, offset=offset,
-                                   q_joints=q_joints, faults=faults, friction=friction, sampling=sampling)
+                                   q_joints=q_joints, faults=faults, friction=friction, sampling=sampling,
+                                   feasibility=feasibility, friction_margin=friction_margin,
+                                   normal_floor=normal_floor)
             except (StateError, TrajectoryError, SimulationError) as exc:
                 row.update(saturated_fraction=None, slip_predicted=None, tip_over_predicted=None, fits=False,
                            settling_time_s=None, final_position_error_m=None, peak_torque_ratio=None,
