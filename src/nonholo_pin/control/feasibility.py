@@ -9,13 +9,11 @@ the mass-matrix metric; if no torque meets every row, the least-violating one, c
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pinocchio as pin
 
 from ..errors import MissingExtraError, OptionError
-from .feasible_set import barrier_row, cone_rows, scale_into_box, wheel_rows
+from .feasible_set import barrier_row, cone_rows, scale_into_box, split_cone_rows, split_ratios, wheel_rows
 
 __all__ = ["FeasibilityFilter", "feasibility_problem", "check_feasibility_options", "DEFAULT_FRICTION_MARGIN",
            "DEFAULT_NORMAL_FLOOR", "FEASIBILITY_MODES"]
@@ -288,9 +286,14 @@ class FeasibilityFilter:
         m["K"] = np.vstack(blocks)
         return m
 
-    def rows_at(self, m: dict, tau0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """G tau <= g (N): the cone facets linearised at tau0, the normal-force floors, the barrier."""
-        Gc, gc = cone_rows(self.rows, m["lam0"], m["L"], m["N0"], m["SN"], tau0, self.mu_eff, self.facets)
+    def rows_at(self, m: dict, tau0: np.ndarray, split: bool = False) -> tuple[np.ndarray, np.ndarray]:
+        """G tau <= g (N): the cone facets linearised at tau0 (``split``: in newtons with the lateral split held at
+        its value at tau0), the normal-force floors, the barrier."""
+        if split:
+            rho = split_ratios(self.rows, (m["N0"] + m["SN"] @ tau0)[: self.kw])
+            Gc, gc = split_cone_rows(self.rows, m["lam0"], m["L"], m["N0"], m["SN"], rho, self.mu_eff, self.facets)
+        else:
+            Gc, gc = cone_rows(self.rows, m["lam0"], m["L"], m["N0"], m["SN"], tau0, self.mu_eff, self.facets)
         parts = [(Gc, gc), (-m["SN"], m["N0"] - self.floor)]
         if "barrier" in m:
             parts.append(m["barrier"])
@@ -349,13 +352,22 @@ class FeasibilityFilter:
     def _solve(self, m: dict, tau_s: np.ndarray) -> tuple[np.ndarray, float]:
         """The sequential QP from the scaled torque (target and first linearisation point): (tau, violation)."""
         H, lo, hi = m["H"], self.lo, self.hi
-        best, tau_lin = (math.inf, tau_s), tau_s
+        best, tau_lin = (self.violation(m, tau_s), tau_s), tau_s
         for _ in range(MAX_SOLVES):
             G, g = self.rows_at(m, tau_lin)
             tau, ok = self.qp.solve(H, tau_s, G, g, lo, hi)
             tau = np.clip(tau, lo, hi)
-            if not ok or np.max(G @ tau - g) > 1e-6 * (1 + np.abs(g).max()):
-                tau = np.clip(self.qp.least_violation(H, tau_s, G, g, lo, hi), lo, hi)
+            if not ok or not np.isfinite(tau).all() or np.max(G @ tau - g) > 1e-6 * (1 + np.abs(g).max()):
+                # no torque meets the rows linearised here: the least-violating one, on these rows (their
+                # fixed point is a stationary point of the exact violation) and on the rows in newtons with the
+                # split held (well conditioned where a wheel unloads), the better of the two
+                Gs, gs = self.rows_at(m, tau_lin, split=True)
+                tries = [np.clip(self.qp.least_violation(H, tau_s, Gx, gx, lo, hi), lo, hi)
+                         for Gx, gx in ((G, g), (Gs, gs))]
+                tries = [(self.violation(m, x), x) for x in tries if np.isfinite(x).all()]
+                if not tries:
+                    break  # the solver failed: keep the best torque so far
+                tau = min(tries, key=lambda vx: vx[0])[1]
             viol = self.violation(m, tau)
             if viol < best[0]:
                 best = (viol, tau)

@@ -13,8 +13,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["constrained_maps", "WheelRows", "wheel_rows", "cone_rows", "friction_use_exact", "scale_into_box",
-           "barrier_row"]
+__all__ = ["constrained_maps", "WheelRows", "wheel_rows", "cone_rows", "split_cone_rows", "split_ratios",
+           "friction_use_exact", "scale_into_box", "barrier_row"]
 
 
 def constrained_maps(D: np.ndarray, h: np.ndarray, B: np.ndarray, J: np.ndarray, gamma: np.ndarray):
@@ -136,6 +136,35 @@ def cone_rows(rows: WheelRows, lam0, L, N0, SN, tau0, mu: float, facets: int = 1
     G = Ni[:, None, None] * (c * gx[:, None, :] + s * gy[:, None, :])  # (k, K, r)
     g = Ni[:, None] * (mu_k - c[..., 0] * x0[:, None] - s[..., 0] * y0[:, None]) + G @ tau0
     return G.reshape(-1, L.shape[1]), g.reshape(-1)
+
+
+def split_ratios(rows: WheelRows, N_wheels) -> np.ndarray:
+    """rho_i: wheel i's share of its lateral row, N_i / (N_i + N_j) for a shared row (1 for its own, 0.5 where both
+    lift), the normal forces clamped at 0 as in the run's friction use."""
+    Np = np.maximum(np.asarray(N_wheels, dtype=float), 0.0)
+    rho = np.ones(len(rows.long))
+    for i, j in enumerate(rows.partner):
+        if j >= 0:
+            tot = Np[i] + Np[j]
+            rho[i] = Np[i] / tot if tot > 0 else 0.5
+    return rho
+
+
+def split_cone_rows(rows: WheelRows, lam0, L, N0, SN, rho, mu: float, facets: int = 16):
+    """The cone facets in newtons with the lateral split held at ``rho``: cos(phi_k) f_long,i + sin(phi_k) rho_i
+    f_lat - mu cos(pi / K) N_i <= 0, affine in tau (no division by N_i: well conditioned where a wheel unloads;
+    the least-violation problem uses them). Arguments as :func:`cone_rows`; returns G (k K, r), g (k K,)."""
+    phi = 2 * np.pi * np.arange(facets) / facets
+    cs = np.column_stack((np.cos(phi), np.sin(phi)))  # (K, 2)
+    il, it = np.asarray(rows.long), np.asarray(rows.lat)
+    k = len(il)
+    c = (np.asarray(rows.lat_sign) * rho)[:, None]
+    FT = np.stack((L[il], c * L[it]), axis=1)  # (k, 2, r)
+    F0 = np.column_stack((lam0[il], c[:, 0] * lam0[it]))  # (k, 2)
+    mu_k = mu * math.cos(math.pi / facets)
+    G = (np.einsum("kc,icr->ikr", cs, FT) - mu_k * SN[:k, None, :]).reshape(-1, L.shape[1])
+    g = -(np.einsum("kc,ic->ik", cs, F0) - mu_k * N0[:k, None]).reshape(-1)
+    return G, g
 
 
 def friction_use_exact(rows: WheelRows, lam, N_wheels, mu: float) -> np.ndarray:

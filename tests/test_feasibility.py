@@ -1,0 +1,243 @@
+"""The feasibility filter: its affine maps against the library's constrained dynamics and ground loads, its QP
+against a brute-force search, the direction kept under saturation, the run with the filter on and off."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import nonholo_pin as nh
+from nonholo_pin.control.actuation import actuation_matrix
+from nonholo_pin.control.feasibility import VIOLATION_TOL, FeasibilityFilter, feasibility_problem
+from nonholo_pin.control.feasible_set import constrained_maps, friction_use_exact, scale_into_box
+from nonholo_pin.model.dynamics import constrained_forward_dynamics
+from nonholo_pin.model.friction import friction_use, wheel_forces
+from nonholo_pin.model.limits import actuator_limits, torque_limits
+from nonholo_pin.model.loads import GroundLoads
+
+MU = 0.8
+
+
+@pytest.fixture(scope="module", params=["diffdrive", "tiago_no_hand"])
+def setup(request):
+    robot = nh.load_robot(request.param)
+    B, names = actuation_matrix(robot, None)
+    loads = GroundLoads(robot)
+    bound = torque_limits("urdf", actuator_limits(robot, names))
+    return robot, B, loads, bound
+
+
+@pytest.fixture(scope="module")
+def diffdrive_filter():
+    robot = nh.load_robot("diffdrive")
+    B, names = actuation_matrix(robot, None)
+    loads = GroundLoads(robot)
+    bound = torque_limits("urdf", actuator_limits(robot, names))
+    return robot, B, loads, bound, FeasibilityFilter(robot, loads, B, bound, mu=MU)
+
+
+def _state(robot, rng, speed=1.0):
+    q = robot.random_configuration(rng)
+    v = robot.null_space(q) @ (speed * rng.normal(size=robot.nv - robot.m))  # on the manifold: J v = 0
+    return q, v
+
+
+def _library(robot, B, loads, q, v, tau):
+    """(a, lambda, N, friction use) of the library's own constrained dynamics and ground loads at tau."""
+    a, lam = constrained_forward_dynamics(robot.model, robot.model.createData(), q, v, B @ tau,
+                                          robot.constraint_jacobian(q), robot.constraint_drift(q, v))
+    N = loads.normal_forces(q, v, a)
+    k = len(robot.wheels)
+    use = friction_use(wheel_forces(robot.constraints, lam, N[None, :k]), N[None, :k], MU)[0]
+    return a, lam, N, use
+
+
+def test_affine_maps_match_constrained_dynamics_and_ground_loads(setup):
+    robot, B, loads, bound = setup
+    filt = FeasibilityFilter(robot, loads, B, bound, mu=MU)
+    rng = np.random.default_rng(0)
+    for _ in range(10):
+        q, v = _state(robot, rng)
+        tau = 3.0 * rng.normal(size=B.shape[1])
+        m = filt.maps(q, v)
+        a, lam, N, use = _library(robot, B, loads, q, v, tau)
+        assert np.abs(m["a0"] + m["A"] @ tau - a).max() <= 1e-10 * (1 + np.abs(a).max())
+        assert np.abs(m["lam0"] + m["L"] @ tau - lam).max() <= 1e-10 * (1 + np.abs(lam).max())
+        assert np.abs(m["N0"] + m["SN"] @ tau - N).max() <= 1e-10 * (1 + np.abs(N).max())
+        k = len(robot.wheels)
+        mine = friction_use_exact(filt.rows, lam, N[:k], MU)
+        assert np.allclose(mine, use, rtol=1e-12, atol=0.0)
+        # the generic Schur-complement maps (a second algorithm) agree with the reduced ones
+        D = pin.crba(robot.model, robot.model.createData(), q)
+        D = np.triu(D) + np.triu(D, 1).T
+        h = pin.nonLinearEffects(robot.model, robot.model.createData(), q, v)
+        a0, A, lam0, L, Pc = constrained_maps(D, h, B, robot.constraint_jacobian(q), robot.constraint_drift(q, v))
+        assert np.abs(A - m["A"]).max() <= 1e-10 * (1 + np.abs(A).max())
+        assert np.abs(L - m["L"]).max() <= 1e-10 * (1 + np.abs(L).max())
+        H = B.T @ Pc @ B  # Gauss's metric: ||a(tau) - a(tau')||_D^2 = (tau - tau')^T H (tau - tau')
+        assert np.abs(H - m["H"]).max() <= 1e-10 * (1 + np.abs(H).max())
+
+
+def _grid_measure(filt, m, taus, mu_k):
+    """Largest row violation (N) of each torque in ``taus`` (n, r): circular cones of radius mu_k (inside the
+    filter's polygon), floors and barrier, from the maps."""
+    y = np.column_stack((taus, np.ones(len(taus)))) @ m["K"].T
+    nl, ns, kw = filt._m, len(filt.floor), filt.kw
+    lam, N = y[:, :nl], y[:, nl: nl + ns]
+    rows = filt.rows
+    Nw = N[:, :kw]
+    forces = np.empty((len(taus), kw, 2))
+    for i, (kl, kt, s, j) in enumerate(zip(rows.long, rows.lat, rows.lat_sign, rows.partner)):
+        rho = np.ones(len(taus))
+        if j >= 0:
+            Ni, Nj = np.maximum(Nw[:, i], 0), np.maximum(Nw[:, j], 0)
+            rho = np.divide(Ni, Ni + Nj, out=np.full(len(taus), 0.5), where=Ni + Nj > 0)
+        forces[:, i, 0], forces[:, i, 1] = lam[:, kl], s * rho * lam[:, kt]
+    cone = np.hypot(forces[..., 0], forces[..., 1]) - mu_k * Nw
+    worst = np.maximum(cone.max(axis=1), (filt.floor - N).max(axis=1))
+    if y.shape[1] > nl + ns:
+        worst = np.maximum(worst, y[:, nl + ns:].max(axis=1))
+    return worst
+
+
+def test_qp_against_brute_force_on_random_states(diffdrive_filter):
+    """No torque of a dense grid over the box that meets every row is closer to the target than the filter's
+    answer; where no torque meets them, none of the grid violates less."""
+    robot, B, loads, bound, filt = diffdrive_filter
+    rng = np.random.default_rng(3)
+    g = np.linspace(-1.0, 1.0, 301)
+    grid = np.array(np.meshgrid(g * bound[0], g * bound[1])).reshape(2, -1).T
+    spacing = 2 * bound / 300
+    mu_k = filt.mu_eff * math.cos(math.pi / filt.facets)  # the polygon's inscribed circle
+    seen = {"qp": 0, "infeasible": 0}
+    for _ in range(60):
+        q, v = _state(robot, rng, speed=rng.uniform(0.2, 2.5))
+        tau_p = rng.uniform(-4, 4, 2) * bound
+        m = filt.maps(q, v)
+        alpha, tau_s = scale_into_box(m["tau_b"], tau_p, filt.lo, filt.hi)
+        if filt.violation(m, tau_s) <= VIOLATION_TOL:
+            continue  # the closed form answers: the direction test covers it
+        before = filt.infeasible
+        tau, _, changed = filt(q, v, tau_p)
+        assert changed
+        measure = _grid_measure(filt, m, grid, mu_k)
+        if filt.infeasible == before:
+            seen["qp"] += 1
+            assert filt.violation(m, tau) <= VIOLATION_TOL
+            ok = measure <= 0.0
+            if ok.any():
+                d = grid[ok] - tau_s
+                best = np.einsum("ij,jk,ik->i", d, m["H"], d).min()
+                mine = (tau - tau_s) @ m["H"] @ (tau - tau_s)
+                # grid resolution: a feasible grid point lies within one spacing of the grid's optimum
+                slack = 2 * math.sqrt(best) * math.sqrt(spacing @ m["H"] @ spacing) + spacing @ m["H"] @ spacing
+                assert mine <= best + slack
+        else:
+            seen["infeasible"] += 1
+            assert filt.violation(m, tau) <= measure.min() + 1e-6
+    assert seen["qp"] >= 5  # the check ran on states where the QP decides
+
+
+def test_direction_kept_when_only_the_box_binds(diffdrive_filter):
+    """(V', W') of the filtered torque is the paper's scaled by alpha in (0, 1): the closed form against the
+    library's constrained dynamics and a bisection on the box."""
+    robot, B, loads, bound, filt = diffdrive_filter
+    P = robot.vehicle.constant_projection
+    rng = np.random.default_rng(5)
+    done = 0
+    for _ in range(200):
+        q, v = _state(robot, rng, speed=0.3)
+        tau_p = rng.uniform(-2.0, 2.0, 2) * bound
+        m = filt.maps(q, v)
+        alpha, tau_s = scale_into_box(m["tau_b"], tau_p, filt.lo, filt.hi)
+        if alpha >= 1.0 or alpha <= 0.0 or filt.violation(m, tau_s) > VIOLATION_TOL:
+            continue
+        tau, _, changed = filt(q, v, tau_p)
+        assert changed and np.array_equal(tau, tau_s)
+        nu_p = P @ _library(robot, B, loads, q, v, tau_p)[0]
+        nu_f = P @ _library(robot, B, loads, q, v, tau)[0]
+        # parallel, same sense, scaled by alpha
+        assert abs(nu_p[0] * nu_f[1] - nu_p[1] * nu_f[0]) <= 1e-9 * (1 + np.abs(nu_p).max() ** 2)
+        assert nu_f @ nu_p > 0
+        assert np.allclose(nu_f, alpha * nu_p, rtol=1e-9, atol=1e-9)
+        # alpha is the largest scale inside the box: bisection on the segment where nu' = 0 at its start
+        tau_b = m["tau_b"]
+        assert np.abs(P @ _library(robot, B, loads, q, v, tau_b)[0]).max() <= 1e-9
+        lo_, hi_ = 0.0, 1.0
+        for _ in range(60):
+            mid = 0.5 * (lo_ + hi_)
+            inside = np.all(np.abs(tau_b + mid * (tau_p - tau_b)) <= bound)
+            lo_, hi_ = (mid, hi_) if inside else (lo_, mid)
+        assert alpha == pytest.approx(lo_, abs=1e-12)
+        # clipping each actuator alone turns the acceleration (what the filter avoids)
+        done += 1
+    assert done >= 10
+
+
+def test_filter_not_built_says_why():
+    car = nh.load_robot("carlike")
+    B, _ = actuation_matrix(car, None)
+    assert "steered" in feasibility_problem(car, GroundLoads(car), B)
+    dd = nh.load_robot("diffdrive")
+    Ball, _ = actuation_matrix(dd, "all")
+    assert "base" in feasibility_problem(dd, GroundLoads(dd), Ball)
+    assert "stance" in feasibility_problem(dd, None, actuation_matrix(dd, None)[0])
+    xy = nh.load_robot("diffdrive", root="xyyaw")
+    assert "planar root" in feasibility_problem(xy, GroundLoads(xy), actuation_matrix(xy, None)[0])
+
+
+def test_run_with_filter_keeps_friction_and_floors():
+    """The issue's quoted start that tips and slips without the filter: with it, the run's own friction use and
+    normal forces (the simulator's lambda and the ground balance) stay within the margin and the floor."""
+    robot = nh.load_robot("diffdrive")
+    ref = nh.Circle(radius=1.0, speed=0.5)
+    offset = (1.927, -2.978, -2.5)
+    off = nh.run_tracking(robot, ref, duration=3.0, offset=offset, feasibility="off")
+    on = nh.run_tracking(robot, ref, duration=3.0, offset=offset)
+    assert off.summary["slip_predicted"] and off.summary["tip_over_predicted"]
+    s = on.summary
+    assert s["feasibility"] == "on" and s["feasibility_infeasible_steps"] == 0
+    assert s["feasibility_changed_fraction"] > 0.1
+    assert np.nanmax(on.arrays["friction_use"]) <= 0.95 + 1e-6
+    rest = GroundLoads(robot).at_rest()
+    assert (on.arrays["normal_force"] >= 0.05 * rest - 1e-6).all()
+    assert (np.abs(on.arrays["tau"]) <= np.asarray(s["torque_limits_applied"]) + 1e-12).all()
+
+
+def test_filter_off_is_the_law_unfiltered():
+    """feasibility='off' runs the law as it is: the same arrays, bit for bit, as the simulator stepping the law
+    directly (no filter anywhere), and as a run where the filter cannot be built."""
+    from nonholo_pin.sim.plant_options import KKTPlantOptions
+    from nonholo_pin.sim.scenario import initial_state
+    from nonholo_pin.sim.simulator import simulate
+
+    robot = nh.load_robot("diffdrive")
+    ref = nh.Circle(radius=1.0, speed=0.5)
+    law = nh.MotionForceController(robot, ref, torque_limits="urdf")
+    run = nh.run_tracking(robot, ref, law, duration=1.0, offset=(1.0, -2.0, 2.0), feasibility="off")
+    q0, v0 = initial_state(robot, ref, (1.0, -2.0, 2.0))
+    plant = KKTPlantOptions().build(robot, law.B, 0.8)
+    log = simulate(plant, law, q0, v0, 1.0, 1e-3)
+    assert run.summary["saturated_fraction"] > 0  # the law's own clipping acted
+    for key in ("q", "v", "tau", "lam"):
+        assert np.array_equal(run.arrays[key], getattr(log, key)), key
+    assert run.summary["feasibility"] == "off" and run.summary["feasibility_changed_fraction"] is None
+    car = nh.load_robot("carlike")
+    sine = nh.make_reference("sine", vehicle=car.vehicle) if hasattr(nh, "make_reference") else None
+    if sine is not None:
+        a = nh.run_tracking(car, sine, duration=0.5)
+        b = nh.run_tracking(car, sine, duration=0.5, feasibility="off")
+        assert a.summary["feasibility"] == "off" and "steered" in a.summary["feasibility_reason"]
+        assert np.array_equal(a.arrays["tau"], b.arrays["tau"])
+
+
+@pytest.mark.parametrize("kw, what", [({"feasibility": "maybe"}, "feasibility"),
+                                      ({"friction_margin": 1.0}, "friction_margin"),
+                                      ({"normal_floor": -0.1}, "normal_floor")])
+def test_bad_feasibility_options_refused(kw, what):
+    robot = nh.load_robot("diffdrive")
+    with pytest.raises(nh.OptionError, match=what):
+        nh.run_tracking(robot, nh.Circle(), duration=0.1, **kw)
