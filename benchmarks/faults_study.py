@@ -60,7 +60,7 @@ def measure(robot, reference, controller, duration, q_joints=None, joint_target=
     try:
         paper = nh.MotionForceController(robot, reference, joint_target=joint_target, torque_limits="urdf")
         run = run_tracking(robot, reference, make_controller(controller, paper), duration=duration,
-                           q_joints=q_joints, faults=nh.Faults(**faults))
+                           q_joints=q_joints, faults=nh.Faults(**faults), feasibility="off")  # the law as it is
     except (SimulationError, StateError, TrajectoryError) as exc:
         return {"stopped": f"stopped at t = {getattr(exc, 't', float('nan')):.3g} s ({type(exc).__name__})"}
     a, s = run.arrays, run.summary

@@ -49,7 +49,7 @@ def closed_loop(robot, reference, plant, duration, offset, friction=1.0, tc=None
     q_joints, _ = joint_preset(robot)
     start = time.perf_counter()
     run = run_tracking(robot, reference, duration=duration, offset=offset, q_joints=q_joints, friction=friction,
-                       plant=nh.MujocoPlantOptions(contact_timeconst=tc))
+                       plant=nh.MujocoPlantOptions(contact_timeconst=tc), feasibility="off")  # the law as it is
     return run, time.perf_counter() - start
 
 

@@ -38,7 +38,8 @@ def main() -> None:
         q_joints, target = joint_preset(robot)
         reference = make_reference(ref, vehicle=robot.vehicle)
         law = nh.MotionForceController(robot, reference, joint_target=target, torque_limits=args.torque_limit)
-        run = run_tracking(robot, reference, law, duration=args.duration, q_joints=q_joints)
+        run = run_tracking(robot, reference, law, duration=args.duration, q_joints=q_joints,
+                           feasibility="off")  # the law as it is (the filter: benchmarks/feasibility_cost.py)
         s = run.summary
         arm = f"{s['final_joint_error_max']:.1e}" if robot.free_indices else "-"
         ratio = "-" if s["peak_torque_ratio"] is None else f"{s['peak_torque_ratio']:.2f}"

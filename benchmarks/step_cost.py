@@ -87,7 +87,9 @@ def whole_run(duration: float = 25.0, runs: int = 3) -> None:
 
     def one_run(kernel, rk4, duration):
         law = nh.MotionForceController(robot, reference, torque_limits="urdf", kernel=kernel)
-        return run_tracking(robot, reference, law, nh.KKTPlantOptions(rk4=rk4), duration=duration)
+        # the law's own cost (the filter's: benchmarks/feasibility_cost.py)
+        return run_tracking(robot, reference, law, nh.KKTPlantOptions(rk4=rk4), duration=duration,
+                            feasibility="off")
 
     for kernel, rk4 in configs.values():
         one_run(kernel, rk4, 1.0)  # first-run costs

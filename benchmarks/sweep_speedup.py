@@ -142,7 +142,8 @@ def main() -> None:
     p.add_argument("--workers", type=int, default=2, help="local worker processes (default 2)")
     p.add_argument("--repeat", type=int, default=3, help="measurements, one table line each (default 3)")
     args = p.parse_args()
-    cases = cross_product(["--robot", "diffdrive", "--reference", "circle", "--duration", repr(args.duration)],
+    cases = cross_product(["--robot", "diffdrive", "--reference", "circle", "--feasibility", "off",
+                           "--duration", repr(args.duration)],
                           parse_grid({"offset": OFFSETS, "kz": KZ}))
     tmp = Path(tempfile.mkdtemp(prefix="sweep_speedup_"))
     # this process's first run and figure pay imports (pinocchio's, matplotlib's): not the serial time

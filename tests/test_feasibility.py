@@ -241,3 +241,65 @@ def test_bad_feasibility_options_refused(kw, what):
     robot = nh.load_robot("diffdrive")
     with pytest.raises(nh.OptionError, match=what):
         nh.run_tracking(robot, nh.Circle(), duration=0.1, **kw)
+
+
+def _cli(*args, timeout=300):
+    import subprocess
+    import sys
+
+    return subprocess.run([sys.executable, "-m", "nonholo_pin", *args], capture_output=True, text=True,
+                          timeout=timeout)
+
+
+@pytest.mark.parametrize("args, words", [
+    (("track", "--feasibility", "maybe"), ["invalid choice", "maybe"]),
+    (("track", "--friction-margin", "1.5"), ["friction_margin", "[0, 1)"]),
+    (("track", "--normal-floor=-0.1"), ["normal_floor", "[0, 1)"]),
+    (("track", "--normal-floor", "x"), ["invalid float value"]),
+    (("sweep", "--offsets", "random:0:3", "--out", "never"), ["N >= 1"]),
+    (("sweep", "--offsets", "random:5", "--out", "never"), ["random:N:RADIUS"]),
+    (("sweep", "--offsets", "random:5:-1", "--out", "never"), ["radius > 0"]),
+])
+def test_cli_refuses_bad_feasibility_and_random_offsets(args, words, tmp_path):
+    res = _cli(*[str(tmp_path / a) if a == "never" else a for a in args])
+    assert res.returncode == 2, res.stderr
+    assert "Traceback" not in res.stderr
+    for w in words:
+        assert w in res.stderr, res.stderr
+    assert not (tmp_path / "never").exists()
+
+
+def test_random_offsets_uniform_in_the_disc():
+    from nonholo_pin.cli.sweep_cases import random_offsets
+
+    n, R = 4000, 3.0
+    off = np.array(random_offsets(n, R, seed=7))
+    r2 = (off[:, 0] ** 2 + off[:, 1] ** 2) / R**2
+    assert r2.max() <= 1.0
+    # uniform in area: r^2 / R^2 is uniform on [0, 1] (mean 1/2, sd 1/sqrt(12 n)); the heading on [-pi, pi)
+    assert abs(r2.mean() - 0.5) < 4 / math.sqrt(12 * n)
+    assert abs(off[:, 2].mean()) < 4 * math.pi / math.sqrt(3 * n)
+    assert off[:, 2].min() >= -math.pi and off[:, 2].max() < math.pi
+    # the angle about the centre is uniform too: as many starts left of the centre as right of it
+    assert abs(np.mean(off[:, 0] > 0) - 0.5) < 4 * 0.5 / math.sqrt(n)
+    assert random_offsets(5, R, 7) == random_offsets(5, R, 7) != random_offsets(5, R, 8)
+
+
+def test_basin_sweep_without_kz(tmp_path):
+    """An offsets-only sweep needs no --kz (track's default) and draws its map."""
+    import csv
+
+    out = tmp_path / "basin"
+    res = _cli("sweep", "--offsets", "random:3:1", "--seed", "3", "--duration", "0.3", "--workers", "0",
+               "--feasibility", "off", "--save-runs", "--out", str(out))
+    assert res.returncode == 0, res.stderr
+    rows = list(csv.DictReader(open(out / "results.csv")))
+    from nonholo_pin.cli.sweep_cases import random_offsets
+
+    assert [tuple(float(x) for x in r["offset"].split(",")) for r in rows] == random_offsets(3, 1.0, 3)
+    import json
+
+    summaries = sorted(out.glob("cases/*/summary.json"))
+    assert len(summaries) == 3
+    assert all(json.loads(p.read_text())["Kz_per_s"] == [10.0, 10.0] for p in summaries)  # track's default
+    assert (out / "summary.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

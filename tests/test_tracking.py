@@ -23,9 +23,10 @@ _RUN_OPTIONS = ("duration", "dt", "offset", "sampling")
 
 
 def _ideal(robot, reference, **kw):
-    """The ideal law (no torque limits) on the ideal plant; ``kw``: run_tracking's and the controller's keywords."""
+    """The ideal law (no torque limits, no feasibility filter: the paper's guarantees are the unfiltered law's) on
+    the ideal plant; ``kw``: run_tracking's and the controller's keywords."""
     run = {k: kw.pop(k) for k in _RUN_OPTIONS if k in kw}
-    return run_tracking(robot, reference, nh.MotionForceController(robot, reference, **kw), **run)
+    return run_tracking(robot, reference, nh.MotionForceController(robot, reference, **kw), feasibility="off", **run)
 
 
 @pytest.fixture(scope="module")
