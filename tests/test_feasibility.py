@@ -303,3 +303,55 @@ def test_basin_sweep_without_kz(tmp_path):
     assert len(summaries) == 3
     assert all(json.loads(p.read_text())["Kz_per_s"] == [10.0, 10.0] for p in summaries)  # track's default
     assert (out / "summary.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def _row_values(filt, m, tau, mu_k):
+    """Every exact row at tau (N, <= 0 where met): circular cones of radius mu_k, floors, barrier."""
+    y = m["K"] @ np.append(tau, 1.0)
+    nl, ns = filt._m, len(filt.floor)
+    lam, N = y[:nl], y[nl: nl + ns]
+    rows, out = filt.rows, []
+    for i, (kl, kt, s, j) in enumerate(zip(rows.long, rows.lat, rows.lat_sign, rows.partner)):
+        rho = 1.0
+        if j >= 0:
+            Ni, Nj = max(N[i], 0.0), max(N[j], 0.0)
+            rho = Ni / (Ni + Nj) if Ni + Nj > 0 else 0.5
+        out.append(math.hypot(lam[kl], s * rho * lam[kt]) - mu_k * N[i])
+    return np.concatenate((out, filt.floor - N, y[nl + ns:]))
+
+
+def test_qp_against_scipy_on_tiago():
+    """tiago_no_hand (12 actuators): no torque that a general nonlinear solver (SLSQP) finds inside the exact rows
+    (cones of the polygon's inscribed circle) is closer to the target than the filter's answer."""
+    from scipy.optimize import minimize
+
+    robot = nh.load_robot("tiago_no_hand")
+    B, names = actuation_matrix(robot, None)
+    loads = GroundLoads(robot)
+    bound = torque_limits("urdf", actuator_limits(robot, names))
+    filt = FeasibilityFilter(robot, loads, B, bound, mu=MU)
+    mu_k = filt.mu_eff * math.cos(math.pi / filt.facets)
+    rng = np.random.default_rng(11)
+    checked = 0
+    for _ in range(10):
+        q, v = _state(robot, rng, speed=rng.uniform(0.2, 1.5))
+        tau_p = rng.uniform(-3, 3, B.shape[1]) * bound
+        m = filt.maps(q, v)
+        _, tau_s = scale_into_box(m["tau_b"], tau_p, filt.lo, filt.hi)
+        if filt.violation(m, tau_s) <= VIOLATION_TOL:
+            continue
+        before = filt.infeasible
+        tau, _, _ = filt(q, v, tau_p)
+        if filt.infeasible != before:
+            continue
+        H = m["H"]
+        res = minimize(lambda x: (x - tau_s) @ H @ (x - tau_s), tau, jac=lambda x: 2 * H @ (x - tau_s),
+                       bounds=list(zip(-bound, bound)), method="SLSQP", options={"maxiter": 300, "ftol": 1e-12},
+                       constraints=[{"type": "ineq", "fun": lambda x: -_row_values(filt, m, x, mu_k)}])
+        if not res.success or _row_values(filt, m, res.x, mu_k).max() > 1e-6:
+            continue
+        mine = (tau - tau_s) @ H @ (tau - tau_s)
+        assert filt.violation(m, tau) <= VIOLATION_TOL
+        assert mine <= res.fun * (1 + 1e-6) + 1e-9
+        checked += 1
+    assert checked >= 3

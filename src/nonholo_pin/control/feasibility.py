@@ -78,14 +78,14 @@ class _ProxQP:
     the least-violation problem with one slack. Each object is built once for the filter's fixed dimensions and
     updated per solve, cold started (proxsuite 0.8's warm start from the previous result crashes after update)."""
 
-    def __init__(self, n: int, nin: int, eps_abs: float = 1e-8, max_iter: int = 1000):
+    def __init__(self, n: int, nin: int, eps_abs: float = 1e-8, max_iter: int = 200, max_iter_in: int = 200):
         try:
             import proxsuite
         except ImportError as exc:  # a dependency: only a broken install lacks it
             raise MissingExtraError("the feasibility filter needs proxsuite (pip install proxsuite), or run with "
                                     "feasibility='off'", extra="proxsuite") from exc
         self.px = proxsuite.proxqp
-        self.n, self.nin, self.eps_abs, self.max_iter = n, nin, eps_abs, max_iter
+        self.n, self.nin, self.eps_abs, self.max_iter, self.max_iter_in = n, nin, eps_abs, max_iter, max_iter_in
         self._hard = self._soft = None
         self._neg = np.full(nin, -1e20)
 
@@ -93,6 +93,9 @@ class _ProxQP:
         qp = self.px.dense.QP(n, 0, self.nin, True)
         s = qp.settings
         s.eps_abs, s.eps_rel, s.max_iter, s.verbose = self.eps_abs, 0.0, self.max_iter, False
+        # the inner loop too: a problem ProxQP cannot solve would otherwise take max_iter x 1500 inner steps
+        # (tens of seconds); a step it does not solve takes the least-violating torque instead
+        s.max_iter_in = self.max_iter_in
         return qp
 
     def _run(self, attr: str, n: int, H, c, G, g, lo, hi):

@@ -303,4 +303,5 @@ class _Feasible:
         return {"feasibility": "off", "feasibility_reason": self.reason, "feasibility_changed_fraction": None,
                 "feasibility_scaled_fraction": None, "feasibility_qp_fraction": None,
                 "feasibility_infeasible_fraction": None, "feasibility_infeasible_steps": None,
-                "feasibility_max_violation_N": None}
+                "feasibility_max_violation_N": None, "feasibility_friction_margin": None,
+                "feasibility_normal_floor": None}
