@@ -64,7 +64,9 @@ def test_kkt_run_says_kkt_and_has_no_contact_fields(tmp_path):
 
 def test_ice_completes_writes_and_says_it_slipped(tmp_path, capsys):
     out = tmp_path / "run"
-    rc = main(["track", "--plant", "mujoco", "--friction", "0.02", "--duration", "2", "--out", str(out)])
+    # the law as it is: the feasibility filter would keep the wheels within their cones
+    rc = main(["track", "--plant", "mujoco", "--friction", "0.02", "--duration", "2", "--feasibility", "off",
+               "--out", str(out)])
     err = capsys.readouterr().err
     s = json.loads((out / "summary.json").read_text())
     assert rc == 0 and s["slip_detected"] is True and s["max_slip_m_per_s"] > 0.1

@@ -78,7 +78,7 @@ def test_the_ideal_law_asks_more_than_the_motors_give():
     q_joints, target = joint_preset(robot, "tiago_no_hand")
     sine = make_reference("sine")
     run = run_tracking(robot, sine, nh.MotionForceController(robot, sine, joint_target=target), duration=0.01,
-                       q_joints=q_joints)
+                       q_joints=q_joints, feasibility="off")  # the law's own demand, unfiltered
     assert np.abs(run.arrays["tau"][0, :2]).max() > 3 * 6.0  # 23 N m measured, the issue's number
     assert run.summary["peak_torque_ratio"] > 3 and run.summary["saturated_fraction"] == 0.0
 
@@ -102,12 +102,15 @@ def test_friction_use_splits_the_shared_lateral_row_by_normal_force():
 
 
 def test_ice_predicts_slip_and_strong_motors_predict_tip_over(tmp_path):
-    """A run that predicts slip or tip-over still writes its files, exits 0 and says so on the terminal."""
-    res = run_cli("track", "--duration", "2", "--friction", "0.02", "--out", str(tmp_path / "ice"))
+    """A run that predicts slip or tip-over still writes its files, exits 0 and says so on the terminal (the law as
+    it is: with the feasibility filter, neither is predicted)."""
+    res = run_cli("track", "--duration", "2", "--friction", "0.02", "--feasibility", "off", "--out",
+                  str(tmp_path / "ice"))
     assert res.returncode == 0, res.stderr
     assert "slip predicted" in res.stderr
     assert json.loads((tmp_path / "ice" / "summary.json").read_text())["slip_predicted"] is True
-    res = run_cli("track", "--duration", "2", "--torque-limit", "40", "--out", str(tmp_path / "strong"))
+    res = run_cli("track", "--duration", "2", "--torque-limit", "40", "--feasibility", "off", "--out",
+                  str(tmp_path / "strong"))
     assert res.returncode == 0, res.stderr
     summary = json.loads((tmp_path / "strong" / "summary.json").read_text())
     assert summary["tip_over_predicted"] is True and summary["min_normal_force_N"] < 0

@@ -377,7 +377,15 @@ def cmd_track(args) -> int:
 def limit_warnings(summary: dict) -> list[str]:
     """One line per physical limit the run reached: saturation, predicted slip, predicted tip-over."""
     out = []
-    if summary.get("saturated_fraction", 0.0) > 0:
+    if summary.get("feasibility") == "on" and summary.get("feasibility_changed_fraction", 0.0) > 0:
+        changed = 100 * summary["feasibility_changed_fraction"]
+        out.append(f"the feasibility filter changed the law's torque on {changed:.1f} % of the steps (to keep the "
+                   "actuator limits, the friction cones and the normal-force floors; "
+                   "tracking slower than designed; `nonholo-pin tune` finds gains that need no change)")
+        if summary.get("feasibility_infeasible_steps"):
+            out.append(f"on {summary['feasibility_infeasible_steps']} steps no torque met every limit (the "
+                       f"least-violating one was applied, up to {summary['feasibility_max_violation_N']:.3g} N over)")
+    elif summary.get("saturated_fraction", 0.0) > 0:
         out.append(f"actuators saturated on {100 * summary['saturated_fraction']:.1f} % of the steps (torques kept "
                    "within the limits; tracking slower than designed; `nonholo-pin tune` finds gains that fit)")
     if (summary.get("peak_velocity_ratio") or 0.0) > 1.0:
