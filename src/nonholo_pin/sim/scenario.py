@@ -266,8 +266,6 @@ class _Faults:
         return dict(self.record)
 
 
-
-
 class _Feasible:
     """The law's step through the feasibility filter where it is on and can be built; else the law's own."""
 
