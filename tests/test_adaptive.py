@@ -175,7 +175,8 @@ def test_identifiable_values_under_a_mass_scale(diffdrive, circle):
 
 
 def _run(robot, reference, law, duration, **faults):
-    return nh.run_tracking(robot, reference, law, duration=duration, faults=nh.Faults(**faults))
+    # the laws as they are: the feasibility filter wraps the paper's law only, so a comparison with it runs unfiltered
+    return nh.run_tracking(robot, reference, law, duration=duration, faults=nh.Faults(**faults), feasibility="off")
 
 
 def test_off_is_the_paper_and_zero_gains_are_within_1e9(diffdrive, circle):
