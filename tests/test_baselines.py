@@ -269,6 +269,46 @@ def test_pi_integrator_sums_the_speed_error_over_the_sample_spacing(planar):
     assert tau1 == pytest.approx(law.Kp * e + law.Ki * h * e, rel=1e-12)  # the first step integrates over h = 0
 
 
+@pytest.mark.parametrize("name", ["fierro-lewis", "kinematic-pid"])
+def test_the_law_uses_each_gain_where_kanayama_puts_it(planar, name):
+    """nu_c at a state with an error on every axis, against Kanayama's law written out here with gains chosen
+    apart (kx = 1.1, ky = 2.3, kth = 3.7): v_c = v_r cos e3 + kx e1, omega_c = omega_r + v_r (ky e2 + kth sin e3),
+    with e the reference pose seen from the robot's and (v_r, omega_r) the circle's (0.5 m/s, 0.5 rad/s)."""
+    paper, _ = _paper(planar)
+    g = matched_gains(PAPER_GAINS, 10.0, nh.Circle())
+    gains = type(g)(**{**g.__dict__, "kx": 1.1, "ky": 2.3, "kth": 3.7})
+    law = make_controller(name, paper, gains=gains)
+    t = 1.3
+    x_r, y_r, th_r = _circle_pose(t)[0]
+    x, y, th = x_r - 0.2, y_r + 0.1, th_r - 0.3  # world offsets of the robot from the reference
+    q = planar.configuration(x, y, th)
+    dx, dy = x_r - x, y_r - y
+    e1, e2, e3 = math.cos(th) * dx + math.sin(th) * dy, -math.sin(th) * dx + math.cos(th) * dy, th_r - th
+    out = law.step(t, q, np.zeros(planar.nv))
+    assert out.u_c[:2] == pytest.approx([V * math.cos(e3) + 1.1 * e1,
+                                         V / RADIUS + V * (2.3 * e2 + 3.7 * math.sin(e3))], rel=1e-12)
+
+
+def test_pi_holds_its_integrator_while_the_clip_acts_along_the_error(planar):
+    """Conditional integration: with 0.05 N m motors and the robot at rest 0.5 m off, every step asks more than
+    the bound in the direction of the speed error, so the integral stays 0 (the torque is the bound) however
+    long it lasts; unbounded, the same steps integrate sum_k h e_k."""
+    v = np.zeros(planar.nv)
+    h = 1e-2
+    clipped = KinematicPIDController(_paper(planar, torque_limits=0.05)[0])
+    free = KinematicPIDController(_paper(planar)[0])
+    q0 = _paper(planar)[1]
+    errs = []
+    for k in range(20):
+        out = clipped.step(k * h, q0, v)
+        assert out.saturated and np.abs(out.tau) == pytest.approx([0.05, 0.05], abs=1e-15)
+        free.step(k * h, q0, v)
+        errs.append(free.A @ free._kinematics(k * h, q0, v, need_rate=False)[5])  # the speed error at rest
+    np.testing.assert_array_equal(clipped._I, np.zeros(2))
+    assert free._I == pytest.approx(h * np.sum(errs[1:], axis=0), rel=1e-12)  # the first step integrates over 0
+    assert np.abs(free._I).min() > 1e-3
+
+
 # ------------------------------------------------------------------------ names and refusals
 def test_make_controller_names():
     robot = nh.load_robot("diffdrive")

@@ -101,8 +101,32 @@ def car_reference():
 
 
 def test_sine_reference_passes_the_checks_for_the_car(car_reference):
-    # consistency with (8) for n = 4 is checked with the other references (test_references.py)
-    check_reference(car_reference, 30.0, 1e-3)
+    """Assumption 1's numbers for the sine path y = A sin(k x) at speed V (defaults A = 0.5, k = 0.5 1/m, V = 0.5
+    m/s) on x = V t: u1d = x' = V, so its bound D = V and its variation T = 0 (constant) over 30 s; (8) for n = 4
+    is checked with the other references (test_references.py)."""
+    check = check_reference(car_reference, 30.0, 1e-3)
+    assert check.u1_range == pytest.approx((0.5, 0.5), rel=1e-12) and check.D == pytest.approx(0.5, rel=1e-12)
+    assert 0.0 < check.T < abs(check.D)  # |u1d - D| = 0 < T < |D|
+
+
+def test_body_acceleration_is_the_time_derivative_of_the_admissible_velocity():
+    """v_b = R_b(q) nu on the car (R_b changes with the steering angle, the spin rows with it): along
+    q(s) = q (+) s v, nu(s) = nu + s nu', Vehicle.body_acceleration(q, v_b, nu, nu') equals d/ds R_b(q(s)) nu(s)
+    by central differences (h = 1e-6), 1e-7 relative, at random states across the steering range."""
+    car = nh.load_robot("carlike")
+    rng = np.random.default_rng(8)
+    h = 1e-6
+    for _ in range(10):
+        q = car.random_configuration(rng)
+        nu, nu_dot = rng.normal(size=2), rng.normal(size=2)
+        v = car.null_space(q) @ nu
+
+        def vb(s):
+            return car.null_space(pin.integrate(car.model, q, s * v)) @ (nu + s * nu_dot)
+
+        fd = (vb(h) - vb(-h)) / (2 * h)
+        got = car.vehicle.body_acceleration(q, v, nu, nu_dot)
+        assert np.abs(got - fd).max() <= 1e-7 * max(1.0, np.abs(fd).max())
 
 
 def test_sharp_car_reference_is_refused_at_the_steering_limit():

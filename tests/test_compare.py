@@ -8,6 +8,7 @@ import argparse
 import csv
 import json
 import math
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -46,7 +47,27 @@ def test_every_law_converges_on_the_shipped_circle(circle):
         assert row["final_position_error_m"] <= 2e-3, name  # 0.58 m at the start
         assert row["settling_time_s"] is not None and row["settling_time_s"] <= 12.0
         assert row["peak_torque_Nm"] <= 3.0 + 1e-12  # the URDF's 3 N m, clipped
-        assert row["step_cost_us"] > 0
+        assert math.isfinite(row["step_cost_us"])
+
+
+def test_step_cost_is_the_median_step_time_on_states_of_the_run(monkeypatch):
+    """A clock the test owns (each read 1 us later than the one before, every fifth step 9 us): the cost is the
+    median of (t_after - t_before) over the repeats, 1 us, and the law is stepped on the run's own recorded
+    states (evenly spread indices, the first one first as a warm-up)."""
+    from nonholo_pin.sim import compare
+
+    reads = iter(np.cumsum([1e-6 if (k // 2) % 5 else 9e-6 for k in range(1000)]))
+    monkeypatch.setattr(compare.time, "perf_counter", lambda: float(next(reads)))
+    seen = []
+
+    class Law:
+        def step(self, t, q, v):
+            seen.append(t)
+
+    a = {"t": np.arange(101) * 0.01, "q": np.zeros((101, 3)), "v": np.zeros((101, 3))}
+    cost = compare._step_cost_us(SimpleNamespace(controller=Law(), arrays=a), samples=5, repeat=3)
+    assert seen == pytest.approx([0.0] + [0.0, 0.25, 0.5, 0.75, 1.0] * 3, abs=1e-15)
+    assert cost == pytest.approx(1.0, rel=1e-9)
 
 
 def test_row_numbers_against_the_series(circle):

@@ -14,7 +14,7 @@ import yourdfpy
 import nonholo_pin as nh
 from nonholo_pin.control.baselines import make_controller
 from nonholo_pin.model.perturb import find_chassis_link, perturbed_robot, perturbed_urdf
-from nonholo_pin.sim.faults import SampledController, SensorNoise, check_faults
+from nonholo_pin.sim.faults import SampledController, SensorNoise, check_control_rate, check_faults, check_sensor_noise
 from nonholo_pin.sim.scenario import run_tracking
 
 
@@ -130,6 +130,19 @@ def test_sampled_controller_holds_between_samples_at_the_rate():
     assert len(calls) == 4
 
 
+def test_the_sampled_law_runs_on_the_control_grid_for_the_whole_run():
+    """The simulator's instants are t_k = k dt as float products (np.arange(N + 1) * dt), many a hair below
+    k dt (t/dt = 2.9999999999999996): a 100 Hz law on a 1 ms plant runs at exactly the instants t_0, t_10,
+    t_20, ... over 20 s (the file's own grid), 2001 samples, none off it."""
+    dt, N = 1e-3, 20000
+    T = (np.arange(N + 1) * dt).tolist()
+    calls = []
+    step = SampledController(lambda t, q, v: calls.append(t) or t, 100.0, dt)
+    held = [step(t, None, None) for t in T]
+    assert calls == T[::10] and step.samples == 2001
+    assert held == [T[10 * (k // 10)] for k in range(N + 1)]
+
+
 def test_a_sampled_run_holds_the_torque_over_each_control_period(diffdrive):
     circle = nh.Circle()
     law = make_controller("fierro-lewis", nh.MotionForceController(diffdrive, circle, torque_limits="urdf"))
@@ -147,6 +160,27 @@ def test_bad_control_rates_are_refused(rate, why):
     with pytest.raises(nh.SimulationError) as err:
         SampledController(lambda t, q, v: None, rate, 1e-3)
     assert err.value.option == "control_rate_hz" and why in str(err.value)
+    assert err.value.value == rate or (math.isnan(rate) and math.isnan(err.value.value))
+
+
+@pytest.mark.parametrize("rate,near", [(300.0, "333.333, 250 Hz"), (700.0, "1000, 500 Hz"),
+                                       (45.0, "45.4545, 43.4783 Hz")])
+def test_a_rate_that_does_not_divide_names_the_nearest_rates_that_do(rate, near):
+    """On a 1 kHz plant the rates that divide it are 1000 / n: the two around 1000 / rate (700 Hz is 1.43 steps:
+    1000 and 500 Hz; 45 Hz is 22.2 steps: 1000/22 and 1000/23 Hz)."""
+    with pytest.raises(nh.SimulationError) as err:
+        check_control_rate(rate, 1e-3)
+    assert f"the nearest rates that do: {near}" in str(err.value)
+
+
+def test_refusals_carry_the_value_refused_and_say_what_is_wrong():
+    with pytest.raises(nh.SimulationError) as err:
+        check_faults(seed=-1)
+    assert err.value.option == "seed" and err.value.value == -1 and "whole number >= 0, got -1" in str(err.value)
+    with pytest.raises(nh.SimulationError) as err:
+        check_sensor_noise("abc")
+    assert err.value.option == "sensor_noise" and err.value.value == "abc"
+    assert str(err.value) == "sensor noise must be three numbers SP,SH,SV, got 'abc'"
 
 
 # ------------------------------------------------------------------------ sensor noise

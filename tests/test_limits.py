@@ -230,6 +230,23 @@ def test_one_value_bounds_the_revolute_actuators_and_leaves_prismatic_ones_their
         assert bound == (3.0 if kind in ("revolute", "continuous") else effort), name
 
 
+def test_peak_torque_ratio_is_taken_against_the_urdf_effort_not_the_applied_bound():
+    """tiago_no_hand bounded at 3 N m (its wheels' URDF effort is 6 N m) saturates from 0.5 m off: the wheels
+    reach the 3 N m bound and the ratio is max |tau_i| / effort_i with the efforts read from the URDF text: 0.5."""
+    robot = nh.load_robot("tiago_no_hand")
+    q_joints, target = joint_preset(robot, "tiago_no_hand")
+    circle = make_reference("circle")
+    law = nh.MotionForceController(robot, circle, joint_target=target, torque_limits=3.0)
+    run = run_tracking(robot, circle, law, duration=0.05, q_joints=q_joints)
+    s, tau = run.summary, run.arrays["tau"]
+    efforts = _urdf_limits("tiago_no_hand")
+    effort = np.array([np.nan if efforts[n][1] is None else efforts[n][1] for n in s["actuators"]])
+    assert effort[:2].tolist() == [6.0, 6.0] and np.abs(tau[:, :2]).max() == pytest.approx(3.0, abs=1e-12)
+    has = ~np.isnan(effort)
+    assert s["peak_torque_ratio"] == pytest.approx(np.max(np.abs(tau[:, has]) / effort[has]), rel=1e-12)
+    assert s["peak_torque_ratio"] == pytest.approx(0.5, abs=1e-12)
+
+
 def test_a_tuning_candidate_that_stops_is_a_candidate_that_does_not_fit():
     """The car's strongest candidates steer past the chained form's limit and stop with a StateError: the
     search records them (with the error) and goes on, instead of losing every run that fitted."""
@@ -273,3 +290,33 @@ def test_a_base_actuator_pushing_above_the_ground_shifts_load_forward():
     m, g = loads.mass, loads.gravity
     assert N.sum() == pytest.approx(m * g, rel=1e-12)
     assert x @ N == pytest.approx(m * g * x_com + h * F, rel=1e-9)
+
+
+def test_a_lateral_push_above_the_ground_loads_the_wheel_on_its_side():
+    """At rest, the base actuators push to the left (+y) with F = 20 N at the base origin, h = 0.1 m above the
+    ground (from the URDF: the wheels' centres at the base origin, radius 0.1 m). Moments about the ground
+    point below the base origin: sum y_i N_i = m g y_com + h F (the push rolls the robot onto its left wheel),
+    sum x_i N_i = m g x_com, sum N = m g; the left wheel (y > 0) carries h F / (its y) more than at rest."""
+    import pinocchio as pin
+
+    from nonholo_pin.model.loads import GroundLoads
+
+    robot = nh.load_robot("diffdrive")
+    loads = GroundLoads(robot)
+    assert -robot.ground_height == pytest.approx(0.1, abs=1e-15)
+    q = robot.neutral()
+    zero = np.zeros((1, robot.nv))
+    F, h = 20.0, 0.1
+    N = loads.normal_forces_many(q[None], zero, zero, base_force=np.array([[0.0, F, 0.0]]))[0]
+    N1 = loads.normal_forces(q, zero[0], zero[0], base_force=np.array([0.0, F, 0.0]))
+    np.testing.assert_allclose(N1, N, rtol=1e-12, atol=0)
+    xy = np.array([s.position[:2] for s in loads.supports])
+    com = pin.centerOfMass(robot.model, robot.model.createData(), q)
+    m, g = loads.mass, loads.gravity
+    assert N.sum() == pytest.approx(m * g, rel=1e-12)
+    assert xy[:, 1] @ N == pytest.approx(m * g * com[1] + h * F, rel=1e-9)
+    assert xy[:, 0] @ N == pytest.approx(m * g * com[0], abs=1e-9 * m * g)
+    left = next(i for i, s in enumerate(loads.supports) if s.kind == "wheel" and s.position[1] > 0)
+    right = next(i for i, s in enumerate(loads.supports) if s.kind == "wheel" and s.position[1] < 0)
+    rest = loads.at_rest()
+    assert N[left] - rest[left] > 0 > N[right] - rest[right]

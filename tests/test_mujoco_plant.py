@@ -331,8 +331,13 @@ def test_contact_report_closed_forms():
     assert rep["normal_force_rms_relative"] == pytest.approx(0.02, rel=1e-12)
     assert rep["max_slip_m_per_s"] == pytest.approx(5e-3, rel=1e-12)
     assert rep["max_lateral_slip_m_per_s"] == pytest.approx(4e-3, rel=1e-12)
-    assert not rep["slip_detected"] and rep["slip_threshold_m_per_s"] == mujoco_plant.SLIP_THRESHOLD_M_PER_S
+    # the documented default, 1 cm/s (docs/simulation.md, README): 5 mm/s is under it, 1.1 cm/s over it
+    assert not rep["slip_detected"] and rep["slip_threshold_m_per_s"] == 1e-2
+    fast = jv.copy()
+    fast[40, 1] = (6.6e-3, -8.8e-3)  # 1.1 cm/s
+    assert contact_report(t, lam_p, lam_m, fast)["slip_detected"]
     assert contact_report(t, lam_p, lam_m, jv, slip_threshold=4.9e-3)["slip_detected"]
+    assert not contact_report(t, lam_p, lam_m, jv, slip_threshold=5.1e-3)["slip_detected"]
     flat = contact_report(t, lam_p, lam_m, jv.reshape(101, 4))  # rows one by one: |J v| per row
     assert flat["max_slip_m_per_s"] == pytest.approx(4e-3) and flat["max_lateral_slip_m_per_s"] is None
     assert flat["normal_force_rms_error_N"] is None

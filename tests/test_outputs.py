@@ -155,6 +155,103 @@ def test_plots_are_written_with_data(diffdrive_run, tmp_path):
         assert img.std() > 10.0, p.name
 
 
+def _line(ax, label):
+    lines = [ln for ln in ax.get_lines() if ln.get_label() == label]
+    assert len(lines) == 1, (label, [ln.get_label() for ln in ax.get_lines()])
+    return lines[0]
+
+
+def _shows(ax, label, x, y):
+    """The line called ``label`` draws exactly (x, y), and the axes' view holds its whole extent."""
+    ln = _line(ax, label)
+    np.testing.assert_array_equal(ln.get_xdata(), x, err_msg=label)
+    np.testing.assert_array_equal(ln.get_ydata(), y, err_msg=label)
+    (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
+    assert x0 <= np.min(x) and np.max(x) <= x1 and y0 <= np.min(y) and np.max(y) <= y1, (label, ax.viewLim)
+
+
+def _fits_time_axis(ax, t, fill=True):
+    """x spans the run's [t_0, t_end] with at most 10 % margin each side (not a value axis); with ``fill`` the
+    series together fill at least half of the (linear) y view (not drawn on another scale)."""
+    (x0, x1), T = ax.get_xlim(), t[-1] - t[0]
+    assert t[0] - 0.1 * T <= x0 <= t[0] and t[-1] <= x1 <= t[-1] + 0.1 * T, (x0, x1)
+    if fill:
+        ys = np.concatenate([ln.get_ydata() for ln in ax.get_lines() if len(ln.get_ydata()) == len(t)])
+        y0, y1 = ax.get_ylim()
+        assert ys.max() - ys.min() >= 0.5 * (y1 - y0), (ys.min(), ys.max(), y0, y1)
+
+
+def test_plots_draw_the_runs_series_against_labelled_axes(diffdrive_run, tmp_path, monkeypatch):
+    """Each figure's lines are the run's own arrays (pose against pose_d on x-y, |y_i| and |z_i| against t,
+    each actuator's tau with its URDF limit as the dotted lines at +-3 N m, each row's lambda with its
+    lambda_d, |J v|, each support's normal force, each wheel's friction use with the slip line at 1), on axes
+    labelled with their quantity and unit, whose view holds every series' extent."""
+    from nonholo_pin.outputs import plots
+
+    figs = {}
+    save = plots._save
+
+    def keep(fig, path):  # the figures as drawn (still readable once saved and closed)
+        figs[Path(path).name] = fig
+        return save(fig, path)
+
+    monkeypatch.setattr(plots, "_save", keep)
+    write_plots(diffdrive_run, tmp_path)
+    a, s = diffdrive_run.arrays, diffdrive_run.summary
+    t, floor = a["t"], plots._FLOOR
+    assert list(figs) == list(PLOT_FILES)
+
+    ax = figs["path_xy.png"].axes[0]
+    assert (ax.get_xlabel(), ax.get_ylabel()) == ("x [m]", "y [m]")
+    _shows(ax, "actual", a["pose"][:, 0], a["pose"][:, 1])
+    _shows(ax, "desired", a["pose_d"][:, 0], a["pose_d"][:, 1])
+
+    assert s["transform"] == "heading"  # x = (th, x, y) of the heading transform: units rad, m, m
+    for name, key, labels in (("chained_errors.png", "y", ["|y1| [rad]", "|y2| [m]", "|y3| [m]"]),
+                              ("backstepping_error.png", "z", ["|z1|", "|z2|"])):
+        ax = figs[name].axes[0]
+        assert ax.get_xlabel() == "t [s]" and ax.get_yscale() == "log"
+        assert ("chained error" if key == "y" else "backstepping error") in ax.get_ylabel()
+        for i, label in enumerate(labels):
+            _shows(ax, label, t, np.maximum(np.abs(a[key][:, i]), floor))
+        _fits_time_axis(ax, t, fill=False)
+
+    ax = figs["torques.png"].axes[0]
+    assert ax.get_ylabel() == "torque [N m]" and figs["torques.png"].axes[-1].get_xlabel() == "t [s]"
+    assert s["actuators"] == ["wheel_left_joint", "wheel_right_joint"] and s["torque_limits"] == [3.0, 3.0]
+    for i, name in enumerate(s["actuators"]):
+        _shows(ax, name, t, a["tau"][:, i])
+    bounds = sorted(ln.get_ydata()[0] for ln in ax.get_lines() if ln.get_linestyle() == ":")
+    assert bounds == [-3.0, -3.0, 3.0, 3.0]
+    _fits_time_axis(ax, t)
+
+    axes = figs["constraint_forces.png"].axes
+    assert len(axes) == len(s["constraint_labels"]) == a["lam"].shape[1]
+    for i, ax in enumerate(axes):
+        assert ax.get_ylabel() == s["constraint_labels"][i].replace(":", "\n") + " [N]"
+        _shows(ax, "lambda", t, a["lam"][:, i])
+        np.testing.assert_array_equal(_line(ax, "lambda_d").get_ydata(), a["lam_d"][:, i])
+        _fits_time_axis(ax, t)
+
+    ax = figs["constraint_violation.png"].axes[0]
+    assert ax.get_ylabel() == "|J(q) v| [m/s]"
+    np.testing.assert_array_equal(ax.get_lines()[0].get_ydata(), np.maximum(a["constraint_violation"], floor))
+    _fits_time_axis(ax, t, fill=False)
+
+    ax = figs["normal_forces.png"].axes[0]
+    assert ax.get_ylabel() == "normal force N [N]" and ax.get_xlabel() == "t [s]"
+    for i, name in enumerate(s["supports"]):
+        _shows(ax, name, t, a["normal_force"][:, i])
+    _fits_time_axis(ax, t, fill=False)  # the line at 0 is part of the view
+
+    ax = figs["friction_use.png"].axes[0]
+    assert ax.get_ylabel() == "friction use |f_t| / (mu N) [1]"
+    for i, name in enumerate(s["supports"][:2]):
+        _shows(ax, name, t, np.minimum(a["friction_use"][:, i], 10.0))
+    assert list(_line(ax, "slip (use = 1)").get_ydata()) == [1.0, 1.0]
+    _fits_time_axis(ax, t, fill=False)
+
+
 def _run_tty(args, timeout=300):
     """Run the CLI with stdout on a pseudo-terminal; returns (returncode, stdout+stderr text)."""
     master, slave = pty.openpty()

@@ -108,6 +108,20 @@ def test_speed_is_constant_and_length_is_the_curves(ref):
     assert ref.duration == pytest.approx(ref.laps * ref.path_length / 0.5, rel=1e-7)  # the re-timing error
 
 
+@pytest.mark.parametrize("tr", list(TRANSFORMS.values()), ids=list(TRANSFORMS))
+def test_an_open_path_ending_on_a_curve_keeps_its_speed_to_the_end(tr):
+    """The U-turn cut in its half circle (it ends turning at 1/R, heading 60 degrees): the world curve's speed,
+    by central differences of path_curve, is the asked 0.5 m/s to 1e-7 relative everywhere, the last metre
+    included (the re-timing's end conditions are the curve's own velocity and acceleration there)."""
+    P = u_turn()[:11]
+    ref = PathReference(P, tr, speed=0.5)
+    h = 1e-5
+    T = np.concatenate([np.linspace(2 * h, ref.duration - 2 * h, 4001),
+                        np.linspace(ref.duration - 2.0, ref.duration - 2 * h, 2001)])
+    speed = np.hypot(*((path_curve(ref, T + h) - path_curve(ref, T - h)) / (2 * h)).T)
+    assert np.abs(speed - 0.5).max() <= 1e-7 * 0.5
+
+
 def _fd_times(ref, h):
     """Sample times for central differences, plus both sides of each anchor; no stencil straddles an anchor (the
     chained values jump there) or a break of the quintic pieces (u_d' has a kink there: the 5th derivative jumps,

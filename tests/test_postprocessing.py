@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pinocchio as pin
@@ -45,12 +46,18 @@ from nonholo_pin.sim import run_arrays, scenario
 
 from .oracles.run_arrays import arrays_per_sample, contact_arrays_per_sample, normal_forces_per_sample
 
+#: The contact arrays against the momentum-balance oracle (central differences of the momentum, 1e-5 s): their
+#: truncation and round-off (measured when written: 3e-9 m g on the normal forces, 2e-9 relative on the friction
+#: use), far below what a lost term costs (a wheel's spin-up: 1e-4 m g; tiago's arm: 0.1 m g).
+CONTACT_TOL = 1e-7
+#: The instants the contact oracle is evaluated at: this many, evenly spread over the run.
+CONTACT_ROWS = 81
+
 TOL = 1e-12
 DURATION = 2.0
 WAYPOINTS = Path(__file__).resolve().parents[1] / "examples" / "waypoints.csv"
 #: Arrays whose computation changed (another order, numpy's trig): compared to TOL; all others bit for bit.
-RECOMPUTED = {"lam_d", "pose", "pose_d", "position_error", "heading_error", "normal_force", "friction_use",
-              "joint_error"}
+RECOMPUTED = {"lam_d", "pose", "pose_d", "position_error", "heading_error", "joint_error"}
 
 
 def _assert_close(name, a, b, tol=TOL):
@@ -79,6 +86,7 @@ _RUNS = {
     "diffdrive-100Hz": ("diffdrive", "circle", {"faults": nh.Faults(control_rate_hz=100.0)}),
     "diffdrive-baseline": ("diffdrive", "circle", {"controller": "fierro-lewis"}),
     "diffdrive-B=I": ("diffdrive", "circle", {"actuated": "all"}),
+    "diffdrive-B=I-xyyaw": ("diffdrive", "circle", {"actuated": "all", "root": "xyyaw"}),
     "diffdrive-xyyaw": ("diffdrive", "circle", {"root": "xyyaw"}),
 }
 
@@ -114,14 +122,15 @@ def recorded(request):
     rob, reference, controller, log, outputs, lam_d_of_t = captured["args"]
     oracle = arrays_per_sample(rob, reference, controller, log, outputs, lam_d_of_t)
     loads = GroundLoads(rob)
-    oracle.update(contact_arrays_per_sample(rob, loads, log, scenario.DEFAULT_FRICTION, controller.B))
+    rows = np.unique(np.linspace(0, len(log.t) - 1, CONTACT_ROWS).astype(int))
+    contact = rows, contact_arrays_per_sample(rob, log, scenario.DEFAULT_FRICTION, controller.B, rows)
     oracle["saturated"] = np.array([o.saturated for o in outputs], dtype=bool)
     oracle.update(log.extra)
-    return request.param, run, oracle, (rob, reference, controller, loads)
+    return request.param, run, oracle, (rob, reference, controller, loads), contact
 
 
 def test_arrays_equal_the_per_sample_oracle(recorded):
-    name, run, oracle, _ = recorded
+    name, run, oracle, _, _ = recorded
     arrays = run.arrays
     assert set(oracle) <= set(arrays), set(oracle) - set(arrays)
     for key, expected in oracle.items():
@@ -132,9 +141,26 @@ def test_arrays_equal_the_per_sample_oracle(recorded):
             np.testing.assert_array_equal(arrays[key], expected, err_msg=f"{name}: {key}")
 
 
+def test_contact_arrays_equal_the_momentum_balance_and_the_wheels_own_forces(recorded):
+    """Normal forces against the robot's momentum balance (every link's momentum, central differences; the
+    actuators' push on the base from the base Jacobian), friction use against each wheel's ground force (the
+    contact forces whose generalized force is J^T lambda): no code shared with GroundLoads or wheel_forces."""
+    name, run, _, (robot, *_), (rows, expected) = recorded
+    mg = robot.total_mass * float(np.linalg.norm(robot.model.gravity.linear))
+    normal = run.arrays["normal_force"][rows]
+    assert normal.shape == expected["normal_force"].shape, name
+    err = np.abs(normal - expected["normal_force"]).max()
+    assert err <= CONTACT_TOL * mg, f"{name}: normal forces {err:.3g} N off the momentum balance"
+    use, want = run.arrays["friction_use"][rows], expected["friction_use"]
+    finite = np.isfinite(want)
+    np.testing.assert_array_equal(use[~finite], want[~finite], err_msg=name)
+    err = np.abs(use[finite] - want[finite]).max()
+    assert err <= CONTACT_TOL * max(1.0, np.abs(want[finite]).max()), f"{name}: friction use {err:.3g} off"
+
+
 def test_summary_from_the_oracle_arrays_is_the_same(recorded):
     """The summary's entries are functions of the arrays: the oracle's arrays give the same ones."""
-    name, run, oracle, (robot, reference, controller, loads) = recorded
+    name, run, oracle, (robot, reference, controller, loads), _ = recorded
     if run.summary["plant"] != "kkt":
         pytest.skip("the ideal plant only")
     a = dict(run.arrays, **oracle)
@@ -272,17 +298,35 @@ def test_rnea_many_equals_pinocchio_rnea_bit_for_bit(batched, monkeypatch):
     assert dynamics_module.rnea_many(robot.model, Q[:0], V[:0], A[:0]).shape == (0, robot.nv)
 
 
-@pytest.mark.parametrize("name,root", [("diffdrive", "planar"), ("diffdrive", "xyyaw"), ("carlike", "planar")])
-def test_normal_forces_many_match_ground_loads(name, root):
+@pytest.mark.parametrize("name,root", [("diffdrive", "planar"), ("diffdrive", "xyyaw"), ("carlike", "planar"),
+                                       ("tiago_no_hand", "planar")])
+def test_normal_forces_many_match_the_momentum_balance(name, root):
+    """contact_arrays (GroundLoads.normal_forces_many and the base push's axes) at random states, accelerations
+    (every joint's: wheels, steering, torso, arm), pushes on the base and multipliers, against the momentum
+    balance and the wheels' own forces (tests/oracles/run_arrays.py); and normal_forces, one state at a time,
+    equals normal_forces_many."""
     robot = nh.load_robot(name, root=root)
     loads = GroundLoads(robot)
     rng = np.random.default_rng(6)
-    Q = np.array([robot.random_configuration(rng) for _ in range(25)])
-    V, A = rng.normal(size=(25, robot.nv)), rng.normal(size=(25, robot.nv))
-    base = rng.normal(size=(25, 3))
-    for b in (None, base):
-        _assert_close("normal forces", loads.normal_forces_many(Q, V, A, b),
-                      normal_forces_per_sample(loads, Q, V, A, b))
+    n = 12
+    Q = np.array([robot.random_configuration(rng) for _ in range(n)])
+    V, A = rng.normal(size=(n, robot.nv)), rng.normal(size=(n, robot.nv))
+    mg = loads.mass * loads.gravity
+    rows = np.arange(n)
+    for B in (np.eye(robot.nv)[:, 3:], np.eye(robot.nv)):  # wheels (and joints) only; every coordinate
+        tau = rng.normal(scale=20.0, size=(n, B.shape[1]))
+        lam = rng.normal(scale=10.0, size=(n, robot.m))
+        log = SimpleNamespace(t=np.arange(n) * 1e-3, q=Q, v=V, a=A, tau=tau, lam=lam)
+        got = run_arrays.contact_arrays(robot, loads, log, 0.8, B)
+        want = contact_arrays_per_sample(robot, log, 0.8, B, rows)
+        assert np.abs(got["normal_force"] - want["normal_force"]).max() <= CONTACT_TOL * mg
+        fin = np.isfinite(want["friction_use"])
+        assert np.array_equal(np.isfinite(got["friction_use"]), fin)
+        assert np.abs(got["friction_use"][fin] - want["friction_use"][fin]).max() <= CONTACT_TOL * max(
+            1.0, np.abs(want["friction_use"][fin]).max())
+    one = np.array([loads.normal_forces(q, v, a) for q, v, a in zip(Q, V, A)])
+    _assert_close("normal_forces", loads.normal_forces_many(Q, V, A), one)
+    assert normal_forces_per_sample(robot, Q[:2], V[:2], A[:2]).shape == (2, len(loads.supports))
 
 
 # ---------------------------------------------------------------------------------------------- stacking

@@ -239,15 +239,25 @@ _GEOMETRY_URDF = """<?xml version="1.0"?>
 """
 
 
-def test_box_cylinder_mesh_supports_and_names(tmp_path):
+@pytest.mark.parametrize("mesh", ["stl", "dae-centimetres"])
+def test_box_cylinder_mesh_supports_and_names(tmp_path, mesh):
     """A box skid (bottom-face centre), a cylinder roller lying on its side (middle of its bottom line) and a
-    scaled STL cube (bottom-face centre) on one link: names "<link>#k"; a geometry above the ground is none."""
+    scaled mesh cube (bottom-face centre) on one link: names "<link>#k"; a geometry above the ground is none.
+    The cube as an STL in metres, or as a Collada file drawn in centimetres (4 x 4 x 12 with
+    ``<unit meter="0.01">``): the same 2 x 2 x 6 cm block once the file's unit is applied."""
     import trimesh
 
-    stl = tmp_path / "cube.stl"
-    trimesh.creation.box(extents=(0.04, 0.04, 0.12)).export(stl)  # scaled by 0.5: a 2 x 2 x 6 cm block
+    if mesh == "stl":
+        file = tmp_path / "cube.stl"
+        trimesh.creation.box(extents=(0.04, 0.04, 0.12)).export(file)  # scaled by 0.5: a 2 x 2 x 6 cm block
+    else:
+        file = tmp_path / "cube.dae"
+        dae = trimesh.exchange.dae.export_collada(trimesh.creation.box(extents=(4.0, 4.0, 12.0)))
+        dae = dae.decode() if isinstance(dae, bytes) else dae
+        assert "<unit" not in dae
+        file.write_text(dae.replace("<asset>", '<asset>\n    <unit meter="0.01" name="centimeter"/>', 1))
     path = tmp_path / "skids.urdf"
-    path.write_text(_GEOMETRY_URDF.replace("MESH", str(stl)))
+    path.write_text(_GEOMETRY_URDF.replace("MESH", str(file)))
     robot = nh.load_robot(path)
     sup = find_supports(robot)
     got = {s.name: s for s in sup}
@@ -313,6 +323,30 @@ def test_tiago_at_rest_distribution_by_hand(tiago):
     print("tiago at rest:", dict(zip(loads.names, np.round(N, 4))), "com", com, "m", m)
     np.testing.assert_allclose(N, N_hand, rtol=0, atol=1e-9 * mg)
     assert (N > 0).all() and loads.stance_margin() > 0
+
+
+def test_tiago_torso_lifting_adds_the_lifted_mass_times_its_acceleration(tiago):
+    """At rest, the torso lift (prismatic, vertical) accelerating up at a = 2 m/s^2 moves its subtree (torso,
+    arm, head) rigidly: the ground carries sum N = m g + m_s a, and its moments about the ground point below
+    the base sum x_i N_i = m g x_com + m_s a x_s (same for y), with m_s and (x_s, y_s) the subtree's mass and
+    centre of mass from Pinocchio's subtree sums; the load grows by m_s a (2 x 19 kg here)."""
+    loads = GroundLoads(tiago)
+    model = tiago.model
+    j = model.getJointId("torso_lift_joint")
+    q = tiago.neutral()
+    data = model.createData()
+    com = pin.centerOfMass(model, data, q, True)
+    m_s, c_s = data.mass[j], data.oMi[j].act(data.com[j])  # the subtree's centre: in its joint's frame
+    m = data.mass[0]
+    a = np.zeros(tiago.nv)
+    a[model.joints[j].idx_v] = 2.0
+    N = loads.normal_forces(q, np.zeros(tiago.nv), a)
+    xy = np.array([s.position[:2] for s in loads.supports])
+    g = 9.81
+    assert m_s > 10.0
+    assert N.sum() == pytest.approx(m * g + m_s * 2.0, rel=1e-12)
+    assert xy[:, 0] @ N == pytest.approx(m * g * com[0] + m_s * 2.0 * c_s[0], abs=1e-9 * m * g)
+    assert xy[:, 1] @ N == pytest.approx(m * g * com[1] + m_s * 2.0 * c_s[1], abs=1e-9 * m * g)
 
 
 # ---------------------------------------------------------------------------------------------- steady circle

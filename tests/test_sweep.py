@@ -229,6 +229,11 @@ def test_failing_case_is_a_row_and_the_sweep_goes_on(tmp_path):
     assert rows[0]["final_position_error_m"] == ""
     assert rows[1]["status"] == "ok" and rows[1]["error"] == ""
     assert math.isfinite(float(rows[1]["final_position_error_m"]))
+    # a failed case has its row: a resume runs only the cases without one (run_sweep's docstring), here none
+    before = (tmp_path / "results.csv").read_bytes()
+    again = sweep_runner.run_sweep(cases, tmp_path, workers=0, resume=True)
+    assert again.ran == [] and again.resumed == [0, 1] and again.failed == [0]
+    assert (tmp_path / "results.csv").read_bytes() == before
     # the same error as the serial track run of that case gives (exit status 2 and its message)
     run = subprocess.run([sys.executable, "-m", "nonholo_pin", "track", "--reference", "sine", "--duration", "1",
                           "--offset=0,0,1.5", "--out", str(tmp_path / "t")],
@@ -410,6 +415,8 @@ def test_resume_runs_only_the_missing_cases(serial, circle_cases, tmp_path):
     res = sweep_runner.run_sweep(circle_cases, d, workers=0, resume=True, settle_tol_m=SETTLE)
     assert sorted(res.ran) == [1, 3] and res.resumed == [0, 2]
     assert without_wall(csv_rows(d / "results.csv")) == without_wall(csv_rows(out / "results.csv"))
+    with open(d / "results.csv", newline="") as fh:  # the file itself in case order, not completion order
+        assert [r["case"] for r in csv.DictReader(fh)] == ["0", "1", "2", "3"]
     # and a resume of a complete sweep runs nothing
     again = sweep_runner.run_sweep(circle_cases, d, workers=0, resume=True, settle_tol_m=SETTLE)
     assert again.ran == [] and again.resumed == [0, 1, 2, 3]
