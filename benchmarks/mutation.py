@@ -27,7 +27,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import random
 import re
 import shutil
@@ -127,29 +126,54 @@ def sample(ws: Path, group: str, per_module: int, seed: int) -> dict[str, list[s
     return out
 
 
+def _mutmut_run(ws: Path, names: list[str], children: int, log) -> None:
+    log.write(f"\n== {ws.name}: {len(names)} mutants\n")
+    log.flush()
+    subprocess.run([str(Path(sys.executable).parent / "mutmut"), "run", "--max-children", str(children), *names],
+                   cwd=ws, stdout=log, stderr=subprocess.STDOUT)
+
+
 def run_group(group: str, per_module: int, seed: int, children: int) -> dict:
     ws = workspace(group)
     with open(ws / "mutation.log", "a") as log:
         start = time.perf_counter()
         generate(ws, children, log)
         chosen = sample(ws, group, per_module, seed)
-        names = [n for ns in chosen.values() for n in ns]
-        log.write(f"\n== {group}: {len(names)} mutants\n")
-        log.flush()
-        subprocess.run(["mutmut", "run", "--max-children", str(children), *names], cwd=ws, stdout=log,
-                       stderr=subprocess.STDOUT, env={**os.environ, "PATH": f"{Path(sys.executable).parent}:"
-                                                                         f"{os.environ.get('PATH', '')}"})
+        _mutmut_run(ws, [n for ns in chosen.values() for n in ns], children, log)
         seconds = time.perf_counter() - start
-    record = {"group": group, "per_module": per_module, "seed": seed, "seconds": seconds, "modules": {}}
+    record = {"group": group, "per_module": per_module, "seed": seed, "seconds": seconds, "reruns": [],
+              "modules": {}}
     for module, ns in chosen.items():
         meta = _meta(ws, module)
         codes = meta.get("exit_code_by_key", {})
         record["modules"][module] = {
             "generated": len(codes),
             "sampled": {n: STATUS.get(codes.get(n), "suspicious") for n in ns},
+            "first_run": {n: STATUS.get(codes.get(n), "suspicious") for n in ns},
             "spans": {n: meta.get("source_span_by_key", {}).get(n) for n in ns},
         }
     (ws / "result.json").write_text(json.dumps(record, indent=1))
+    return record
+
+
+def rerun_survivors(group: str, children: int) -> dict:
+    """The group's last sample again, only the mutants not killed (the tests written since may kill them)."""
+    ws = workspace(group)
+    record = json.loads((ws / "result.json").read_text())
+    names = [n for m in record["modules"].values() for n, s in m["sampled"].items() if s != "killed"]
+    for m in record["modules"].values():
+        m.setdefault("first_run", dict(m["sampled"]))
+    if names:
+        with open(ws / "mutation.log", "a") as log:
+            start = time.perf_counter()
+            _mutmut_run(ws, names, children, log)
+            record.setdefault("reruns", []).append({"mutants": len(names), "seconds": time.perf_counter() - start})
+        for module, m in record["modules"].items():
+            codes = _meta(ws, module).get("exit_code_by_key", {})
+            for n in m["sampled"]:
+                if n in names:
+                    m["sampled"][n] = STATUS.get(codes.get(n), "suspicious")
+        (ws / "result.json").write_text(json.dumps(record, indent=1))
     return record
 
 
@@ -168,10 +192,11 @@ def _pct(k: int, n: int) -> str:
 def report(path: Path) -> str:
     notes = tomllib.loads(NOTES.read_text()) if NOTES.exists() else {}
     records = [json.loads(p.read_text()) for g in GROUPS if (p := WORK / g / "result.json").exists()]
-    rows, survivors, total = [], [], Counter()
+    rows, survivors, total, first = [], [], Counter(), Counter()
     for rec in records:
         for module, m in rec["modules"].items():
             c = Counter(m["sampled"].values())
+            first.update(m.get("first_run", m["sampled"]).values())
             judged = len(m["sampled"]) - c["no tests"] - c["not checked"]
             killed = c["killed"] + c["timeout"]
             total.update(c)
@@ -196,12 +221,18 @@ def report(path: Path) -> str:
         f"{total['no tests']} reached by no test: kill rate {_pct(killed, total['judged'])} of those run "
         "(killed + timed out over the mutants a test reached).",
         "",
+        f"Before the tests written for the survivors (the first run of each sample): {first['killed']} killed, "
+        f"{first['timeout']} timed out, {first['survived']} survived, {first['no tests']} reached by no test: "
+        f"{_pct(first['killed'] + first['timeout'], sum(first.values()) - first['no tests'] - first['not checked'])}; "
+        "then the survivors were run again against the new tests (mutmut runs a named mutant again).",
+        "",
         "| module | group | generated | sampled | killed | timeout | survived | no tests | kill rate |",
         "|---|---|---|---|---|---|---|---|---|",
         *rows,
         "",
         "Runs: " + "; ".join(f"{r['group']} {r['seconds'] / 60:.0f} min ({r['per_module']} a module, seed "
-                             f"{r['seed']})" for r in records),
+                             f"{r['seed']}" + "".join(f", rerun of {x['mutants']}: {x['seconds'] / 60:.0f} min"
+                                                      for x in r.get("reruns", [])) + ")" for r in records) + ".",
         "",
         "## Survivors",
         "",
@@ -231,6 +262,8 @@ def main(argv=None) -> int:
     p.add_argument("--max-children", type=int, default=2, help="mutants run at once (default 2)")
     p.add_argument("--report", type=Path, default=REPORT)
     p.add_argument("--report-only", action="store_true")
+    p.add_argument("--rerun-survivors", action="store_true",
+                   help="run again only the last sample's mutants that were not killed (after new tests)")
     p.add_argument("--clean", action="store_true", help="remove build/mutation/<group> first (a fresh stats run)")
     args = p.parse_args(argv)
     groups = [g for g in args.groups.split(",") if g]
@@ -241,7 +274,10 @@ def main(argv=None) -> int:
         for g in groups:
             if args.clean:
                 shutil.rmtree(WORK / g, ignore_errors=True)
-            rec = run_group(g, args.per_module, args.seed, args.max_children)
+            if args.rerun_survivors:
+                rec = rerun_survivors(g, args.max_children)
+            else:
+                rec = run_group(g, args.per_module, args.seed, args.max_children)
             c = Counter(s for m in rec["modules"].values() for s in m["sampled"].values())
             print(f"{g}: {dict(c)} in {rec['seconds'] / 60:.1f} min", flush=True)
     text = report(args.report)

@@ -4,21 +4,26 @@ pinning each one now fails (and passes again once the file is restored).
     python benchmarks/planted_bugs.py              # every bug
     python benchmarks/planted_bugs.py zoh resume   # some, by name
 
-Each bug is one textual edit of one source file (it must match exactly once); the file is restored from its
-original bytes whatever happens. A line per bug: its name, the pinned tests, and whether they failed with the
-bug (they must) and passed without it. Exit status 1 if a planted bug went unseen. Not part of the test suite:
-each bug runs its tests in a fresh pytest process (a few seconds to a minute each).
+Each bug is one textual edit of one source file (it must match exactly once), made in a private copy of the
+repository (build/planted/: src, tests, urdf, examples, pyproject.toml; the tests import that copy's package
+through PYTHONPATH), never in the working tree; the copy's file is restored after each bug. A line per bug: its
+name, the pinned tests, and whether they failed with the bug (they must) and passed without it. Exit status 1 if
+a planted bug went unseen. Not part of the test suite: each bug runs its tests in a fresh pytest process (a few
+seconds to a minute each).
 """
 
 from __future__ import annotations
 
+import os
+import shutil
 import subprocess
 import sys
 import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-SRC = ROOT / "src" / "nonholo_pin"
+COPY = ROOT / "build" / "planted"
+SRC = COPY / "src" / "nonholo_pin"
 
 #: name -> (file under src/nonholo_pin, text, planted text, pinned test node ids, what a user would see)
 BUGS = {
@@ -94,15 +99,27 @@ BUGS = {
 }
 
 
-def _pytest(tests: list[str]) -> tuple[int, float]:
+def _copy() -> None:
+    """build/planted/ afresh: the package (with its compiled kernels), the tests and their data."""
+    shutil.rmtree(COPY, ignore_errors=True)
+    for name in ("src", "tests", "urdf", "examples"):
+        shutil.copytree(ROOT / name, COPY / name, ignore=shutil.ignore_patterns("__pycache__"))
+    shutil.copy2(ROOT / "pyproject.toml", COPY / "pyproject.toml")
+
+
+def _pytest(tests: list[str]) -> tuple[int, set[str], float]:
+    """(pytest's exit status, the node ids that failed, seconds)."""
     start = time.perf_counter()
-    proc = subprocess.run([sys.executable, "-m", "pytest", "-q", "-x", "-p", "no:cacheprovider", *tests], cwd=ROOT,
-                          stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    return proc.returncode, time.perf_counter() - start
+    env = {**os.environ, "PYTHONPATH": str(COPY / "src")}
+    proc = subprocess.run([sys.executable, "-m", "pytest", "-q", "-rf", "-p", "no:cacheprovider", *tests], cwd=COPY,
+                          capture_output=True, text=True, env=env)
+    failed = {ln.split()[1] for ln in proc.stdout.splitlines() if ln.startswith("FAILED ")}
+    return proc.returncode, failed, time.perf_counter() - start
 
 
 def plant(name: str) -> tuple[bool, bool, float]:
-    """(the pinned tests failed with the bug, they pass without it, seconds with the bug)."""
+    """(every pinned test failed with the bug (one of its parameters at least), they all pass without it,
+    seconds with the bug)."""
     rel, old, new, tests, _ = BUGS[name]
     path = SRC / rel
     original = path.read_bytes()
@@ -111,11 +128,12 @@ def plant(name: str) -> tuple[bool, bool, float]:
         raise SystemExit(f"{name}: the text to replace occurs {text.count(old)} times in {rel}, not once")
     try:
         path.write_text(text.replace(old, new), encoding="utf-8")
-        code, seconds = _pytest(tests)
+        code, failed, seconds = _pytest(tests)
     finally:
         path.write_bytes(original)
-    clean, _ = _pytest(tests)
-    return code == 1, clean == 0, seconds
+    clean, _, _ = _pytest(tests)
+    every = all(any(f == t or f.startswith(t + "[") for f in failed) for t in tests)
+    return code == 1 and every, clean == 0, seconds
 
 
 def main(argv: list[str]) -> int:
@@ -123,6 +141,7 @@ def main(argv: list[str]) -> int:
     unknown = [n for n in names if n not in BUGS]
     if unknown:
         raise SystemExit(f"unknown bugs {unknown}; known: {', '.join(BUGS)}")
+    _copy()
     missed = 0
     for name in names:
         failed, clean, seconds = plant(name)

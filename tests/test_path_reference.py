@@ -122,6 +122,12 @@ def test_an_open_path_ending_on_a_curve_keeps_its_speed_to_the_end(tr):
     assert np.abs(speed - 0.5).max() <= 1e-7 * 0.5
 
 
+def test_whole_number_times_evaluate_as_the_same_floats():
+    ref = PathReference(u_turn(), XAligned(), speed=0.5)
+    for a, b in zip(ref.evaluate(np.arange(0, 20)), ref.evaluate(np.arange(0, 20, dtype=float))):
+        np.testing.assert_array_equal(a, b)
+
+
 def _fd_times(ref, h):
     """Sample times for central differences, plus both sides of each anchor; no stencil straddles an anchor (the
     chained values jump there) or a break of the quintic pieces (u_d' has a kink there: the 5th derivative jumps,

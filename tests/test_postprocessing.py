@@ -47,9 +47,9 @@ from nonholo_pin.sim import run_arrays, scenario
 from .oracles.run_arrays import arrays_per_sample, contact_arrays_per_sample, normal_forces_per_sample
 
 #: The contact arrays against the momentum-balance oracle (central differences of the momentum, 1e-5 s): their
-#: truncation and round-off (measured when written: 3e-9 m g on the normal forces, 2e-9 relative on the friction
-#: use), far below what a lost term costs (a wheel's spin-up: 1e-4 m g; tiago's arm: 0.1 m g).
-CONTACT_TOL = 1e-7
+#: truncation and round-off (measured when written: at most 8e-12 m g on the normal forces, 5e-12 on the friction
+#: use, over the runs below), far below what a lost term costs (tiago's arm and torso: 0.1 m g).
+CONTACT_TOL = 1e-9
 #: The instants the contact oracle is evaluated at: this many, evenly spread over the run.
 CONTACT_ROWS = 81
 

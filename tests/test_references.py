@@ -140,3 +140,45 @@ def test_non_finite_reference_is_refused():
                         lambda t: np.array([1.0, 0.0]), lambda t: np.zeros(2))
     with pytest.raises(nh.TrajectoryError, match=r"not finite at t = 1\.01 s"):
         check_reference(bad, 5.0, 1e-2)
+
+
+# ------------------------------------------------------------------------------------------ names and presets
+def test_references_for_lists_the_shipped_references_each_vehicle_can_use():
+    """The circle needs a heading form, the sine an x-aligned one: the differential drive has both, the car only
+    its n = 4 x-aligned form; asking the car for the circle says which fit."""
+    from nonholo_pin.control.presets import make_reference, references_for
+
+    car = nh.load_robot("carlike")
+    assert references_for(nh.load_robot("diffdrive").vehicle) == ["circle", "sine"]
+    assert references_for(car.vehicle) == ["sine"]
+    with pytest.raises(nh.VehicleError) as err:
+        make_reference("circle", vehicle=car.vehicle)
+    assert "References that fit a carlike: sine (--reference)" in str(err.value) and err.value.reference == "circle"
+
+
+def test_tiago_joint_preset_is_the_home_pose_moving_as_its_sinusoids():
+    """TIAGo's preset: q_joints at the home pose (torso 0.15 m, arm_2 -1.34 rad, ...), and the target
+    q_d(t) = c + A sin(w t) for the moving joints (torso 0.05 m at 0.4 rad/s), c for the others."""
+    from nonholo_pin.control.presets import joint_preset
+
+    robot = nh.load_robot("tiago_no_hand")
+    q, target = joint_preset(robot)
+    model = robot.model
+    for name, value in (("torso_lift_joint", 0.15), ("arm_2_joint", -1.34), ("arm_4_joint", 1.94)):
+        assert q[model.joints[model.getJointId(name)].idx_q] == value
+    names = robot.free_joint_names
+    t = 1.7
+    qd, qd_dot, _ = target(t, len(names))
+    i = names.index("torso_lift_joint")
+    assert qd[i] == pytest.approx(0.15 + 0.05 * np.sin(0.4 * t), rel=1e-14)
+    assert qd_dot[i] == pytest.approx(0.05 * 0.4 * np.cos(0.4 * t), rel=1e-14)
+    j = names.index("arm_3_joint")  # not among the moves: held at its centre
+    assert qd[j] == -0.2 and qd_dot[j] == 0.0
+    assert joint_preset(nh.load_robot("diffdrive")) == (None, None)
+
+
+@pytest.mark.parametrize("make", [lambda: SinePath(), lambda: nh.Circle()], ids=["sine", "circle"])
+def test_whole_number_times_evaluate_as_the_same_floats(make):
+    ref = make()
+    for a, b in zip(ref.evaluate_many(np.arange(0, 12)), ref.evaluate_many(np.arange(0, 12, dtype=float))):
+        np.testing.assert_array_equal(a, b)

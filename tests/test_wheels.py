@@ -323,3 +323,83 @@ def test_row_signs_point_the_longitudinal_row_along_base_x(variant, root, tmp_pa
             assert abs(lat_row[w.idx_v]) <= TOL
             assert np.abs(lat_row[steering]).max(initial=0.0) <= TOL
     assert robot.dropped_rows == [f"{robot.wheels[1].joint_name}:lateral"]
+
+
+def test_a_screw_joint_is_not_a_wheel_and_a_callers_radius_gets_the_spin_axis():
+    """A helical joint (nv = 1, turning about y while it advances 0.1 m a radian) is refused as a wheel: only a
+    joint that turns without moving its origin rolls. ``urdf_radius`` (radius None) is asked with each wheel's
+    name and its spin axis in the joint frame, and the wheel takes what it returns."""
+    model = pin.Model()
+    root = model.addJoint(0, pin.JointModelPlanar(), pin.SE3.Identity(), "root")
+    model.appendBodyToJoint(root, pin.Inertia.FromSphere(10.0, 0.1), pin.SE3.Identity())
+    screw = model.addJoint(root, pin.JointModelHelicalUnaligned(np.array([0.0, 1.0, 0.0]), 0.1),
+                           pin.SE3(np.eye(3), np.array([0.0, 0.2, 0.0])), "screw")
+    model.appendBodyToJoint(screw, pin.Inertia.FromSphere(1.0, 0.1), pin.SE3.Identity())
+    with pytest.raises(nh.WheelError, match="is not a single revolute joint") as info:
+        find_wheels(model, ["screw"], [0.1], 1)
+    assert info.value.joint == "screw"
+    model = pin.buildModelFromXML(DIFF_URDF.read_text(), pin.JointModelPlanar())
+    asked = []
+    wheels = find_wheels(model, ["wheel_left_joint", "wheel_right_joint"], [None, None], 1,
+                         lambda name, axis: asked.append((name, axis)) or (0.1 if "left" in name else 0.11))
+    assert [w.radius for w in wheels] == [0.1, 0.11]
+    assert [n for n, _ in asked] == ["wheel_left_joint", "wheel_right_joint"]
+    for (_, axis), w in zip(asked, wheels):
+        np.testing.assert_array_equal(axis, w.axis_local)
+
+
+def test_round_mesh_radius_width_and_centre_offset_of_a_ring():
+    """A dense ring of radius r = 0.1 m, 0.04 m wide along its axis (y), its centre d = 3e-4 m off the axis (x):
+    radius r + d (the farthest vertex), width 0.04, offset along the axis 0.005 (it spans [-0.015, 0.025]), and
+    the centre's distance from the axis d (half the largest difference of the reach in opposite directions);
+    vertices all on the axis are no wheel (radius 0)."""
+    from nonholo_pin.model.detection import round_mesh
+
+    r, d = 0.1, 3e-4
+    th = np.linspace(0.0, 2 * np.pi, 7200, endpoint=False)
+    ring = np.array([(d + r * np.cos(t), y, r * np.sin(t)) for y in (-0.015, 0.025) for t in th])
+    radius, width, offset, off = round_mesh(ring, np.array([0.0, 1.0, 0.0]))
+    assert radius == pytest.approx(r + d, rel=1e-12)
+    assert width == pytest.approx(0.04, rel=1e-12) and offset == pytest.approx(0.005, rel=1e-12)
+    assert off == pytest.approx(d, rel=1e-6)
+    assert round_mesh(np.array([[0.0, -0.01, 0.0], [0.0, 0.02, 0.0]]), np.array([0.0, 1.0, 0.0])) is None
+
+
+_MESH_WHEELS = """<?xml version="1.0"?>
+<robot name="mesh_wheels">
+  <link name="base"><inertial><mass value="5"/><inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.1"/>\
+</inertial></link>
+  <link name="wl"><inertial><mass value="1"/><inertia ixx="0.003" ixy="0" ixz="0" iyy="0.003" iyz="0" izz="0.005"/>\
+</inertial><collision><origin xyz="0 0 0.01"/><geometry><mesh filename="MESH"/></geometry></collision></link>
+  <link name="wr"><inertial><mass value="1"/><inertia ixx="0.003" ixy="0" ixz="0" iyy="0.003" iyz="0" izz="0.005"/>\
+</inertial><collision><origin xyz="0 0 0.01"/><geometry><mesh filename="MESH"/></geometry></collision></link>
+  <joint name="jl" type="continuous"><parent link="base"/><child link="wl"/>
+    <origin xyz="0 0.2 0" rpy="-1.5707963267948966 0 0"/><axis xyz="0 0 1"/></joint>
+  <joint name="jr" type="continuous"><parent link="base"/><child link="wr"/>
+    <origin xyz="0 -0.2 0" rpy="-1.5707963267948966 0 0"/><axis xyz="0 0 1"/></joint>
+  <link name="caster"><collision><origin xyz="0.3 0 -0.07"/><geometry><sphere radius="0.03"/></geometry></collision>\
+</link>
+  <joint name="caster_joint" type="fixed"><parent link="base"/><child link="caster"/></joint>
+</robot>
+"""
+
+
+def test_wheels_from_collision_meshes_take_the_meshs_radius_width_and_offset(tmp_path):
+    """Wheels whose only geometry is a collision mesh (an STL cylinder r = 0.1 m, 0.04 m long, about its z axis
+    = the joint's axis) placed 0.01 m along the axis: each is a wheel of radius 0.1 m, width 0.04 m, its tyre
+    0.01 m along the axis from the joint (the mesh's placement applied), read from the collision mesh."""
+    import trimesh
+
+    from nonholo_pin.model.urdf_params import parse_urdf
+
+    stl = tmp_path / "tyre.stl"
+    trimesh.creation.cylinder(radius=0.1, height=0.04, sections=256).export(stl)
+    urdf = parse_urdf(_MESH_WHEELS.replace("MESH", str(stl)))
+    assert detect_wheels(urdf).fixed == ()  # a mesh that cannot be looked up makes no wheel
+    layout = detect_wheels(urdf, resolve=Path)
+    assert [w.joint for w in layout.fixed] == ["jl", "jr"]
+    for w in layout.fixed:
+        # an STL holds float32 vertices
+        assert w.shape.radius == pytest.approx(0.1, rel=1e-6) and w.shape.width == pytest.approx(0.04, rel=1e-6)
+        assert w.shape.offset == pytest.approx(0.01, abs=1e-7)
+        assert w.shape.what.startswith(f"collision mesh {stl}") and w.shape.mesh == str(stl)
