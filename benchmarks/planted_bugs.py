@@ -96,6 +96,24 @@ BUGS = {
         ["tests/test_postprocessing.py::test_contact_arrays_equal_the_momentum_balance_and_the_wheels_own_forces",
          "tests/test_postprocessing.py::test_normal_forces_many_match_the_momentum_balance"],
         "a shared lateral row split against the normal forces (the old oracle reused wheel_forces)"),
+    "slip-threshold-default": (
+        "sim/mujoco_plant.py", "SLIP_THRESHOLD_M_PER_S = 1e-2", "SLIP_THRESHOLD_M_PER_S = 2e-2",
+        ["tests/test_mujoco_plant.py::test_contact_report_closed_forms"],
+        "the slip threshold's default off the documented 1 cm/s (the old test compared the constant with itself)"),
+    "step-cost-mean": (
+        "sim/compare.py", "return float(np.median(per) * 1e6)", "return float(np.mean(per) * 1e6)",
+        ["tests/test_compare.py::test_step_cost_is_the_median_step_time_on_states_of_the_run"],
+        "the comparison's step cost a mean (one slow step moves it), not the median (the old test: cost > 0)"),
+    "plot-path-axes": (
+        "outputs/plots.py", 'ax.plot(a["pose"][:, 0], a["pose"][:, 1], color="tab:red", label="actual")',
+        'ax.plot(a["pose"][:, 1], a["pose"][:, 0], color="tab:red", label="actual")',
+        ["tests/test_outputs.py::test_plots_draw_the_runs_series_against_labelled_axes"],
+        "the x-y plot's actual path drawn with its axes swapped (the old test: the image is not blank)"),
+    "plot-wrong-series": (
+        "outputs/plots.py", 'ax.plot(t, a["normal_force"][:, i], lw=1.0, label=s["supports"][i])',
+        'ax.plot(t, a["normal_force"][:, -1 - i], lw=1.0, label=s["supports"][i])',
+        ["tests/test_outputs.py::test_plots_draw_the_runs_series_against_labelled_axes"],
+        "each support's normal force drawn under another support's name"),
 }
 
 

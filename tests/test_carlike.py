@@ -102,8 +102,8 @@ def car_reference():
 
 def test_sine_reference_passes_the_checks_for_the_car(car_reference):
     """Assumption 1's numbers for the sine path y = A sin(k x) at speed V (defaults A = 0.5, k = 0.5 1/m, V = 0.5
-    m/s) on x = V t: u1d = x' = V, so its bound D = V and its variation T = 0 (constant) over 30 s; (8) for n = 4
-    is checked with the other references (test_references.py)."""
+    m/s) on x = V t: u1d = x' = V is constant over 30 s, so D = V and |u1d - D| = 0, and the margin T must lie
+    strictly between that 0 and |D|; (8) for n = 4 is checked with the other references (test_references.py)."""
     check = check_reference(car_reference, 30.0, 1e-3)
     assert check.u1_range == pytest.approx((0.5, 0.5), rel=1e-12) and check.D == pytest.approx(0.5, rel=1e-12)
     assert 0.0 < check.T < abs(check.D)  # |u1d - D| = 0 < T < |D|
