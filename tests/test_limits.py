@@ -260,14 +260,31 @@ def test_a_tuning_candidate_that_stops_is_a_candidate_that_does_not_fit():
     assert result.chosen["fits"] and result.run.summary["saturated_fraction"] == 0.0
 
 
-def test_a_joint_name_with_a_colon_is_reported(tmp_path):
-    """Row labels are '<joint>:<kind>': a joint name holding ':' still maps to its wheel."""
-    text = (ROOT / "urdf" / "diffdrive.urdf").read_text().replace("wheel_left_joint", "left:wheel")
+@pytest.mark.parametrize("joint", ["wheel_left_joint", "wheel_right_joint"])
+def test_a_joint_name_with_a_colon_is_reported(tmp_path, joint):
+    """Row labels are '<joint>:<kind>': a joint name holding ':' still maps to its wheel, on the wheel that
+    keeps the shared lateral row (left) and on the one whose lateral row is dropped (right)."""
+    renamed = joint.replace("wheel_", "").replace("_joint", "") + ":wheel"
+    text = (ROOT / "urdf" / "diffdrive.urdf").read_text().replace(joint, renamed)
     path = tmp_path / "colon.urdf"
     path.write_text(text)
     run = run_tracking(nh.load_robot(path), make_reference("circle"), duration=0.5)
-    assert run.summary["constraint_labels"][0] == "left:wheel:longitudinal"
+    assert f"{renamed}:longitudinal" in run.summary["constraint_labels"]
     assert np.all(np.isfinite(run.arrays["friction_use"]))
+
+
+def test_friction_use_of_a_lifted_wheel_is_infinite_without_a_warning():
+    """|f_t| / (mu N): 3-4-5 forces over mu N = 0.5 x 10 N is 1; a wheel with N = 0 or N < 0 carries nothing
+    (inf), silently (no division warning escapes)."""
+    import warnings
+
+    from nonholo_pin.model.friction import friction_use
+
+    forces = np.array([[[3.0, 4.0], [3.0, 4.0], [0.0, 0.0]]])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        use = friction_use(forces, np.array([[10.0, 0.0, -2.0]]), 0.5)
+    np.testing.assert_array_equal(use, [[1.0, np.inf, np.inf]])
 
 
 def test_a_base_actuator_pushing_above_the_ground_shifts_load_forward():
@@ -320,3 +337,78 @@ def test_a_lateral_push_above_the_ground_loads_the_wheel_on_its_side():
     right = next(i for i, s in enumerate(loads.supports) if s.kind == "wheel" and s.position[1] < 0)
     rest = loads.at_rest()
     assert N[left] - rest[left] > 0 > N[right] - rest[right]
+
+
+# ------------------------------------------------------------------------------------------------ summaries
+def _limits_controller(effort, velocity, revolute, bound, supports=("w1", "w2", "caster")):
+    from types import SimpleNamespace
+
+    lim = ActuatorLimits(["a", "b", "c"], np.array(effort, dtype=float), np.array(velocity, dtype=float),
+                         ["N m", "N m", "N"], np.array(revolute, dtype=bool))
+    robot = SimpleNamespace(supports=[SimpleNamespace(name=n) for n in supports])
+    return SimpleNamespace(limits=lim, torque_bound=bound, B=np.eye(3), robot=robot)
+
+
+def test_limits_summary_reads_its_numbers_off_the_arrays():
+    """Two samples written by hand, every entry worked out here: the peak torque over the revolute actuators
+    (|-3| = 3 N m), the peak ratio to the URDF effort where there is one (90 / 100 on the prismatic one beats
+    1.5 / 2), the speed ratio (8 / 10), the friction use over the held wheels (1.2 > 1: slip), a negative
+    normal force (tip-over), the saturated fraction (1 of 2)."""
+    from types import SimpleNamespace
+
+    from nonholo_pin.sim.run_arrays import limits_summary
+
+    nan, inf = float("nan"), float("inf")
+    law = _limits_controller([2.0, nan, 100.0], [10.0, nan, 0.5], [True, True, False], np.array([1.5, inf, 80.0]))
+    a = {"tau": np.array([[1.0, -3.0, 50.0], [-1.5, 2.0, -90.0]]), "v": np.array([[5.0, 1.0, 0.2], [-8.0, 7.0, 0.1]]),
+         "friction_use": np.array([[0.3, inf], [1.2, 0.5]]), "normal_force": np.array([[10.0, 5.0, -1.0],
+                                                                                       [12.0, 3.0, 2.0]]),
+         "saturated": np.array([True, False])}
+    s = limits_summary(law, SimpleNamespace(names=["w1", "w2", "caster"]), a, 0.7)
+    assert s == {"supports": ["w1", "w2", "caster"], "actuators": ["a", "b", "c"], "torque_limits": [2.0, None, 100.0],
+                 "torque_limit_units": ["N m", "N m", "N"], "torque_limits_applied": [1.5, None, 80.0],
+                 "peak_torque_Nm": 3.0, "peak_torque_ratio": pytest.approx(0.9, rel=1e-15),
+                 "saturated_fraction": 0.5, "velocity_limits": [10.0, None, 0.5],
+                 "peak_velocity_ratio": pytest.approx(0.8, rel=1e-15), "min_normal_force_N": -1.0,
+                 "peak_friction_use": 1.2, "friction_coefficient": 0.7, "slip_predicted": True,
+                 "tip_over_predicted": True}
+    # no stance, no limits, no revolute actuator: the robot's own supports named, the rest None (peak torque 0)
+    bare = _limits_controller([nan] * 3, [nan] * 3, [False] * 3, None)
+    s = limits_summary(bare, None, dict(a, friction_use=np.full((2, 2), inf)), 0.7)
+    assert s["supports"] == ["w1", "w2", "caster"] and s["peak_torque_Nm"] == 0.0
+    assert s["torque_limits"] == [None] * 3 and s["torque_limits_applied"] is None
+    assert (s["peak_torque_ratio"], s["peak_velocity_ratio"], s["peak_friction_use"]) == (None, None, None)
+    assert (s["min_normal_force_N"], s["slip_predicted"], s["tip_over_predicted"]) == (None, None, None)
+    # within every bound: no slip, no tip-over
+    calm = dict(a, friction_use=np.array([[0.3, 0.2], [0.9, 0.5]]), normal_force=np.abs(a["normal_force"]))
+    s = limits_summary(law, SimpleNamespace(names=["w1", "w2", "caster"]), calm, 0.7)
+    assert (s["slip_predicted"], s["tip_over_predicted"], s["min_normal_force_N"]) == (False, False, 1.0)
+
+
+def test_contact_summary_compares_the_predicted_and_measured_contact_forces():
+    """A friction plant's arrays written by hand: lambda measured 0.3 N rms off the prediction (second half),
+    the normal forces 1 N off 50 N, one wheel slipping at 5 mm/s (3-4-5), a stray contact of 7.5 N at one
+    instant; without predicted normal forces (no stance) their comparison is None and the strays are 0."""
+    from nonholo_pin.sim.run_arrays import contact_summary
+
+    n = 101
+    t = np.linspace(0.0, 10.0, n)
+    lam_p = np.full((n, 3), 3.0)
+    lam_m = lam_p + np.where(np.arange(n) % 2, 0.3, -0.3)[:, None]
+    lam_m[t < 5.0] = 100.0  # the first half is left out
+    slip = np.zeros((n, 2, 2))
+    slip[70, 1] = (3e-3, -4e-3)
+    stray = np.zeros((n, 2))
+    stray[80, 1] = 7.5
+    a = {"t": t, "lam_controller": lam_p, "contact_force": lam_m, "wheel_slip": slip,
+         "normal_force": np.full((n, 2), 50.0), "measured_normal_force": np.full((n, 2), 51.0),
+         "stray_contact_force": stray}
+    s = contact_summary(a)
+    assert s["contact_force_rms_error_N"] == pytest.approx(0.3, rel=1e-12)
+    assert s["normal_force_rms_error_N"] == pytest.approx(1.0, rel=1e-12)
+    assert s["normal_force_rms_relative"] == pytest.approx(0.02, rel=1e-12)
+    assert s["max_slip_m_per_s"] == pytest.approx(5e-3, rel=1e-12) and not s["slip_detected"]
+    assert s["max_stray_contact_force_N"] == 7.5
+    bare = contact_summary(dict(a, normal_force=np.zeros((n, 0)), stray_contact_force=np.zeros((n, 0))))
+    assert bare["normal_force_rms_error_N"] is None and bare["max_stray_contact_force_N"] == 0.0
+    assert bare["contact_force_rms_error_N"] == pytest.approx(0.3, rel=1e-12)

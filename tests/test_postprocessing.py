@@ -175,6 +175,58 @@ def test_summary_from_the_oracle_arrays_is_the_same(recorded):
         assert run.summary[key] == pytest.approx(_summary_value(key, oracle), rel=1e-10, abs=1e-15), (name, key)
 
 
+#: summary.json's fields every run writes (public: added to, never renamed or removed); the plant's, the
+#: reference's and the faults' extra fields come on top.
+PUBLIC_SUMMARY_FIELDS = (
+    "robot", "root", "vehicle", "reference", "transform", "reference_origin", "chained_dim", "chained_units",
+    "duration_s", "dt_s", "steps", "sampling", "offset", "k1_per_s", "poles_s_time", "c", "Kz_per_s", "force_case",
+    "assumption1_D", "assumption1_T", "designed_slowest_rate_per_s", "final_position_error_m",
+    "final_heading_error_rad", "rms_position_error_m", "final_chained_error_norm", "final_z_norm",
+    "max_force_error_N", "max_lambda_mismatch_N", "max_constraint_violation", "final_joint_error_max",
+    "constraint_labels", "wall_time_s", "realtime_factor", "supports", "actuators", "torque_limits",
+    "torque_limit_units", "torque_limits_applied", "peak_torque_Nm", "peak_torque_ratio", "saturated_fraction",
+    "velocity_limits", "peak_velocity_ratio", "min_normal_force_N", "peak_friction_use", "friction_coefficient",
+    "slip_predicted", "tip_over_predicted", "stance", "snapped_joints", "controller", "plant")
+
+
+def test_summary_has_the_public_fields_with_the_runs_numbers(recorded):
+    """Every public field is there, and the run-level ones are the run's: the reference's and transform's names
+    and units, the steps and step, Assumption 1's D and T from check_reference on the same horizon, the
+    lambda mismatch, chained and z norms and constraint violation from the oracle's arrays, the speed ratio from
+    v B over the URDF velocity limits, and duration = realtime factor x wall time."""
+    from nonholo_pin.control.references import check_reference
+
+    name, run, oracle, (robot, reference, controller, _), _ = recorded
+    s = run.summary
+    missing = [k for k in PUBLIC_SUMMARY_FIELDS if k not in s]
+    assert not missing, (name, missing)
+    t = oracle["t"]
+    dt = s["dt_s"]
+    assert s["steps"] == len(t) - 1 and t[-1] == pytest.approx(s["duration_s"], rel=1e-12)
+    assert np.diff(t) == pytest.approx(dt, rel=1e-9)
+    assert (s["root"], s["vehicle"], s["constraint_labels"]) == (robot.root, robot.vehicle.name,
+                                                                  robot.constraint_labels)
+    tr = reference.transform
+    assert (s["reference"], s["transform"], s["chained_dim"], s["chained_units"]) == (
+        reference.name, tr.name, len(tr.units), list(tr.units))
+    check = check_reference(reference, s["duration_s"], dt)
+    assert (s["assumption1_D"], s["assumption1_T"]) == (check.D, check.T)
+    assert s["max_lambda_mismatch_N"] == np.abs(oracle["lam"] - oracle["lam_controller"]).max()
+    assert s["final_chained_error_norm"] == pytest.approx(np.linalg.norm(oracle["y"][-1]), rel=1e-14, abs=1e-300)
+    assert s["final_z_norm"] == pytest.approx(np.linalg.norm(oracle["z"][-1]), rel=1e-14, abs=1e-300)
+    assert s["max_constraint_violation"] == pytest.approx(np.linalg.norm(oracle["constraint_velocity_rows"],
+                                                                         axis=1).max(), rel=1e-14)
+    vel = controller.limits.velocity
+    known = ~np.isnan(vel)
+    want = np.max(np.abs(oracle["v"] @ controller.B)[:, known] / vel[known]) if known.any() else None
+    assert s["peak_velocity_ratio"] == (None if want is None else pytest.approx(want, rel=1e-14)), name
+    assert s["realtime_factor"] * s["wall_time_s"] == pytest.approx(s["duration_s"], rel=1e-12)
+    g = controller.gains  # the law's record: its gains as built
+    assert (s["k1_per_s"], s["c"], s["Kz_per_s"]) == (g.k1, list(g.c), list(controller.Kz))
+    assert s["poles_s_time"] == list(np.real(g.poles)) and s["robot"] == str(robot.source.path)
+    assert s["force_case"] == controller.allocation.case and s["sampling"] in ("zoh", "stage")
+
+
 def _summary_value(key, a):
     """The summary entries that read recomputed arrays, from their definitions (run_arrays.run_summary)."""
     N = a["t"].size

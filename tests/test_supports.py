@@ -17,7 +17,7 @@ import pinocchio as pin
 import pytest
 
 import nonholo_pin as nh
-from nonholo_pin.model.loads import GroundLoads
+from nonholo_pin.model.loads import GroundLoads, ground_loads, stance_text
 from nonholo_pin.model.sources import resolve_package_uri
 from nonholo_pin.model.supports import Support, find_supports
 
@@ -501,6 +501,13 @@ def test_two_wheels_only_is_no_stable_stance(tmp_path):
         GroundLoads(robot)
     assert exc.value.supports == ["wheel_left_joint", "wheel_right_joint"]
     assert "caster" in str(exc.value)
+    # what a run's summary says instead of its normal forces: the same reason, with the two wheels named
+    loads, why = ground_loads(robot)
+    assert loads is None and why.startswith("no stable stance: 2 support(s) found (wheel_left_joint (wheel) at (")
+    assert stance_text(robot, None) == why
+    names = [s.name for s in find_supports(nh.load_robot("diffdrive"))]
+    loads, text = ground_loads(nh.load_robot("diffdrive"))
+    assert text == stance_text(None, loads) == f"{len(names)} supports: {', '.join(names)}" and len(names) >= 3
 
 
 def test_supports_on_one_line_is_no_stable_stance(tmp_path):
