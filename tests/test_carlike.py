@@ -255,3 +255,19 @@ def test_a_car_loaded_by_its_path_is_a_car():
     for _ in range(5):
         q = by_name.random_configuration(rng)
         assert np.array_equal(by_path.constraint_jacobian(q), by_name.constraint_jacobian(q))
+
+
+def test_a_chained_form_the_vehicle_lacks_is_refused_with_those_it_fits():
+    """The car has the n = 4 x-aligned form only (a shipped x-aligned reference gets it); the differential drive
+    has heading and x-aligned: asking either for another names the ones it fits."""
+    car, dd = nh.load_robot("carlike").vehicle, nh.load_robot("diffdrive").vehicle
+    assert isinstance(car.transform("x-aligned"), CarXAligned) and isinstance(car.transform(), CarXAligned)
+    with pytest.raises(nh.VehicleError) as info:
+        car.transform("heading")
+    assert str(info.value).startswith(f"a {car.name} has no 'heading' chained form; it fits car-x-aligned (the "
+                                      "heading form exists for the differential drive only)")
+    assert info.value.transform == "heading"
+    with pytest.raises(nh.VehicleError) as info:
+        dd.transform("car-x-aligned")
+    assert str(info.value).startswith(f"a {dd.name} has no 'car-x-aligned' chained form; it fits heading, x-aligned")
+    assert info.value.transform == "car-x-aligned"

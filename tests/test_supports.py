@@ -489,6 +489,14 @@ def test_steady_circle_load_transfer_matches_closed_form(tmp_path, root, V, rho)
     assert N_cf[outer] > rest[outer]
 
 
+@pytest.mark.parametrize("tol", [0.0, -1e-3, float("nan"), float("inf")])
+def test_a_contact_tolerance_that_is_not_a_positive_length_is_refused(diffdrive, tol):
+    with pytest.raises(nh.OptionError) as info:
+        find_supports(diffdrive, tol=tol)
+    assert str(info.value).startswith(f"tol must be a positive number of metres, got {tol}")
+    assert info.value.option == "tol" and (info.value.value == tol or math.isnan(tol))
+
+
 # ---------------------------------------------------------------------------------------------- bad stances
 def test_two_wheels_only_is_no_stable_stance(tmp_path):
     """The shipped diffdrive without its caster(s): GroundLoads refuses it (VehicleError, names listed)."""
