@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
@@ -101,6 +103,11 @@ def test_gains_from_poles_and_bandwidth():
     assert g.c == pytest.approx(np.poly([-1 + 1j, -1 - 1j, -2]).real[1:])
     b = gains_from_bandwidth(5, 2.0)
     assert b.n == 5 and b.k1 == 2.0 and np.allclose(np.roots(np.r_[1.0, b.c]), -2.0, atol=1e-3)
+    for bad in (0.0, -1.0, float("nan"), float("inf")):
+        with pytest.raises(nh.GainError) as info:
+            gains_from_bandwidth(5, bad)
+        assert str(info.value).startswith(f"bandwidth must be a positive number, got {bad}")
+        assert info.value.gain == "bandwidth" and (info.value.value == bad or math.isnan(bad))
 
 
 @pytest.mark.parametrize("poles", [[-1.0, 0.5], [0.0, -1.0], [1j, -1j]])

@@ -172,3 +172,31 @@ def test_a_singular_constraint_system_names_the_step_and_time():
     finally:
         del robot.constraint_jacobian
     assert info.value.t == 0.0 and info.value.info > 0
+
+
+def test_joint_sinusoids_are_their_closed_form_and_unnamed_joints_hold_their_centre():
+    """JointTarget.sinusoids: q_d = c + A sin(w t), q_d' = A w cos(w t), q_d'' = -A w^2 sin(w t) for the named
+    free joints (two of tiago's, given as whole numbers and floats), c and zero rates for the others; a name that
+    is not a free joint is refused with the free joints listed."""
+    robot = nh.load_robot("tiago_no_hand")
+    names = robot.free_joint_names
+    q0 = robot.neutral()
+    rng = np.random.default_rng(4)
+    c = rng.uniform(-0.3, 0.3, size=len(names))
+    q0 = robot.set_free_positions(q0, c)
+    c = robot.free_positions(q0)  # the centres as the configuration holds them
+    moves = {names[0]: (0.05, 2), names[3]: (-0.3, 0.5)}
+    target = JointTarget.sinusoids(robot, q0, moves)
+    for t in (0.0, 0.7, 3.1):
+        q_d, qd_d, qdd_d = target(t, len(names))
+        for j, n in enumerate(names):
+            A, w = moves.get(n, (0.0, 0.0))
+            assert q_d[j] == pytest.approx(c[j] + A * math.sin(w * t), rel=1e-15, abs=1e-15), (n, t)
+            assert qd_d[j] == pytest.approx(A * w * math.cos(w * t), rel=1e-15, abs=1e-15), (n, t)
+            assert qdd_d[j] == pytest.approx(-A * w * w * math.sin(w * t), rel=1e-15, abs=1e-15), (n, t)
+    assert np.abs(target(0.7, len(names))[1][[0, 3]]).min() > 0.01  # the named joints do move
+    with pytest.raises(nh.OptionError) as info:
+        JointTarget.sinusoids(robot, q0, {"elbow": (0.1, 1.0), names[1]: (0.1, 1.0)})
+    assert str(info.value).startswith(f"joint target names ['elbow'] are not free joints; free joints: "
+                                      f"{', '.join(names)}")
+    assert (info.value.option, info.value.value, info.value.known) == ("moves", ["elbow"], list(names))

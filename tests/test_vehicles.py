@@ -649,3 +649,52 @@ def test_cli_info_on_generated_variants(tmp_path):
     assert re.search(r"^vehicle\s+diffdrive,", caster, re.M)
     assert re.search(r"^\s+caster\s+caster_wheel_joint: .*'caster_swivel_joint' with 0\.05 m of trail", caster, re.M)
     assert "1 casters (caster_wheel_joint)" in caster
+
+
+def _wheel(joint, role, mount=None, why=""):
+    from nonholo_pin.model.detection import DetectedWheel
+
+    return DetectedWheel(joint, role, 0.1, np.array([0.0, 0.2, 0.1]), np.array([0.0, 1.0, 0.0]), mount=mount,
+                         why=why)
+
+
+def test_cylinders_welded_to_the_base_are_hinted_only_when_no_wheel_rolls():
+    """Layouts written by hand: cylinders on fixed joints and no rolling wheel (wheels drawn welded, perhaps):
+    the refusal keeps its hint on the arguments and adds the welded cylinders; with a wheel that rolls, or on a
+    base whose only wheels hang on a rocker, the same rule."""
+    from nonholo_pin.model.detection import WheelLayout
+    from nonholo_pin.model.vehicles import select_vehicle, unsupported_base
+
+    welded = WheelLayout(fixed=(), steered=(), casters=(), welded=("axle_l", "axle_r"))
+    with pytest.raises(nh.VehicleError) as info:
+        select_vehicle(welded)
+    msg = str(info.value)
+    assert msg.startswith("no vehicle class fits the wheels found (0 fixed, 0 steered, 0 casters)")
+    assert msg.endswith("pass wheels=[...] (--wheels) to name the wheel joints, steering=[...] (--steering) for a "
+                        "steered wheel's joint, or vehicle=... (--vehicle); cylinders on fixed joints (axle_l, "
+                        "axle_r): if they are wheels, make their joints continuous")
+    one = WheelLayout(fixed=(_wheel("w", "fixed"),), steered=(), casters=(), welded=("axle_l",))
+    with pytest.raises(nh.VehicleError) as info:
+        select_vehicle(one)
+    assert "cylinders on fixed joints" not in str(info.value) and str(info.value).endswith("or vehicle=... (--vehicle)")
+
+    rocker = _wheel("rw", "rocker", mount="bogie", why="below the base; hangs on the passive joint 'bogie'")
+    what, why = unsupported_base(WheelLayout(fixed=(), steered=(), casters=(), rockers=(rocker,), welded=("axle",)))
+    assert what == ("wheels on a joint that is not a vertical swivel on the base (rw hangs on the passive joint "
+                    "'bogie'; no wheel on the base, but cylinders on fixed joints (axle): if they are wheels, make "
+                    "their joints continuous)")
+    assert "move with respect to the base" in why
+    what, _ = unsupported_base(WheelLayout(fixed=(_wheel("w", "fixed"),), steered=(), casters=(), rockers=(rocker,),
+                                           welded=("axle",)))
+    assert what == "wheels on a joint that is not a vertical swivel on the base (rw hangs on the passive joint 'bogie')"
+
+
+@pytest.mark.parametrize("name,s", [("diffdrive", [0.3, -0.2, 0.7]), ("carlike", [0.3, -0.2, 0.7, 0.25])])
+def test_configuration_from_a_whole_number_array_is_a_float_copy(name, s):
+    """q given as integers (a user's np.zeros(nq, int)): the configuration is a float copy holding the state
+    exactly as given (cos and sin of the yaw, the steering angle), the input untouched."""
+    robot = nh.load_robot(name)
+    q_int = np.zeros(robot.nq, dtype=int)
+    q = robot.vehicle.configuration(q_int, np.array(s))
+    assert q.dtype == float and not q_int.any()
+    np.testing.assert_allclose(robot.vehicle.state(q), s, rtol=0, atol=1e-12)
