@@ -248,3 +248,29 @@ def test_every_random_J_with_two_equal_rows_is_refused(solve, error, extra_colum
         else:
             missed.append(seed)
     assert not missed, f"no {error.__name__} for seeds {missed}"
+
+
+def test_a_singular_force_split_names_the_system_that_failed():
+    """Each solve of the split says which system failed: the KKT system (five actuators pushing along one
+    direction: M = R^T B has rank 1), the square R^T B (two equal actuator columns), the steered square
+    [B B^T R, J^T] (here all zero)."""
+    from nonholo_pin.control.actuation import SteeredAllocation
+
+    rng = np.random.default_rng(5)
+    J = rng.normal(size=(M_ROWS, N_DOF))
+    R = sl.null_space(J)
+    w = rng.normal(size=N_DOF)
+    one_way = np.tile(rng.normal(size=(N_DOF, 1)), K + 1)
+    with pytest.raises(nh.SimulationError, match=r"^t = 2 s: the force split's KKT system is singular"):
+        allocate(R, J, one_way, w, np.zeros(M_ROWS), t=2.0)
+    B = rng.normal(size=(N_DOF, K))
+    B[:, 1] = B[:, 0]
+    with pytest.raises(nh.SimulationError, match=r"^the force split's R\^T B \(actuators miss a motion direction\) "
+                                                 r"is singular"):
+        allocate(R, J, B, w, np.zeros(M_ROWS))
+    car = nh.load_robot("carlike")
+    ex = car.vehicle.steering_expansion
+    B = np.eye(car.nv)[:, [i for i in range(car.nv) if i >= car.nv - ex.k]]
+    split = SteeredAllocation(ex, B)
+    with pytest.raises(nh.SimulationError, match=r"^t = 0\.5 s: the force split's \[B B\^T R, J\^T\] is singular"):
+        split.solve_with(np.zeros((car.nv, car.nv)), np.zeros((split.r, split.k)), np.ones(car.nv), t=0.5)

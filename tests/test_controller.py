@@ -200,3 +200,22 @@ def test_joint_sinusoids_are_their_closed_form_and_unnamed_joints_hold_their_cen
     assert str(info.value).startswith(f"joint target names ['elbow'] are not free joints; free joints: "
                                       f"{', '.join(names)}")
     assert (info.value.option, info.value.value, info.value.known) == ("moves", ["elbow"], list(names))
+
+
+@pytest.mark.parametrize("kz", [[3.0], [3.0, 3.0, 3.0]])
+def test_the_free_joints_shared_law_is_the_cascade_written_out(kz):
+    """control_plan's 3 x 5 map of (q_f, q_f', q_d, q_d', q_d'') against the free joints' law written here:
+    u_c = q_d' - Kq (q_f - q_d), z = q_f' - u_c, nu' = q_d'' - Kq (q_f' - q_d') - Kz z (one joint or several
+    sharing Kz); different gains or no free joint: no shared map."""
+    from nonholo_pin.control.control_plan import _free_law
+
+    Kq = 1.7
+    M = _free_law(Kq, np.array(kz))
+    rng = np.random.default_rng(6)
+    for _ in range(5):
+        qf, qfd, qd, qdd, qddd = rng.normal(size=5)
+        u = qdd - Kq * (qf - qd)
+        z = qfd - u
+        nu_dot = qddd - Kq * (qfd - qdd) - kz[0] * z
+        assert M @ np.array([qf, qfd, qd, qdd, qddd]) == pytest.approx([u, z, nu_dot], rel=1e-13, abs=1e-13)
+    assert _free_law(Kq, np.array([3.0, 2.0])) is None and _free_law(Kq, np.zeros(0)) is None
