@@ -219,3 +219,16 @@ def test_the_free_joints_shared_law_is_the_cascade_written_out(kz):
         nu_dot = qddd - Kq * (qfd - qdd) - kz[0] * z
         assert M @ np.array([qf, qfd, qd, qdd, qddd]) == pytest.approx([u, z, nu_dot], rel=1e-13, abs=1e-13)
     assert _free_law(Kq, np.array([3.0, 2.0])) is None and _free_law(Kq, np.zeros(0)) is None
+
+
+def test_a_car_pushed_at_its_base_in_world_axes_splits_its_forces_state_by_state():
+    """The car on the x-y-yaw root with every coordinate actuated (actuated="all"): the base's actuators push in
+    world axes, so the square steered split (body axes) is not built and the split is solved state by state;
+    the constraint forces it predicts are the plant's (its KKT solve) to 1e-6 N over 0.3 s."""
+    robot = nh.load_robot("carlike", root="xyyaw")
+    ref = nh.SinePath(transform=robot.vehicle.transform())
+    law = nh.MotionForceController(robot, ref, actuated="all")
+    assert law.plan.steering is not None and law.plan.steering.allocation is None
+    run = run_tracking(robot, ref, law, duration=0.3, offset=(0.0, 0.05, 0.02))
+    assert run.summary["max_lambda_mismatch_N"] <= 1e-6
+    assert np.isfinite(run.arrays["tau"]).all() and np.abs(run.arrays["tau"]).max() > 0.0

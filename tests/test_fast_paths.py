@@ -309,12 +309,15 @@ def test_cpp_acceleration_equals_the_checked_python_kkt(name):
         _close(data.lambda_c, lam_ref, 1e-10)
 
 
-def test_reference_state_is_the_derivative_of_the_reference_configuration():
-    """v_d and a_d of reference_state against central differences of q_d(t) and v_d(t) (base and arm)."""
-    robot, ctrl, q0, _ = _scenario("tiago_no_hand", "circle", preset=True)
+@pytest.mark.parametrize("name,reference", [("tiago_no_hand", "circle"), ("carlike", "sine")])
+def test_reference_state_is_the_derivative_of_the_reference_configuration(name, reference):
+    """v_d and a_d of reference_state against central differences of q_d(t) and v_d(t) (base and arm; base and
+    steering angle for the car, whose R_b changes along the reference)."""
+    robot, ctrl, q0, _ = _scenario(name, reference, preset=name == "tiago_no_hand")
     ctrl.step(0.0, q0, np.zeros(robot.nv))  # fixes the hold position
     h = 1e-5
-    keep = [0, 1, 2] + robot.free_indices  # wheel angles come from the template, not the motion
+    steer = [robot.vehicle.steering_idx_v] if name == "carlike" else []
+    keep = [0, 1, 2] + robot.free_indices + steer  # wheel angles come from the template, not the motion
     for t in (0.3, 1.7, 4.2):
         q_d, v_d, a_d = ctrl.reference_state(t, q0)
         q_p, v_p, _ = ctrl.reference_state(t + h, q0)
