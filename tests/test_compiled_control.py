@@ -293,6 +293,12 @@ def test_what_the_kernel_does_not_fit_takes_the_python_step_or_is_refused():
     circle = make_reference("circle", vehicle=robot.vehicle)
     with pytest.raises(OptionError, match="force reference"):
         MotionForceController(robot, circle, force_reference=lambda t: np.zeros(robot.m), kernel="compiled")
+    class Waving(JointTarget):  # a user's own target: its __call__ may be anything, the kernel cannot run it
+        pass
+
+    assert MotionForceController(robot, circle, joint_target=Waving()).kernel == "python"
+    with pytest.raises(OptionError, match="its joint target is a Waving, not a JointTarget"):
+        MotionForceController(robot, circle, joint_target=Waving(), kernel="compiled")
     with pytest.raises(OptionError, match="kernel must be") as err:
         MotionForceController(robot, circle, kernel="fast")
     assert (err.value.option, err.value.value) == ("kernel", "fast")
