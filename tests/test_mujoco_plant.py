@@ -377,6 +377,31 @@ def test_urdf_mujoco_cannot_compile_names_the_element(tmp_path):
     assert str(path) in str(info.value)
 
 
+def test_a_compile_error_names_the_joint_or_link_mujoco_names():
+    """MuJoCo's message ("Error: ...", then "Element name '...', id k", then notes) becomes one line naming the
+    URDF and the element: a joint of the robot in ``.joint``, anything else as its link (a geom's "#k" suffix
+    dropped) in ``.link``; no element named: neither, and no "there"."""
+    from types import SimpleNamespace
+
+    from nonholo_pin.sim.mujoco_model import _compile_error
+
+    src = SimpleNamespace(path=Path("robot.urdf"))
+    joints = ["wheel_left_joint", "wheel_right_joint"]
+    err = _compile_error(src, ValueError("Error: zero mass on a moving body\nElement name 'wheel_left_joint', "
+                                         "id 3\nspec state: compiled"), joints)
+    assert str(err) == ("MuJoCo cannot compile robot.urdf (element 'wheel_left_joint'): Error: zero mass on a moving "
+                        "body Element name 'wheel_left_joint', id 3. Fix the URDF there, or use the KKT plant "
+                        "(--plant kkt)")
+    assert (err.joint, err.link, err.path) == ("wheel_left_joint", None, "robot.urdf")
+    err = _compile_error(src, ValueError("Error: bad inertia.\nElement name 'caster_link#1', id 7"), joints)
+    assert (err.joint, err.link) == (None, "caster_link")
+    assert "(element 'caster_link#1'): Error: bad inertia" in str(err)
+    err = _compile_error(src, ValueError("something else went wrong.\nmore"), joints)
+    assert (err.joint, err.link) == (None, None)
+    assert str(err) == ("MuJoCo cannot compile robot.urdf: something else went wrong. Fix the URDF, or use the KKT "
+                        "plant (--plant kkt)")
+
+
 def test_divergent_run_stops_with_the_step_and_time(tmp_path, monkeypatch):
     """A base force of 5e9 N from t = 10 ms (B = I): MuJoCo flags a huge qacc or qvel; the run stops with
     a SimulationError carrying the step, the time, the warning and MuJoCo's own text, and writes no
