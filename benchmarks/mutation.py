@@ -134,16 +134,28 @@ def _mutmut_run(ws: Path, names: list[str], children: int, log) -> None:
                    cwd=ws, stdout=log, stderr=subprocess.STDOUT)
 
 
-def run_group(group: str, per_module: int, seed: int, children: int) -> dict:
+def _unrun(ws: Path, chosen: dict[str, list[str]]) -> list[str]:
+    """The chosen mutants mutmut has no result for yet (a run stopped part way)."""
+    return [n for module, ns in chosen.items() for n in ns
+            if _meta(ws, module).get("exit_code_by_key", {}).get(n) is None]
+
+
+def run_group(group: str, per_module: int, seed: int, children: int, resume: bool = False) -> dict:
+    """Generate the group's mutants, run the sample; ``resume``: keep the mutants and results a stopped run left
+    (the same source) and run only the sampled mutants without a result (a smaller sample of the same seed is a
+    subset of a larger one: ``random.sample`` draws the same first names)."""
     ws = workspace(group)
     with open(ws / "mutation.log", "a") as log:
         start = time.perf_counter()
-        generate(ws, children, log)
+        if not (resume and (ws / "mutants").is_dir()):
+            generate(ws, children, log)
         chosen = sample(ws, group, per_module, seed)
-        _mutmut_run(ws, [n for ns in chosen.values() for n in ns], children, log)
+        names = _unrun(ws, chosen) if resume else [n for ns in chosen.values() for n in ns]
+        if names:
+            _mutmut_run(ws, names, children, log)
         seconds = time.perf_counter() - start
     record = {"group": group, "per_module": per_module, "seed": seed, "seconds": seconds, "reruns": [],
-              "modules": {}}
+              "modules": {}, "resumed": resume}
     for module, ns in chosen.items():
         meta = _meta(ws, module)
         codes = meta.get("exit_code_by_key", {})
@@ -232,7 +244,8 @@ def report(path: Path) -> str:
         *rows,
         "",
         "Runs: " + "; ".join(f"{r['group']} {r['seconds'] / 60:.0f} min ({r['per_module']} a module, seed "
-                             f"{r['seed']}" + "".join(f", rerun of {x['mutants']}: {x['seconds'] / 60:.0f} min"
+                             f"{r['seed']}" + (", the rest of a stopped run" if r.get("resumed") else "")
+                             + "".join(f", rerun of {x['mutants']}: {x['seconds'] / 60:.0f} min"
                                                       for x in r.get("reruns", [])) + ")" for r in records) + ".",
         "",
         "## Survivors",
@@ -266,6 +279,8 @@ def main(argv=None) -> int:
     p.add_argument("--rerun-survivors", action="store_true",
                    help="run again only the last sample's mutants that were not killed (after new tests)")
     p.add_argument("--clean", action="store_true", help="remove build/mutation/<group> first (a fresh stats run)")
+    p.add_argument("--resume", action="store_true",
+                   help="keep a stopped run's mutants and results; run only the sampled mutants without a result")
     args = p.parse_args(argv)
     groups = [g for g in args.groups.split(",") if g]
     unknown = sorted(set(groups) - set(GROUPS))
@@ -278,7 +293,7 @@ def main(argv=None) -> int:
             if args.rerun_survivors:
                 rec = rerun_survivors(g, args.max_children)
             else:
-                rec = run_group(g, args.per_module, args.seed, args.max_children)
+                rec = run_group(g, args.per_module, args.seed, args.max_children, args.resume)
             c = Counter(s for m in rec["modules"].values() for s in m["sampled"].values())
             print(f"{g}: {dict(c)} in {rec['seconds'] / 60:.1f} min", flush=True)
     text = report(args.report)

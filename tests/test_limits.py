@@ -412,3 +412,25 @@ def test_contact_summary_compares_the_predicted_and_measured_contact_forces():
     bare = contact_summary(dict(a, normal_force=np.zeros((n, 0)), stray_contact_force=np.zeros((n, 0))))
     assert bare["normal_force_rms_error_N"] is None and bare["max_stray_contact_force_N"] == 0.0
     assert bare["contact_force_rms_error_N"] == pytest.approx(0.3, rel=1e-12)
+
+
+def test_wheel_forces_are_each_wheels_longitudinal_and_lateral_force():
+    """The diffdrive's rows (left longitudinal, left lateral shared by both wheels, right longitudinal): (N, 2
+    wheels, 2) forces, the longitudinal rows as they are, the shared lateral row split 3 : 1 by normal forces
+    30 N and 10 N (the right wheel's sign from the duplicate row), all of it to the left wheel when the right
+    one lifts."""
+    from nonholo_pin.model.friction import wheel_forces
+
+    robot = nh.load_robot("diffdrive")
+    cons = robot.constraints
+    labels = list(cons.labels)
+    lam = np.zeros((2, len(labels)))
+    lam[:, labels.index("wheel_left_joint:longitudinal")] = 5.0
+    lam[:, labels.index("wheel_right_joint:longitudinal")] = -2.0
+    lam[:, labels.index("wheel_left_joint:lateral")] = 8.0
+    f = wheel_forces(cons, lam, np.array([[30.0, 10.0], [30.0, 0.0]]))
+    (k, sign), = [v for key, v in cons.duplicates.items() if key == "wheel_right_joint:lateral"]
+    assert f.shape == (2, 2, 2)
+    np.testing.assert_array_equal(f[:, :, 0], [[5.0, -2.0], [5.0, -2.0]])
+    np.testing.assert_allclose(f[0, :, 1], [6.0, sign * 2.0], rtol=1e-15)
+    np.testing.assert_allclose(f[1, :, 1], [8.0, 0.0], rtol=1e-15)

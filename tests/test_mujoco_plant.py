@@ -485,3 +485,21 @@ def test_tiago_impossible_inertias_are_replaced_with_a_warning(tiago):
     fixed = mujoco_model.repair_inertia(np.array([2.371e-8, 2.833e-8, 3.849e-8, 6.119e-8, 1.179e-8, 7.74e-9]))
     assert fixed == pytest.approx(np.r_[[(2.371e-8 + 2.833e-8 + 3.849e-8) / 3] * 3, 0, 0, 0], rel=1e-12)
     assert mujoco_model.repair_inertia(np.array([0.1, 0.17, 0.25, 0.005, -0.008, 0.003])) is None
+
+
+def test_a_collision_mesh_that_cannot_be_found_is_warned_about_at_the_callers_line():
+    """convert_meshes leaves a collision mesh it cannot find out (the link does not collide), and says so in
+    one warning naming the link and its URI, attributed to the caller's line (not the library's)."""
+    from nonholo_pin.sim.mujoco_model import convert_meshes
+
+    robot = nh.load_robot("diffdrive")
+    text = robot.source.xml.replace("</robot>", """
+  <link name="bumper_link"><collision><geometry><mesh filename="package://nowhere/bumper.stl"/></geometry>
+  </collision></link>
+  <joint name="bumper_joint" type="fixed"><parent link="base_link"/><child link="bumper_link"/></joint>
+</robot>""")
+    with pytest.warns(UserWarning, match=r"the collision meshes of bumper_link \(package://nowhere/bumper\.stl\) "
+                                         r"cannot be found: those links do not collide on the MuJoCo plant; "
+                                         r"--package-dir DIR finds them") as seen:
+        convert_meshes(text, robot.source)
+    assert [Path(w.filename).name for w in seen if "cannot be found" in str(w.message)] == [Path(__file__).name]
