@@ -154,8 +154,15 @@ def run_group(group: str, per_module: int, seed: int, children: int, resume: boo
         if names:
             _mutmut_run(ws, names, children, log)
         seconds = time.perf_counter() - start
+    return _record(ws, group, per_module, seed, seconds, chosen, resume)
+
+
+def _record(ws: Path, group: str, per_module: int, seed: int, seconds: float, chosen: dict[str, list[str]],
+            resumed: bool) -> dict:
+    """The group's result.json from mutmut's results for the sample (``not checked``: a mutant a stopped run left
+    without a result; the report leaves those out of the kill rate and says how many)."""
     record = {"group": group, "per_module": per_module, "seed": seed, "seconds": seconds, "reruns": [],
-              "modules": {}, "resumed": resume}
+              "modules": {}, "resumed": resumed}
     for module, ns in chosen.items():
         meta = _meta(ws, module)
         codes = meta.get("exit_code_by_key", {})
@@ -244,7 +251,11 @@ def report(path: Path) -> str:
         *rows,
         "",
         "Runs: " + "; ".join(f"{r['group']} {r['seconds'] / 60:.0f} min ({r['per_module']} a module, seed "
-                             f"{r['seed']}" + (", the rest of a stopped run" if r.get("resumed") else "")
+                             f"{r['seed']}" + (", stopped and resumed: the wall time is not all of it"
+                                               if r.get("resumed") else "")
+                             + (f", {nc} not run before the run was stopped" if (nc := sum(
+                                 list(m["sampled"].values()).count("not checked") for m in r["modules"].values()))
+                                else "")
                              + "".join(f", rerun of {x['mutants']}: {x['seconds'] / 60:.0f} min"
                                                       for x in r.get("reruns", [])) + ")" for r in records) + ".",
         "",
@@ -279,6 +290,8 @@ def main(argv=None) -> int:
     p.add_argument("--rerun-survivors", action="store_true",
                    help="run again only the last sample's mutants that were not killed (after new tests)")
     p.add_argument("--clean", action="store_true", help="remove build/mutation/<group> first (a fresh stats run)")
+    p.add_argument("--record-only", action="store_true",
+                   help="write the group's result.json from the results mutmut has (a run stopped part way)")
     p.add_argument("--resume", action="store_true",
                    help="keep a stopped run's mutants and results; run only the sampled mutants without a result")
     args = p.parse_args(argv)
@@ -290,7 +303,10 @@ def main(argv=None) -> int:
         for g in groups:
             if args.clean:
                 shutil.rmtree(WORK / g, ignore_errors=True)
-            if args.rerun_survivors:
+            if args.record_only:
+                ws = workspace(g)
+                rec = _record(ws, g, args.per_module, args.seed, 0.0, sample(ws, g, args.per_module, args.seed), True)
+            elif args.rerun_survivors:
                 rec = rerun_survivors(g, args.max_children)
             else:
                 rec = run_group(g, args.per_module, args.seed, args.max_children, args.resume)
