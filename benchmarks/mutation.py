@@ -225,7 +225,7 @@ def report(path: Path) -> str:
             rows.append(f"| {module} | {rec['group']} | {m['generated']} | {len(m['sampled'])} | {c['killed']} | "
                         f"{c['timeout']} | {c['survived']} | {c['no tests']} | {_pct(killed, judged)} |")
             for name, status in m["sampled"].items():
-                if status in ("survived", "suspicious", "not checked", "no tests"):
+                if status in ("survived", "suspicious", "no tests"):  # "not checked": counted in the Runs line
                     span = m["spans"].get(name) or [0]
                     survivors.append((module, span[0], name, status, rec["group"]))
     killed = total["killed"] + total["timeout"]
@@ -236,7 +236,8 @@ def report(path: Path) -> str:
         f"{_mutmut_version()}, the groups and sample in its docstring); the numbers below are the last run's.",
         "",
         f"Over the runs: {total['generated']} mutants generated in these modules, "
-        f"{sum(len(m['sampled']) for r in records for m in r['modules'].values())} sampled and run, "
+        f"{sum(len(m['sampled']) for r in records for m in r['modules'].values())} sampled "
+        f"({total['not checked']} of them not run: a stopped run), "
         f"{total['killed']} killed by a failing test, {total['timeout']} by a timeout, {total['survived']} survived, "
         f"{total['no tests']} reached by no test: kill rate {_pct(killed, total['judged'])} of those run "
         "(killed + timed out over the mutants a test reached).",
