@@ -172,3 +172,63 @@ def test_a_singular_constraint_system_names_the_step_and_time():
     finally:
         del robot.constraint_jacobian
     assert info.value.t == 0.0 and info.value.info > 0
+
+
+def test_joint_sinusoids_are_their_closed_form_and_unnamed_joints_hold_their_centre():
+    """JointTarget.sinusoids: q_d = c + A sin(w t), q_d' = A w cos(w t), q_d'' = -A w^2 sin(w t) for the named
+    free joints (two of tiago's, given as whole numbers and floats), c and zero rates for the others; a name that
+    is not a free joint is refused with the free joints listed."""
+    robot = nh.load_robot("tiago_no_hand")
+    names = robot.free_joint_names
+    q0 = robot.neutral()
+    rng = np.random.default_rng(4)
+    c = rng.uniform(-0.3, 0.3, size=len(names))
+    q0 = robot.set_free_positions(q0, c)
+    c = robot.free_positions(q0)  # the centres as the configuration holds them
+    moves = {names[0]: (0.05, 2), names[3]: (-0.3, 0.5)}
+    target = JointTarget.sinusoids(robot, q0, moves)
+    for t in (0.0, 0.7, 3.1):
+        q_d, qd_d, qdd_d = target(t, len(names))
+        for j, n in enumerate(names):
+            A, w = moves.get(n, (0.0, 0.0))
+            assert q_d[j] == pytest.approx(c[j] + A * math.sin(w * t), rel=1e-15, abs=1e-15), (n, t)
+            assert qd_d[j] == pytest.approx(A * w * math.cos(w * t), rel=1e-15, abs=1e-15), (n, t)
+            assert qdd_d[j] == pytest.approx(-A * w * w * math.sin(w * t), rel=1e-15, abs=1e-15), (n, t)
+    assert np.abs(target(0.7, len(names))[1][[0, 3]]).min() > 0.01  # the named joints do move
+    with pytest.raises(nh.OptionError) as info:
+        JointTarget.sinusoids(robot, q0, {"elbow": (0.1, 1.0), names[1]: (0.1, 1.0)})
+    assert str(info.value).startswith(f"joint target names ['elbow'] are not free joints; free joints: "
+                                      f"{', '.join(names)}")
+    assert (info.value.option, info.value.value, info.value.known) == ("moves", ["elbow"], list(names))
+
+
+@pytest.mark.parametrize("kz", [[3.0], [3.0, 3.0, 3.0]])
+def test_the_free_joints_shared_law_is_the_cascade_written_out(kz):
+    """control_plan's 3 x 5 map of (q_f, q_f', q_d, q_d', q_d'') against the free joints' law written here:
+    u_c = q_d' - Kq (q_f - q_d), z = q_f' - u_c, nu' = q_d'' - Kq (q_f' - q_d') - Kz z (one joint or several
+    sharing Kz); different gains or no free joint: no shared map."""
+    from nonholo_pin.control.control_plan import _free_law
+
+    Kq = 1.7
+    M = _free_law(Kq, np.array(kz))
+    rng = np.random.default_rng(6)
+    for _ in range(5):
+        qf, qfd, qd, qdd, qddd = rng.normal(size=5)
+        u = qdd - Kq * (qf - qd)
+        z = qfd - u
+        nu_dot = qddd - Kq * (qfd - qdd) - kz[0] * z
+        assert M @ np.array([qf, qfd, qd, qdd, qddd]) == pytest.approx([u, z, nu_dot], rel=1e-13, abs=1e-13)
+    assert _free_law(Kq, np.array([3.0, 2.0])) is None and _free_law(Kq, np.zeros(0)) is None
+
+
+def test_a_car_pushed_at_its_base_in_world_axes_splits_its_forces_state_by_state():
+    """The car on the x-y-yaw root with every coordinate actuated (actuated="all"): the base's actuators push in
+    world axes, so the square steered split (body axes) is not built and the split is solved state by state;
+    the constraint forces it predicts are the plant's (its KKT solve) to 1e-6 N over 0.3 s."""
+    robot = nh.load_robot("carlike", root="xyyaw")
+    ref = nh.SinePath(transform=robot.vehicle.transform())
+    law = nh.MotionForceController(robot, ref, actuated="all")
+    assert law.plan.steering is not None and law.plan.steering.allocation is None
+    run = run_tracking(robot, ref, law, duration=0.3, offset=(0.0, 0.05, 0.02))
+    assert run.summary["max_lambda_mismatch_N"] <= 1e-6
+    assert np.isfinite(run.arrays["tau"]).all() and np.abs(run.arrays["tau"]).max() > 0.0

@@ -233,6 +233,23 @@ def test_one_value_bounds_the_revolute_actuators_and_leaves_prismatic_ones_their
         assert bound == (3.0 if kind in ("revolute", "continuous") else effort), name
 
 
+def test_peak_torque_ratio_is_taken_against_the_urdf_effort_not_the_applied_bound():
+    """tiago_no_hand bounded at 3 N m (its wheels' URDF effort is 6 N m) saturates from 0.5 m off: the wheels
+    reach the 3 N m bound and the ratio is max |tau_i| / effort_i with the efforts read from the URDF text: 0.5."""
+    robot = nh.load_robot("tiago_no_hand")
+    q_joints, target = joint_preset(robot, "tiago_no_hand")
+    circle = make_reference("circle")
+    law = nh.MotionForceController(robot, circle, joint_target=target, torque_limits=3.0)
+    run = run_tracking(robot, circle, law, duration=0.05, q_joints=q_joints)
+    s, tau = run.summary, run.arrays["tau"]
+    efforts = _urdf_limits("tiago_no_hand")
+    effort = np.array([np.nan if efforts[n][1] is None else efforts[n][1] for n in s["actuators"]])
+    assert effort[:2].tolist() == [6.0, 6.0] and np.abs(tau[:, :2]).max() == pytest.approx(3.0, abs=1e-12)
+    has = ~np.isnan(effort)
+    assert s["peak_torque_ratio"] == pytest.approx(np.max(np.abs(tau[:, has]) / effort[has]), rel=1e-12)
+    assert s["peak_torque_ratio"] == pytest.approx(0.5, abs=1e-12)
+
+
 def test_a_tuning_candidate_that_stops_is_a_candidate_that_does_not_fit():
     """The car's strongest candidates steer past the chained form's limit and stop with a StateError: the
     search records them (with the error) and goes on, instead of losing every run that fitted."""
@@ -246,14 +263,31 @@ def test_a_tuning_candidate_that_stops_is_a_candidate_that_does_not_fit():
     assert result.chosen["fits"] and result.run.summary["saturated_fraction"] == 0.0
 
 
-def test_a_joint_name_with_a_colon_is_reported(tmp_path):
-    """Row labels are '<joint>:<kind>': a joint name holding ':' still maps to its wheel."""
-    text = (ROOT / "urdf" / "diffdrive.urdf").read_text().replace("wheel_left_joint", "left:wheel")
+@pytest.mark.parametrize("joint", ["wheel_left_joint", "wheel_right_joint"])
+def test_a_joint_name_with_a_colon_is_reported(tmp_path, joint):
+    """Row labels are '<joint>:<kind>': a joint name holding ':' still maps to its wheel, on the wheel that
+    keeps the shared lateral row (left) and on the one whose lateral row is dropped (right)."""
+    renamed = joint.replace("wheel_", "").replace("_joint", "") + ":wheel"
+    text = (ROOT / "urdf" / "diffdrive.urdf").read_text().replace(joint, renamed)
     path = tmp_path / "colon.urdf"
     path.write_text(text)
     run = run_tracking(nh.load_robot(path), make_reference("circle"), duration=0.5)
-    assert run.summary["constraint_labels"][0] == "left:wheel:longitudinal"
+    assert f"{renamed}:longitudinal" in run.summary["constraint_labels"]
     assert np.all(np.isfinite(run.arrays["friction_use"]))
+
+
+def test_friction_use_of_a_lifted_wheel_is_infinite_without_a_warning():
+    """|f_t| / (mu N): 3-4-5 forces over mu N = 0.5 x 10 N is 1; a wheel with N = 0 or N < 0 carries nothing
+    (inf), silently (no division warning escapes)."""
+    import warnings
+
+    from nonholo_pin.model.friction import friction_use
+
+    forces = np.array([[[3.0, 4.0], [3.0, 4.0], [0.0, 0.0]]])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        use = friction_use(forces, np.array([[10.0, 0.0, -2.0]]), 0.5)
+    np.testing.assert_array_equal(use, [[1.0, np.inf, np.inf]])
 
 
 def test_a_base_actuator_pushing_above_the_ground_shifts_load_forward():
@@ -276,3 +310,130 @@ def test_a_base_actuator_pushing_above_the_ground_shifts_load_forward():
     m, g = loads.mass, loads.gravity
     assert N.sum() == pytest.approx(m * g, rel=1e-12)
     assert x @ N == pytest.approx(m * g * x_com + h * F, rel=1e-9)
+
+
+def test_a_lateral_push_above_the_ground_loads_the_wheel_on_its_side():
+    """At rest, the base actuators push to the left (+y) with F = 20 N at the base origin, h = 0.1 m above the
+    ground (from the URDF: the wheels' centres at the base origin, radius 0.1 m). Moments about the ground
+    point below the base origin: sum y_i N_i = m g y_com + h F (the push rolls the robot onto its left wheel),
+    sum x_i N_i = m g x_com, sum N = m g; the left wheel (y > 0) carries h F / (its y) more than at rest."""
+    import pinocchio as pin
+
+    from nonholo_pin.model.loads import GroundLoads
+
+    robot = nh.load_robot("diffdrive")
+    loads = GroundLoads(robot)
+    assert -robot.ground_height == pytest.approx(0.1, abs=1e-15)
+    q = robot.neutral()
+    zero = np.zeros((1, robot.nv))
+    F, h = 20.0, 0.1
+    N = loads.normal_forces_many(q[None], zero, zero, base_force=np.array([[0.0, F, 0.0]]))[0]
+    N1 = loads.normal_forces(q, zero[0], zero[0], base_force=np.array([0.0, F, 0.0]))
+    np.testing.assert_allclose(N1, N, rtol=1e-12, atol=0)
+    xy = np.array([s.position[:2] for s in loads.supports])
+    com = pin.centerOfMass(robot.model, robot.model.createData(), q)
+    m, g = loads.mass, loads.gravity
+    assert N.sum() == pytest.approx(m * g, rel=1e-12)
+    assert xy[:, 1] @ N == pytest.approx(m * g * com[1] + h * F, rel=1e-9)
+    assert xy[:, 0] @ N == pytest.approx(m * g * com[0], abs=1e-9 * m * g)
+    left = next(i for i, s in enumerate(loads.supports) if s.kind == "wheel" and s.position[1] > 0)
+    right = next(i for i, s in enumerate(loads.supports) if s.kind == "wheel" and s.position[1] < 0)
+    rest = loads.at_rest()
+    assert N[left] - rest[left] > 0 > N[right] - rest[right]
+
+
+# ------------------------------------------------------------------------------------------------ summaries
+def _limits_controller(effort, velocity, revolute, bound, supports=("w1", "w2", "caster")):
+    from types import SimpleNamespace
+
+    lim = ActuatorLimits(["a", "b", "c"], np.array(effort, dtype=float), np.array(velocity, dtype=float),
+                         ["N m", "N m", "N"], np.array(revolute, dtype=bool))
+    robot = SimpleNamespace(supports=[SimpleNamespace(name=n) for n in supports])
+    return SimpleNamespace(limits=lim, torque_bound=bound, B=np.eye(3), robot=robot)
+
+
+def test_limits_summary_reads_its_numbers_off_the_arrays():
+    """Two samples written by hand, every entry worked out here: the peak torque over the revolute actuators
+    (|-3| = 3 N m), the peak ratio to the URDF effort where there is one (90 / 100 on the prismatic one beats
+    1.5 / 2), the speed ratio (8 / 10), the friction use over the held wheels (1.2 > 1: slip), a negative
+    normal force (tip-over), the saturated fraction (1 of 2)."""
+    from types import SimpleNamespace
+
+    from nonholo_pin.sim.run_arrays import limits_summary
+
+    nan, inf = float("nan"), float("inf")
+    law = _limits_controller([2.0, nan, 100.0], [10.0, nan, 0.5], [True, True, False], np.array([1.5, inf, 80.0]))
+    a = {"tau": np.array([[1.0, -3.0, 50.0], [-1.5, 2.0, -90.0]]), "v": np.array([[5.0, 1.0, 0.2], [-8.0, 7.0, 0.1]]),
+         "friction_use": np.array([[0.3, inf], [1.2, 0.5]]), "normal_force": np.array([[10.0, 5.0, -1.0],
+                                                                                       [12.0, 3.0, 2.0]]),
+         "saturated": np.array([True, False])}
+    s = limits_summary(law, SimpleNamespace(names=["w1", "w2", "caster"]), a, 0.7)
+    assert s == {"supports": ["w1", "w2", "caster"], "actuators": ["a", "b", "c"], "torque_limits": [2.0, None, 100.0],
+                 "torque_limit_units": ["N m", "N m", "N"], "torque_limits_applied": [1.5, None, 80.0],
+                 "peak_torque_Nm": 3.0, "peak_torque_ratio": pytest.approx(0.9, rel=1e-15),
+                 "saturated_fraction": 0.5, "velocity_limits": [10.0, None, 0.5],
+                 "peak_velocity_ratio": pytest.approx(0.8, rel=1e-15), "min_normal_force_N": -1.0,
+                 "peak_friction_use": 1.2, "friction_coefficient": 0.7, "slip_predicted": True,
+                 "tip_over_predicted": True}
+    # no stance, no limits, no revolute actuator: the robot's own supports named, the rest None (peak torque 0)
+    bare = _limits_controller([nan] * 3, [nan] * 3, [False] * 3, None)
+    s = limits_summary(bare, None, dict(a, friction_use=np.full((2, 2), inf)), 0.7)
+    assert s["supports"] == ["w1", "w2", "caster"] and s["peak_torque_Nm"] == 0.0
+    assert s["torque_limits"] == [None] * 3 and s["torque_limits_applied"] is None
+    assert (s["peak_torque_ratio"], s["peak_velocity_ratio"], s["peak_friction_use"]) == (None, None, None)
+    assert (s["min_normal_force_N"], s["slip_predicted"], s["tip_over_predicted"]) == (None, None, None)
+    # within every bound: no slip, no tip-over
+    calm = dict(a, friction_use=np.array([[0.3, 0.2], [0.9, 0.5]]), normal_force=np.abs(a["normal_force"]))
+    s = limits_summary(law, SimpleNamespace(names=["w1", "w2", "caster"]), calm, 0.7)
+    assert (s["slip_predicted"], s["tip_over_predicted"], s["min_normal_force_N"]) == (False, False, 1.0)
+
+
+def test_contact_summary_compares_the_predicted_and_measured_contact_forces():
+    """A friction plant's arrays written by hand: lambda measured 0.3 N rms off the prediction (second half),
+    the normal forces 1 N off 50 N, one wheel slipping at 5 mm/s (3-4-5), a stray contact of 7.5 N at one
+    instant; without predicted normal forces (no stance) their comparison is None and the strays are 0."""
+    from nonholo_pin.sim.run_arrays import contact_summary
+
+    n = 101
+    t = np.linspace(0.0, 10.0, n)
+    lam_p = np.full((n, 3), 3.0)
+    lam_m = lam_p + np.where(np.arange(n) % 2, 0.3, -0.3)[:, None]
+    lam_m[t < 5.0] = 100.0  # the first half is left out
+    slip = np.zeros((n, 2, 2))
+    slip[70, 1] = (3e-3, -4e-3)
+    stray = np.zeros((n, 2))
+    stray[80, 1] = 7.5
+    a = {"t": t, "lam_controller": lam_p, "contact_force": lam_m, "wheel_slip": slip,
+         "normal_force": np.full((n, 2), 50.0), "measured_normal_force": np.full((n, 2), 51.0),
+         "stray_contact_force": stray}
+    s = contact_summary(a)
+    assert s["contact_force_rms_error_N"] == pytest.approx(0.3, rel=1e-12)
+    assert s["normal_force_rms_error_N"] == pytest.approx(1.0, rel=1e-12)
+    assert s["normal_force_rms_relative"] == pytest.approx(0.02, rel=1e-12)
+    assert s["max_slip_m_per_s"] == pytest.approx(5e-3, rel=1e-12) and not s["slip_detected"]
+    assert s["max_stray_contact_force_N"] == 7.5
+    bare = contact_summary(dict(a, normal_force=np.zeros((n, 0)), stray_contact_force=np.zeros((n, 0))))
+    assert bare["normal_force_rms_error_N"] is None and bare["max_stray_contact_force_N"] == 0.0
+    assert bare["contact_force_rms_error_N"] == pytest.approx(0.3, rel=1e-12)
+
+
+def test_wheel_forces_are_each_wheels_longitudinal_and_lateral_force():
+    """The diffdrive's rows (left longitudinal, left lateral shared by both wheels, right longitudinal): (N, 2
+    wheels, 2) forces, the longitudinal rows as they are, the shared lateral row split 3 : 1 by normal forces
+    30 N and 10 N (the right wheel's sign from the duplicate row), all of it to the left wheel when the right
+    one lifts."""
+    from nonholo_pin.model.friction import wheel_forces
+
+    robot = nh.load_robot("diffdrive")
+    cons = robot.constraints
+    labels = list(cons.labels)
+    lam = np.zeros((2, len(labels)))
+    lam[:, labels.index("wheel_left_joint:longitudinal")] = 5.0
+    lam[:, labels.index("wheel_right_joint:longitudinal")] = -2.0
+    lam[:, labels.index("wheel_left_joint:lateral")] = 8.0
+    f = wheel_forces(cons, lam, np.array([[30.0, 10.0], [30.0, 0.0]]))
+    (k, sign), = [v for key, v in cons.duplicates.items() if key == "wheel_right_joint:lateral"]
+    assert f.shape == (2, 2, 2)
+    np.testing.assert_array_equal(f[:, :, 0], [[5.0, -2.0], [5.0, -2.0]])
+    np.testing.assert_allclose(f[0, :, 1], [6.0, sign * 2.0], rtol=1e-15)
+    np.testing.assert_allclose(f[1, :, 1], [8.0, 0.0], rtol=1e-15)

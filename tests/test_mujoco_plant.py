@@ -331,8 +331,13 @@ def test_contact_report_closed_forms():
     assert rep["normal_force_rms_relative"] == pytest.approx(0.02, rel=1e-12)
     assert rep["max_slip_m_per_s"] == pytest.approx(5e-3, rel=1e-12)
     assert rep["max_lateral_slip_m_per_s"] == pytest.approx(4e-3, rel=1e-12)
-    assert not rep["slip_detected"] and rep["slip_threshold_m_per_s"] == mujoco_plant.SLIP_THRESHOLD_M_PER_S
+    # the documented default, 1 cm/s (docs/simulation.md, README): 5 mm/s is under it, 1.1 cm/s over it
+    assert not rep["slip_detected"] and rep["slip_threshold_m_per_s"] == 1e-2
+    fast = jv.copy()
+    fast[40, 1] = (6.6e-3, -8.8e-3)  # 1.1 cm/s
+    assert contact_report(t, lam_p, lam_m, fast)["slip_detected"]
     assert contact_report(t, lam_p, lam_m, jv, slip_threshold=4.9e-3)["slip_detected"]
+    assert not contact_report(t, lam_p, lam_m, jv, slip_threshold=5.1e-3)["slip_detected"]
     flat = contact_report(t, lam_p, lam_m, jv.reshape(101, 4))  # rows one by one: |J v| per row
     assert flat["max_slip_m_per_s"] == pytest.approx(4e-3) and flat["max_lateral_slip_m_per_s"] is None
     assert flat["normal_force_rms_error_N"] is None
@@ -370,6 +375,31 @@ def test_urdf_mujoco_cannot_compile_names_the_element(tmp_path):
         MujocoPlant(robot)
     assert info.value.link == "flag_link" and info.value.joint is None and info.value.path == str(path)
     assert str(path) in str(info.value)
+
+
+def test_a_compile_error_names_the_joint_or_link_mujoco_names():
+    """MuJoCo's message ("Error: ...", then "Element name '...', id k", then notes) becomes one line naming the
+    URDF and the element: a joint of the robot in ``.joint``, anything else as its link (a geom's "#k" suffix
+    dropped) in ``.link``; no element named: neither, and no "there"."""
+    from types import SimpleNamespace
+
+    from nonholo_pin.sim.mujoco_model import _compile_error
+
+    src = SimpleNamespace(path=Path("robot.urdf"))
+    joints = ["wheel_left_joint", "wheel_right_joint"]
+    err = _compile_error(src, ValueError("Error: zero mass on a moving body\nElement name 'wheel_left_joint', "
+                                         "id 3\nspec state: compiled"), joints)
+    assert str(err) == ("MuJoCo cannot compile robot.urdf (element 'wheel_left_joint'): Error: zero mass on a moving "
+                        "body Element name 'wheel_left_joint', id 3. Fix the URDF there, or use the KKT plant "
+                        "(--plant kkt)")
+    assert (err.joint, err.link, err.path) == ("wheel_left_joint", None, "robot.urdf")
+    err = _compile_error(src, ValueError("Error: bad inertia.\nElement name 'caster_link#1', id 7"), joints)
+    assert (err.joint, err.link) == (None, "caster_link")
+    assert "(element 'caster_link#1'): Error: bad inertia" in str(err)
+    err = _compile_error(src, ValueError("something else went wrong.\nmore"), joints)
+    assert (err.joint, err.link) == (None, None)
+    assert str(err) == ("MuJoCo cannot compile robot.urdf: something else went wrong. Fix the URDF, or use the KKT "
+                        "plant (--plant kkt)")
 
 
 def test_divergent_run_stops_with_the_step_and_time(tmp_path, monkeypatch):
@@ -455,3 +485,21 @@ def test_tiago_impossible_inertias_are_replaced_with_a_warning(tiago):
     fixed = mujoco_model.repair_inertia(np.array([2.371e-8, 2.833e-8, 3.849e-8, 6.119e-8, 1.179e-8, 7.74e-9]))
     assert fixed == pytest.approx(np.r_[[(2.371e-8 + 2.833e-8 + 3.849e-8) / 3] * 3, 0, 0, 0], rel=1e-12)
     assert mujoco_model.repair_inertia(np.array([0.1, 0.17, 0.25, 0.005, -0.008, 0.003])) is None
+
+
+def test_a_collision_mesh_that_cannot_be_found_is_warned_about_at_the_callers_line():
+    """convert_meshes leaves a collision mesh it cannot find out (the link does not collide), and says so in
+    one warning naming the link and its URI, attributed to the caller's line (not the library's)."""
+    from nonholo_pin.sim.mujoco_model import convert_meshes
+
+    robot = nh.load_robot("diffdrive")
+    text = robot.source.xml.replace("</robot>", """
+  <link name="bumper_link"><collision><geometry><mesh filename="package://nowhere/bumper.stl"/></geometry>
+  </collision></link>
+  <joint name="bumper_joint" type="fixed"><parent link="base_link"/><child link="bumper_link"/></joint>
+</robot>""")
+    with pytest.warns(UserWarning, match=r"the collision meshes of bumper_link \(package://nowhere/bumper\.stl\) "
+                                         r"cannot be found: those links do not collide on the MuJoCo plant; "
+                                         r"--package-dir DIR finds them") as seen:
+        convert_meshes(text, robot.source)
+    assert [Path(w.filename).name for w in seen if "cannot be found" in str(w.message)] == [Path(__file__).name]

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pinocchio as pin
@@ -45,12 +46,18 @@ from nonholo_pin.sim import run_arrays, scenario
 
 from .oracles.run_arrays import arrays_per_sample, contact_arrays_per_sample, normal_forces_per_sample
 
+#: The contact arrays against the momentum-balance oracle (central differences of the momentum, 1e-5 s): their
+#: truncation and round-off (measured when written: at most 8e-12 m g on the normal forces, 5e-12 on the friction
+#: use, over the runs below), far below what a lost term costs (tiago's arm and torso: 0.1 m g).
+CONTACT_TOL = 1e-9
+#: The instants the contact oracle is evaluated at: this many, evenly spread over the run.
+CONTACT_ROWS = 81
+
 TOL = 1e-12
 DURATION = 2.0
 WAYPOINTS = Path(__file__).resolve().parents[1] / "examples" / "waypoints.csv"
 #: Arrays whose computation changed (another order, numpy's trig): compared to TOL; all others bit for bit.
-RECOMPUTED = {"lam_d", "pose", "pose_d", "position_error", "heading_error", "normal_force", "friction_use",
-              "joint_error"}
+RECOMPUTED = {"lam_d", "pose", "pose_d", "position_error", "heading_error", "joint_error"}
 
 
 def _assert_close(name, a, b, tol=TOL):
@@ -79,6 +86,7 @@ _RUNS = {
     "diffdrive-100Hz": ("diffdrive", "circle", {"faults": nh.Faults(control_rate_hz=100.0)}),
     "diffdrive-baseline": ("diffdrive", "circle", {"controller": "fierro-lewis"}),
     "diffdrive-B=I": ("diffdrive", "circle", {"actuated": "all"}),
+    "diffdrive-B=I-xyyaw": ("diffdrive", "circle", {"actuated": "all", "root": "xyyaw"}),
     "diffdrive-xyyaw": ("diffdrive", "circle", {"root": "xyyaw"}),
 }
 
@@ -114,14 +122,15 @@ def recorded(request):
     rob, reference, controller, log, outputs, lam_d_of_t = captured["args"]
     oracle = arrays_per_sample(rob, reference, controller, log, outputs, lam_d_of_t)
     loads = GroundLoads(rob)
-    oracle.update(contact_arrays_per_sample(rob, loads, log, scenario.DEFAULT_FRICTION, controller.B))
+    rows = np.unique(np.linspace(0, len(log.t) - 1, CONTACT_ROWS).astype(int))
+    contact = rows, contact_arrays_per_sample(rob, log, scenario.DEFAULT_FRICTION, controller.B, rows)
     oracle["saturated"] = np.array([o.saturated for o in outputs], dtype=bool)
     oracle.update(log.extra)
-    return request.param, run, oracle, (rob, reference, controller, loads)
+    return request.param, run, oracle, (rob, reference, controller, loads), contact
 
 
 def test_arrays_equal_the_per_sample_oracle(recorded):
-    name, run, oracle, _ = recorded
+    name, run, oracle, _, _ = recorded
     arrays = run.arrays
     assert set(oracle) <= set(arrays), set(oracle) - set(arrays)
     for key, expected in oracle.items():
@@ -132,9 +141,26 @@ def test_arrays_equal_the_per_sample_oracle(recorded):
             np.testing.assert_array_equal(arrays[key], expected, err_msg=f"{name}: {key}")
 
 
+def test_contact_arrays_equal_the_momentum_balance_and_the_wheels_own_forces(recorded):
+    """Normal forces against the robot's momentum balance (every link's momentum, central differences; the
+    actuators' push on the base from the base Jacobian), friction use against each wheel's ground force (the
+    contact forces whose generalized force is J^T lambda): no code shared with GroundLoads or wheel_forces."""
+    name, run, _, (robot, *_), (rows, expected) = recorded
+    mg = robot.total_mass * float(np.linalg.norm(robot.model.gravity.linear))
+    normal = run.arrays["normal_force"][rows]
+    assert normal.shape == expected["normal_force"].shape, name
+    err = np.abs(normal - expected["normal_force"]).max()
+    assert err <= CONTACT_TOL * mg, f"{name}: normal forces {err:.3g} N off the momentum balance"
+    use, want = run.arrays["friction_use"][rows], expected["friction_use"]
+    finite = np.isfinite(want)
+    np.testing.assert_array_equal(use[~finite], want[~finite], err_msg=name)
+    err = np.abs(use[finite] - want[finite]).max()
+    assert err <= CONTACT_TOL * max(1.0, np.abs(want[finite]).max()), f"{name}: friction use {err:.3g} off"
+
+
 def test_summary_from_the_oracle_arrays_is_the_same(recorded):
     """The summary's entries are functions of the arrays: the oracle's arrays give the same ones."""
-    name, run, oracle, (robot, reference, controller, loads) = recorded
+    name, run, oracle, (robot, reference, controller, loads), _ = recorded
     if run.summary["plant"] != "kkt":
         pytest.skip("the ideal plant only")
     a = dict(run.arrays, **oracle)
@@ -147,6 +173,58 @@ def test_summary_from_the_oracle_arrays_is_the_same(recorded):
     for key in ("final_position_error_m", "final_heading_error_rad", "rms_position_error_m", "max_force_error_N",
                 "final_joint_error_max"):
         assert run.summary[key] == pytest.approx(_summary_value(key, oracle), rel=1e-10, abs=1e-15), (name, key)
+
+
+#: summary.json's fields every run writes (public: added to, never renamed or removed); the plant's, the
+#: reference's and the faults' extra fields come on top.
+PUBLIC_SUMMARY_FIELDS = (
+    "robot", "root", "vehicle", "reference", "transform", "reference_origin", "chained_dim", "chained_units",
+    "duration_s", "dt_s", "steps", "sampling", "offset", "k1_per_s", "poles_s_time", "c", "Kz_per_s", "force_case",
+    "assumption1_D", "assumption1_T", "designed_slowest_rate_per_s", "final_position_error_m",
+    "final_heading_error_rad", "rms_position_error_m", "final_chained_error_norm", "final_z_norm",
+    "max_force_error_N", "max_lambda_mismatch_N", "max_constraint_violation", "final_joint_error_max",
+    "constraint_labels", "wall_time_s", "realtime_factor", "supports", "actuators", "torque_limits",
+    "torque_limit_units", "torque_limits_applied", "peak_torque_Nm", "peak_torque_ratio", "saturated_fraction",
+    "velocity_limits", "peak_velocity_ratio", "min_normal_force_N", "peak_friction_use", "friction_coefficient",
+    "slip_predicted", "tip_over_predicted", "stance", "snapped_joints", "controller", "plant")
+
+
+def test_summary_has_the_public_fields_with_the_runs_numbers(recorded):
+    """Every public field is there, and the run-level ones are the run's: the reference's and transform's names
+    and units, the steps and step, Assumption 1's D and T from check_reference on the same horizon, the
+    lambda mismatch, chained and z norms and constraint violation from the oracle's arrays, the speed ratio from
+    v B over the URDF velocity limits, and duration = realtime factor x wall time."""
+    from nonholo_pin.control.references import check_reference
+
+    name, run, oracle, (robot, reference, controller, _), _ = recorded
+    s = run.summary
+    missing = [k for k in PUBLIC_SUMMARY_FIELDS if k not in s]
+    assert not missing, (name, missing)
+    t = oracle["t"]
+    dt = s["dt_s"]
+    assert s["steps"] == len(t) - 1 and t[-1] == pytest.approx(s["duration_s"], rel=1e-12)
+    assert np.diff(t) == pytest.approx(dt, rel=1e-9)
+    assert (s["root"], s["vehicle"], s["constraint_labels"]) == (robot.root, robot.vehicle.name,
+                                                                  robot.constraint_labels)
+    tr = reference.transform
+    assert (s["reference"], s["transform"], s["chained_dim"], s["chained_units"]) == (
+        reference.name, tr.name, len(tr.units), list(tr.units))
+    check = check_reference(reference, s["duration_s"], dt)
+    assert (s["assumption1_D"], s["assumption1_T"]) == (check.D, check.T)
+    assert s["max_lambda_mismatch_N"] == np.abs(oracle["lam"] - oracle["lam_controller"]).max()
+    assert s["final_chained_error_norm"] == pytest.approx(np.linalg.norm(oracle["y"][-1]), rel=1e-14, abs=1e-300)
+    assert s["final_z_norm"] == pytest.approx(np.linalg.norm(oracle["z"][-1]), rel=1e-14, abs=1e-300)
+    assert s["max_constraint_violation"] == pytest.approx(np.linalg.norm(oracle["constraint_velocity_rows"],
+                                                                         axis=1).max(), rel=1e-14)
+    vel = controller.limits.velocity
+    known = ~np.isnan(vel)
+    want = np.max(np.abs(oracle["v"] @ controller.B)[:, known] / vel[known]) if known.any() else None
+    assert s["peak_velocity_ratio"] == (None if want is None else pytest.approx(want, rel=1e-14)), name
+    assert s["realtime_factor"] * s["wall_time_s"] == pytest.approx(s["duration_s"], rel=1e-12)
+    g = controller.gains  # the law's record: its gains as built
+    assert (s["k1_per_s"], s["c"], s["Kz_per_s"]) == (g.k1, list(g.c), list(controller.Kz))
+    assert s["poles_s_time"] == list(np.real(g.poles)) and s["robot"] == str(robot.source.path)
+    assert s["force_case"] == controller.allocation.case and s["sampling"] in ("zoh", "stage")
 
 
 def _summary_value(key, a):
@@ -272,17 +350,35 @@ def test_rnea_many_equals_pinocchio_rnea_bit_for_bit(batched, monkeypatch):
     assert dynamics_module.rnea_many(robot.model, Q[:0], V[:0], A[:0]).shape == (0, robot.nv)
 
 
-@pytest.mark.parametrize("name,root", [("diffdrive", "planar"), ("diffdrive", "xyyaw"), ("carlike", "planar")])
-def test_normal_forces_many_match_ground_loads(name, root):
+@pytest.mark.parametrize("name,root", [("diffdrive", "planar"), ("diffdrive", "xyyaw"), ("carlike", "planar"),
+                                       ("tiago_no_hand", "planar")])
+def test_normal_forces_many_match_the_momentum_balance(name, root):
+    """contact_arrays (GroundLoads.normal_forces_many and the base push's axes) at random states, accelerations
+    (every joint's: wheels, steering, torso, arm), pushes on the base and multipliers, against the momentum
+    balance and the wheels' own forces (tests/oracles/run_arrays.py); and normal_forces, one state at a time,
+    equals normal_forces_many."""
     robot = nh.load_robot(name, root=root)
     loads = GroundLoads(robot)
     rng = np.random.default_rng(6)
-    Q = np.array([robot.random_configuration(rng) for _ in range(25)])
-    V, A = rng.normal(size=(25, robot.nv)), rng.normal(size=(25, robot.nv))
-    base = rng.normal(size=(25, 3))
-    for b in (None, base):
-        _assert_close("normal forces", loads.normal_forces_many(Q, V, A, b),
-                      normal_forces_per_sample(loads, Q, V, A, b))
+    n = 12
+    Q = np.array([robot.random_configuration(rng) for _ in range(n)])
+    V, A = rng.normal(size=(n, robot.nv)), rng.normal(size=(n, robot.nv))
+    mg = loads.mass * loads.gravity
+    rows = np.arange(n)
+    for B in (np.eye(robot.nv)[:, 3:], np.eye(robot.nv)):  # wheels (and joints) only; every coordinate
+        tau = rng.normal(scale=20.0, size=(n, B.shape[1]))
+        lam = rng.normal(scale=10.0, size=(n, robot.m))
+        log = SimpleNamespace(t=np.arange(n) * 1e-3, q=Q, v=V, a=A, tau=tau, lam=lam)
+        got = run_arrays.contact_arrays(robot, loads, log, 0.8, B)
+        want = contact_arrays_per_sample(robot, log, 0.8, B, rows)
+        assert np.abs(got["normal_force"] - want["normal_force"]).max() <= CONTACT_TOL * mg
+        fin = np.isfinite(want["friction_use"])
+        assert np.array_equal(np.isfinite(got["friction_use"]), fin)
+        assert np.abs(got["friction_use"][fin] - want["friction_use"][fin]).max() <= CONTACT_TOL * max(
+            1.0, np.abs(want["friction_use"][fin]).max())
+    one = np.array([loads.normal_forces(q, v, a) for q, v, a in zip(Q, V, A)])
+    _assert_close("normal_forces", loads.normal_forces_many(Q, V, A), one)
+    assert normal_forces_per_sample(robot, Q[:2], V[:2], A[:2]).shape == (2, len(loads.supports))
 
 
 # ---------------------------------------------------------------------------------------------- stacking
