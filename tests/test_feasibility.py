@@ -137,8 +137,14 @@ def test_qp_against_brute_force_on_random_states(diffdrive_filter):
                 assert mine <= best + slack
         else:
             seen["infeasible"] += 1
-            assert filt.violation(m, tau) <= measure.min() + 1e-6
+            # against the grid on the filter's own exact rows (cones of radius mu'): none violates less, to the
+            # grid's resolution (a row moves by at most |G| spacing between grid points)
+            exact = _grid_measure(filt, m, grid, filt.mu_eff)
+            G = np.abs(m["K"][:, :-1]).max()
+            assert filt.violation(m, tau) <= exact.min() + 1e-6
+            assert filt.violation(m, tau) >= exact.min() - 2 * G * spacing.max() - 1e-9
     assert seen["qp"] >= 5  # the check ran on states where the QP decides
+    assert seen["infeasible"] >= 1  # and on states where no torque meets every row
 
 
 def test_direction_kept_when_only_the_box_binds(diffdrive_filter):
@@ -332,12 +338,22 @@ def test_qp_against_scipy_on_tiago():
     filt = FeasibilityFilter(robot, loads, B, bound, mu=MU)
     mu_k = filt.mu_eff * math.cos(math.pi / filt.facets)
     rng = np.random.default_rng(11)
-    checked = 0
+    checked = seen_beyond = 0
     for _ in range(10):
         q, v = _state(robot, rng, speed=rng.uniform(0.2, 1.5))
         tau_p = rng.uniform(-3, 3, B.shape[1]) * bound
         m = filt.maps(q, v)
         _, tau_s = scale_into_box(m["tau_b"], tau_p, filt.lo, filt.hi)
+        # the torque of zero base acceleration with the free joints' accelerations as commanded (docs/feasibility.md,
+        # "Direction"), from the maps: beyond the box, the filter starts from the law's torque clipped per actuator
+        PA, a0 = m["nu_dot"][:, :-1], m["nu_dot"][:, -1]
+        want = PA @ tau_p + a0
+        want[:2] = 0.0
+        tau_b = np.linalg.solve(PA, want - a0)
+        beyond = bool(np.any(np.abs(tau_b) > bound))
+        if beyond:
+            tau_s = np.clip(tau_p, -bound, bound)
+            seen_beyond += 1
         if filt.violation(m, tau_s) <= VIOLATION_TOL:
             continue
         before = filt.infeasible
@@ -353,5 +369,35 @@ def test_qp_against_scipy_on_tiago():
         mine = (tau - tau_s) @ H @ (tau - tau_s)
         assert filt.violation(m, tau) <= VIOLATION_TOL
         assert mine <= res.fun * (1 + 1e-6) + 1e-9
+        checked += 1
+    assert checked >= 3 and seen_beyond >= 1
+
+
+def test_a_free_joint_beyond_its_bound_keeps_the_base_command_as_clipping_does():
+    """tiago_no_hand, a head joint commanded at 1.5x its bound: no torque keeps the base's direction with the free
+    joints as commanded, and the filter answers with the law's torque clipped per actuator (where that meets every
+    row), not with the zero-base-acceleration torque clipped (which would drop the base's command)."""
+    robot = nh.load_robot("tiago_no_hand")
+    B, names = actuation_matrix(robot, None)
+    bound = torque_limits("urdf", actuator_limits(robot, names))
+    filt = FeasibilityFilter(robot, GroundLoads(robot), B, bound, mu=MU)
+    head = next(i for i, n in enumerate(names) if "head_2" in n)
+    rng = np.random.default_rng(21)
+    checked = 0
+    for _ in range(10):
+        q, v = _state(robot, rng, speed=0.2)
+        m = filt.maps(q, v)
+        PA, a0 = m["nu_dot"][:, :-1], m["nu_dot"][:, -1]
+        want = a0.copy()
+        want[:2] += (0.3, 0.2)  # the base's (V', W'), the free joints at their zero-torque acceleration
+        tau_p = np.linalg.solve(PA, want - a0)
+        tau_p[head] = 1.5 * bound[head]
+        clipped = np.clip(tau_p, -bound, bound)
+        if filt.violation(m, clipped) > VIOLATION_TOL:
+            continue
+        tau, _, changed = filt(q, v, tau_p)
+        assert changed and np.abs(tau - clipped).max() <= 1e-12
+        base = (PA @ tau + a0)[:2]
+        assert np.linalg.norm(base - (PA @ clipped + a0)[:2]) <= 1e-9
         checked += 1
     assert checked >= 3

@@ -277,9 +277,11 @@ def format_summary(summary: dict) -> str:
 
 
 def _feasibility_rows(summary: dict) -> list[tuple[str, str, str]]:
-    """The filter's rows where it ran (none where it is off: the table is the law's as it was)."""
+    """The filter's rows where it ran; where it could not be built, why (none where it was turned off: the table is
+    the law's as it was)."""
     if summary.get("feasibility") != "on":
-        return []
+        reason = summary.get("feasibility_reason")
+        return [] if reason in (None, "feasibility='off'") else [("feasibility filter", f"off: {reason}", "")]
     return [("feasibility filter: tau changed / QP", f"{100 * summary['feasibility_changed_fraction']:.1f} / "
              f"{100 * summary['feasibility_qp_fraction']:.1f}", "%"),
             ("feasibility filter: infeasible steps", f"{summary['feasibility_infeasible_steps']}", "")]

@@ -302,9 +302,9 @@ class FeasibilityFilter:
             parts.append(m["barrier"])
         return np.vstack([p[0] for p in parts]), np.concatenate([p[1] for p in parts])
 
-    def violation(self, m: dict, tau: np.ndarray) -> float:
-        """The largest violation at tau (N) of the exact rows: circular cones with the proportional split of a
-        shared lateral row (the run's friction use), floors, barrier; <= 0 where tau is feasible."""
+    def row_values(self, m: dict, tau: np.ndarray) -> np.ndarray:
+        """Every exact row at tau (N; <= 0 where met): circular cones with the proportional split of a shared
+        lateral row (the run's friction use), floors, barrier."""
         self._t1[:-1] = tau
         y = m["K"] @ self._t1
         nl, ns = self._m, len(self.floor)
@@ -314,10 +314,26 @@ class FeasibilityFilter:
         tot = Np + Np[self._ptx]
         rho = np.where(self._own, 1.0, np.divide(Np, tot, out=np.full(self.kw, 0.5), where=tot > 0))
         cone = np.hypot(lam[self._il], self._sg * rho * lam[self._it]) - self.mu_eff * Nw
-        worst = max(cone.max(), (self.floor - N).max())
-        if len(y) > nl + ns:
-            worst = max(worst, y[nl + ns:].max())
-        return float(worst)
+        return np.concatenate((cone, self.floor - N, y[nl + ns:]))
+
+    def violation(self, m: dict, tau: np.ndarray) -> float:
+        """The largest violation at tau (N) of the exact rows (:meth:`row_values`); <= 0 where tau is feasible."""
+        return float(self.row_values(m, tau).max())
+
+    def _least_violating(self, m: dict, tau0: np.ndarray) -> np.ndarray:
+        """min s s.t. every exact row <= s, lo <= tau <= hi (SLSQP from tau0, the linearised QPs' best): the rows
+        are not affine where a shared lateral row's split moves, so the linearised slack QP alone can stop short
+        of the least violation. Rare (no step of the README's studies needs it), so its cost does not matter."""
+        from scipy.optimize import minimize
+
+        r = len(tau0)
+        x0 = np.append(tau0, self.violation(m, tau0))
+        res = minimize(lambda x: x[-1], x0, jac=lambda x: np.eye(r + 1)[-1], method="SLSQP",
+                       bounds=[*zip(self.lo, self.hi), (None, None)],
+                       constraints=[{"type": "ineq", "fun": lambda x: x[-1] - self.row_values(m, x[:-1])}],
+                       options={"maxiter": 200, "ftol": 1e-10})
+        tau = np.clip(res.x[:-1], self.lo, self.hi)
+        return tau if np.isfinite(tau).all() and self.violation(m, tau) < self.violation(m, tau0) else tau0
 
     # -- the step ---------------------------------------------------------------------------------------------
     def __call__(self, q: np.ndarray, v: np.ndarray, tau_p: np.ndarray, count: bool = True):
@@ -334,9 +350,14 @@ class FeasibilityFilter:
             d[2:] = 0.0
             tau_b = tau_p - np.linalg.solve(PA, d)
         alpha, tau_s = scale_into_box(tau_b, tau_p, self.lo, self.hi)
-        viol = self.violation(m, tau_s)
+        if alpha == 0.0 and (np.any(tau_b < self.lo) or np.any(tau_b > self.hi)):
+            # a free joint's commanded torque beyond its bound: no torque keeps the base's direction with the free
+            # joints' accelerations as commanded; the clipped tau_b would drop the base's command, so the filter
+            # starts from the law's torque clipped per actuator (the law's own saturation) instead
+            tau_s = np.clip(tau_p, self.lo, self.hi)
         qp = infeasible = False
         tau = tau_s
+        viol = self.violation(m, tau_s)
         if viol > VIOLATION_TOL:
             qp = True
             tau, viol = self._solve(m, tau_s)
@@ -377,6 +398,9 @@ class FeasibilityFilter:
             if viol <= VIOLATION_TOL:
                 break
             tau_lin = tau
+        if best[0] > VIOLATION_TOL:
+            tau = self._least_violating(m, best[1])
+            best = (self.violation(m, tau), tau)
         return best[1], best[0]
 
     def summary(self) -> dict:
