@@ -522,3 +522,26 @@ def test_the_racecar_tracks_the_sine_on_mujoco_within_a_centimetre(racecar):
     assert s["final_position_error_m"] <= 1e-2
     assert a["position_error"][a["t"] >= 20.0].max() <= 1e-2
     assert not s["slip_detected"] and s["contact_force_rms_relative"] < 1e-2
+
+
+def test_the_friction_split_is_the_weighted_least_norm_forces_on_the_linkage(racecar):
+    """The wheels' forces that the kept multipliers stand for (model/friction.py, split_by_null_space) against the
+    weighted least-norm solution computed directly: min sum_i |f_i|^2 / N_i s.t. J_all^T f = J_kept^T lambda, by a
+    pseudo-inverse (no null-space basis), on the linkage across the steering range and with unequal normal forces."""
+    from nonholo_pin.model.friction import split_by_null_space
+
+    c = racecar.constraints
+    rng = np.random.default_rng(4)
+    phis = np.linspace(-0.75, 0.75, 11)
+    Q = np.array([racecar.vehicle.kinematic_configuration(racecar.random_configuration(rng), p) for p in phis])
+    k = len(racecar.wheels)
+    lam = rng.normal(size=(len(phis), racecar.m))
+    normal = rng.uniform(5.0, 20.0, size=(len(phis), k))
+    f = split_by_null_space(c, lam, normal, Q).reshape(len(phis), -1)
+    J_all = c.all_rows_body_many(Q)
+    for i in range(len(phis)):
+        b = J_all[i][c.rows].T @ lam[i, :len(c.rows)]
+        s = np.repeat(np.sqrt(normal[i]), 2)  # f = s g, minimise |g|^2
+        want = s * (np.linalg.pinv(J_all[i].T * s, rcond=1e-9) @ b)
+        assert np.abs(J_all[i].T @ f[i] - b).max() <= 1e-9 * (1 + np.abs(b).max())
+        assert np.abs(f[i] - want).max() <= 1e-8 * (1 + np.abs(want).max()), phis[i]

@@ -60,8 +60,9 @@ def split_by_null_space(constraints, lam: np.ndarray, normal: np.ndarray, Q: np.
     sum_i |f_t,i|^2 / N_i: f = f_0 - Z (Z^T W Z)^-1 Z^T W f_0, f_0 the kept rows' lambda (zero on the dropped ones),
     Z a basis of null(J_all^T) at the state, W = diag(1 / N_i) per wheel (N_i at least 1e-9 of the largest: a lifted
     wheel takes almost none). Z is found among the rows that own no column (a longitudinal row owns its wheel's spin
-    column: it is in no null vector), from their Gram matrix's eigenvectors of eigenvalue below 1e-18 of the largest
-    (singular values below 1e-9).
+    column: it is in no null vector), from their left singular vectors of singular value below 1e-9 of the largest
+    (taken from the rows themselves: the Gram matrix's eigenvalues carry rounding of 1e-16 of the largest, above
+    the square of that threshold, and would find the null directions by luck).
 
     Two coaxial wheels' shared lateral row gives Z = (lateral_1 - sign lateral_2) and the split in proportion to
     their normal forces (the rule for a constant duplicate); an Ackermann car's front lateral rows, concurrent with
@@ -73,7 +74,7 @@ def split_by_null_space(constraints, lam: np.ndarray, normal: np.ndarray, Q: np.
     f0 = np.zeros((N, rows2))
     f0[:, constraints.rows] = lam[:, :len(constraints.rows)]
     # a row alone in a column (a wheel's longitudinal row and its spin) takes part in no null vector: the null
-    # space is that of the other rows' Gram matrix, eigenvalues below (1e-9)^2 of the largest
+    # space is the other rows' left singular vectors of singular value below 1e-9 of the largest
     J0 = J[0] if N else np.zeros((rows2, 0))
     owner = [i for i in range(rows2) if any(J0[i, c] != 0.0 and not np.any(np.delete(J0[:, c], i))
                                             for c in range(J0.shape[1]))]
@@ -81,8 +82,11 @@ def split_by_null_space(constraints, lam: np.ndarray, normal: np.ndarray, Q: np.
     f = f0.copy()
     if rest and N:
         Js = J[:, rest]
-        ev, vec = np.linalg.eigh(Js @ Js.transpose(0, 2, 1))
-        null = ev <= 1e-18 * ev[:, -1:]
+        U, sv, _ = np.linalg.svd(Js)  # U (N, r, r); sv descending, min(r, nv) of them
+        sv = np.concatenate((sv, np.zeros((N, max(0, len(rest) - sv.shape[1])))), axis=1)
+        null = sv <= 1e-9 * sv[:, :1]
+        vec = U[:, :, ::-1]  # the null vectors first, as below
+        null = null[:, ::-1]
         nrm = np.maximum(np.asarray(normal, dtype=float), 1e-9 * np.maximum(np.abs(normal).max(axis=1, keepdims=True),
                                                                               1.0))
         w = np.repeat(1.0 / nrm, 2, axis=1)[:, rest]  # (N, r): both rows of a wheel weigh 1 / N_i
@@ -90,7 +94,7 @@ def split_by_null_space(constraints, lam: np.ndarray, normal: np.ndarray, Q: np.
             if d == 0:
                 continue
             idx = np.nonzero(null.sum(axis=1) == d)[0]
-            Z = vec[idx][:, :, :d]  # eigh sorts ascending: the null vectors first
+            Z = vec[idx][:, :, :d]  # the smallest singular values first: the null vectors
             WZ = w[idx, :, None] * Z
             G = Z.transpose(0, 2, 1) @ WZ  # Z^T W Z
             rhs = WZ.transpose(0, 2, 1) @ f0[idx][:, rest, None]
