@@ -1,6 +1,6 @@
 """The adaptive law and integral action against the issue's targets: the tables of docs/adaptive.md.
 
-    python benchmarks/adaptive_study.py [--part circle|poles|sine|mujoco|noise|tiago|all] [--duration 25]
+    python benchmarks/adaptive_study.py [--part circle|poles|sine|mujoco|noise|tiago|defaults|all] [--duration 25]
                                         [--noise-duration 600]
 
 Every run: diffdrive (tiago_no_hand for ``tiago``), 25 s, dt 1 ms, the CLI's default start (reference pose + 0.5 m
@@ -11,10 +11,15 @@ circle: paper, paper-adaptive (defaults: chassis, gamma 3e5, schedule 2 cm, trac
     (0.75), on the nominal plant and the plant's masses x 0.8 / 1.2 / 1.5 and its chassis COM 3 cm forward.
 poles: the same with Sigma2's poles at (-2, -2) in s-time (the nominal <= 1e-6 m target).
 sine: the sine path, mass x 1.2: the mass estimate at 5 / 10 / 15 / 20 / 25 s against the identifiable value and
-    the plant's chassis body, with and without the composite (energy) term.
+    the plant's chassis body, with and without the composite (energy) term, and the composite term with
+    sigma-modification 0.01/s.
 mujoco: the MuJoCo plant (mu 1): paper, paper-integral 0.75 and 1.5, paper-adaptive + integral.
 noise: sensor noise 1 cm (1e-2 m, rad, m/s or rad/s; seed 0), mass x 1.2, ``--noise-duration`` s: the error per
-    minute and the estimates' drift, without and with sigma-modification 0.05/s.
+    minute and the estimates' drift, without and with sigma-modification 0.05/s, and with 0.01/s plus the composite
+    term 10/s.
+defaults: candidate defaults (sigma-modification, composite rate) against every target at once: the sine's mass,
+    the circle's tails, MuJoCo with integral action, the noise run's drift (``--noise-duration`` 0: not run).
+    Not part of "all" (six noise runs).
 tiago: tiago_no_hand with 2 kg at arm_tool_link on the plant, base on the circle, arm on its preset sinusoids:
     base and arm errors, payload estimate, the plant's normal forces; paper against the payload mass adapted.
 """
@@ -85,7 +90,9 @@ def part_sine(duration):
           "vs plant chassis body m |")
     print("|---|---|---|---|---|---|")
     for label, name, opts in [("paper", "paper", {}), ("adaptive, tracking term only", "paper-adaptive", {}),
-                              ("adaptive + composite 10/s", "paper-adaptive", {"composite": 10.0})]:
+                              ("adaptive + composite 10/s", "paper-adaptive", {"composite": 10.0}),
+                              ("adaptive + composite 10/s, sigma-mod 0.01/s", "paper-adaptive",
+                               {"composite": 10.0, "leak": 0.01})]:
         r, m = run("diffdrive", "sine", name, duration, faults={"plant_mass_scale": 1.2}, **opts)
         if name == "paper":
             print(f"| {label} | {m['tail']:.2e} | - | - | - | - |", flush=True)
@@ -123,7 +130,9 @@ def part_noise(duration):
     print("|---|---|---|---|---|---|")
     fault = {"plant_mass_scale": 1.2, "sensor_noise": (1e-2, 1e-2, 1e-2), "seed": 0}
     for label, name, opts in [("paper", "paper", {}), ("adaptive", "paper-adaptive", {}),
-                              ("adaptive, sigma-mod 0.05/s", "paper-adaptive", {"leak": 0.05})]:
+                              ("adaptive, sigma-mod 0.05/s", "paper-adaptive", {"leak": 0.05}),
+                              ("adaptive, sigma-mod 0.01/s + composite 10/s", "paper-adaptive",
+                               {"leak": 0.01, "composite": 10.0})]:
         r, m = run("diffdrive", "circle", name, duration, faults=fault, **opts)
         t, pos = r.arrays["t"], m["pos"]
         minutes = [float(pos[(t >= 60 * k) & (t < 60 * (k + 1))].max()) for k in range(1, int(duration // 60))]
@@ -169,9 +178,41 @@ def part_tiago(duration):
               f"{'-' if mn is None else f'{mn:.1f}'} | {m['sat']:.1f} |", flush=True)
 
 
+CANDIDATES = [(0.0, 0.0), (0.05, 0.0), (0.05, 10.0), (0.02, 10.0), (0.01, 10.0), (0.005, 10.0)]
+
+
+def part_defaults(duration, noise_duration):
+    print("\n## Candidate defaults (sigma-modification, composite rate): every target at once\n")
+    print("| leak [1/s] | composite [1/s] | sine, mass x 1.2: m vs identifiable | circle tails: nominal / x 0.8 / "
+          "x 1.2 / x 1.5 / COM + 3 cm [m] | MuJoCo + integral 0.75: final [m], m | noise: m at the end [kg], its "
+          "slope over the second half [kg/min] |")
+    print("|---|---|---|---|---|---|")
+    noise = {"plant_mass_scale": 1.2, "sensor_noise": (1e-2, 1e-2, 1e-2), "seed": 0}
+    for leak, comp in CANDIDATES:
+        opts = {"leak": leak, "composite": comp}
+        r, _ = run("diffdrive", "sine", "paper-adaptive", duration, faults={"plant_mass_scale": 1.2}, **opts)
+        mi, mf = r.summary["theta_identifiable"][0], r.summary["theta_hat_final"][0]
+        tails = [run("diffdrive", "circle", "paper-adaptive", duration, faults=f, **opts)[1]["tail"] for _, f in FAULTS]
+        try:
+            r, m = run("diffdrive", "circle", "paper-adaptive", duration, plant=nh.MujocoPlantOptions(), friction=1.0,
+                       integral=0.75, **opts)
+            mj = f"{m['final']:.2e}, {r.summary['theta_hat_final'][0]:.0f} kg"
+        except nh.MissingExtraError as exc:
+            mj = str(exc)
+        nz = "-"
+        if noise_duration > 0:
+            r, _ = run("diffdrive", "circle", "paper-adaptive", noise_duration, faults=noise, **opts)
+            t, th = r.arrays["t"], r.arrays["theta_hat"][:, 0]
+            late = t >= noise_duration / 2
+            nz = f"{th[-1]:.3g}, {np.polyfit(t[late] / 60.0, th[late], 1)[0]:+.3g}"
+        print(f"| {leak:g} | {comp:g} | {100 * (mf - mi) / mi:+.2f} % | {' / '.join(f'{x:.2e}' for x in tails)} | "
+              f"{mj} | {nz} |", flush=True)
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--part", default="all", choices=("circle", "poles", "sine", "mujoco", "noise", "tiago", "all"))
+    p.add_argument("--part", default="all", choices=("circle", "poles", "sine", "mujoco", "noise", "tiago", "defaults",
+                                                      "all"))
     p.add_argument("--duration", type=float, default=25.0)
     p.add_argument("--noise-duration", type=float, default=600.0)
     args = p.parse_args()
@@ -190,6 +231,8 @@ def main() -> None:
             part_mujoco(args.duration)
         elif part == "tiago":
             part_tiago(args.duration)
+        elif part == "defaults":
+            part_defaults(args.duration, args.noise_duration)
         else:
             part_noise(args.noise_duration)
     print(f"\n(wall time {time.perf_counter() - start:.0f} s)")

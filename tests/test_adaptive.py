@@ -373,11 +373,13 @@ def test_target_circle_faults_within_1e5(diffdrive, circle, fault):
 
 
 @pytest.mark.slow
-def test_target_noise_600s_bounded_with_sigma_modification(diffdrive, circle):
-    """1 cm sensor noise, mass x 1.2, 600 s: the error stays bounded and, with sigma-modification, the estimates
-    do not drift (the slope of each over the last 300 s is small against its value)."""
+@pytest.mark.parametrize("options", [{"leak": 0.05}, {"leak": 0.01, "composite": 10.0}])
+def test_target_noise_600s_bounded_with_sigma_modification(diffdrive, circle, options):
+    """1 cm sensor noise, mass x 1.2, 600 s: the error stays bounded and, with sigma-modification (alone, or 0.01/s
+    with the composite term), the estimates do not drift (the slope of each over the last 300 s is small against its
+    value)."""
     law = make_controller("paper-adaptive", nh.MotionForceController(diffdrive, circle, torque_limits="urdf"),
-                          leak=0.05)
+                          **options)
     run = _run(diffdrive, circle, law, 600.0, plant_mass_scale=1.2, sensor_noise=(1e-2, 1e-2, 1e-2))
     t, th, pos = run.arrays["t"], run.arrays["theta_hat"], run.arrays["position_error"]
     assert pos[t >= 60].max() < 0.05
@@ -387,15 +389,17 @@ def test_target_noise_600s_bounded_with_sigma_modification(diffdrive, circle):
 
 
 @pytest.mark.slow
-def test_target_sine_mass_estimate_within_2_percent(diffdrive):
-    """Sine path, mass x 1.2, 25 s, composite term 10/s: the chassis mass estimate within 2 % of what the base's
+@pytest.mark.parametrize("leak", [0.0, 0.01])
+def test_target_sine_mass_estimate_within_2_percent(diffdrive, leak):
+    """Sine path, mass x 1.2, 25 s, composite term 10/s (alone, or with sigma-modification 0.01/s, which pulls the
+    estimate a little towards theta_0): the chassis mass estimate within 2 % of what the base's
     motion shows, m_eq = the plant's chassis mass + each wheel's added m_w + I_spin / r^2 (from the URDF's values: a
     wheel translates with the chassis and spins at v / r, so its mass cannot be told from the chassis's)."""
     from nonholo_pin.control.presets import make_reference
 
     reference = make_reference("sine", vehicle=diffdrive.vehicle)
     law = make_controller("paper-adaptive", nh.MotionForceController(diffdrive, reference, torque_limits="urdf"),
-                          composite=10.0)
+                          composite=10.0, leak=leak)
     run = nh.run_tracking(diffdrive, reference, law, duration=25.0, faults=nh.Faults(plant_mass_scale=1.2))
     model = diffdrive.model
     chassis = model.inertias[diffdrive.root_joint_id].mass
