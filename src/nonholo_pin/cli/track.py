@@ -128,7 +128,7 @@ def add_adaptive_options(p: argparse.ArgumentParser) -> None:
                    "(default 0.02)")
     p.add_argument("--adapt-leak", type=float, default=None, metavar="SIGMA",
                    help="sigma-modification, 1/s: bounds the estimates' drift under sensor noise (default 0; 0.05 "
-                   "with noisy sensors)")
+                   "with noisy sensors, or 0.01 with --adapt-composite 10 on the ideal plant)")
     p.add_argument("--adapt-composite", type=float, default=None, metavar="RATE",
                    help="energy prediction-error term, 1/s (default 0: off; learns weakly excited parameters; only "
                    "on the ideal plant: wrong on dissipating contacts)")
