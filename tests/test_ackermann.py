@@ -545,3 +545,25 @@ def test_the_friction_split_is_the_weighted_least_norm_forces_on_the_linkage(rac
         want = s * (np.linalg.pinv(J_all[i].T * s, rcond=1e-9) @ b)
         assert np.abs(J_all[i].T @ f[i] - b).max() <= 1e-9 * (1 + np.abs(b).max())
         assert np.abs(f[i] - want).max() <= 1e-8 * (1 + np.abs(want).max()), phis[i]
+
+
+def test_a_car_without_a_motor_or_a_side_it_cannot_steer_to_is_refused_at_load(tmp_path):
+    """No wheel with effort > 0 (the rear wheels' <limit> left out, the front ones' effort 0), or a steering joint
+    whose range stops at 0 on one side: refused at load with the joints named, not later by the controller."""
+    xml = car_urdf()
+    root = ET.fromstring(xml)
+    for j in root.iter("joint"):
+        if j.get("name").startswith("rear_"):
+            j.remove(j.find("limit"))
+    f = tmp_path / "no_motor.urdf"
+    f.write_text(ET.tostring(root, encoding="unicode"))
+    with pytest.raises(nh.VehicleError, match="no wheel has a motor: .*rear_left_wheel_joint"):
+        nh.load_robot(f)
+    root = ET.fromstring(xml)
+    for j in root.iter("joint"):
+        if j.get("name") == "front_left_hinge_joint":
+            j.find("limit").set("lower", "0")
+    f = tmp_path / "one_side.urdf"
+    f.write_text(ET.tostring(root, encoding="unicode"))
+    with pytest.raises(nh.VehicleError, match="cannot turn both ways .*front_left_hinge_joint"):
+        nh.load_robot(f)

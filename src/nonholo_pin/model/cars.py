@@ -302,8 +302,19 @@ class Ackermann(SteeredCar):
             driven = [w.joint for w in rolling if w.driven]
         else:  # no wheel says whether it has a motor: the rear axle's, as the tricycle's
             driven = [left.joint, right.joint]
+        if not driven:
+            raise VehicleError(f"ackermann: no wheel has a motor: {', '.join(w.joint for w in rolling)} give no effort "
+                               "> 0 in the URDF (a wheel joint without <limit effort> counts as unpowered where another "
+                               "wheel states one); add <limit effort=...> to the driven wheels' joints",
+                               vehicle="ackermann", found=[w.joint for w in rolling])
         limit = linkage.limit(cls._joint_range(constraints.model, linkage.left),
                               cls._joint_range(constraints.model, linkage.right))
+        if limit <= 0.0:
+            ranges = ", ".join(f"{st.name} {np.round(cls._joint_range(constraints.model, st), 4).tolist()}"
+                               for st in (linkage.left, linkage.right))
+            raise VehicleError(f"ackermann: a steering joint cannot turn both ways (physical ranges, rad: {ranges}): "
+                               "the car could not steer to one side; check the steering joints' <limit lower upper>",
+                               vehicle="ackermann", joint=linkage.left.name)
         return cls(root, joints, constraints, driven, [steering[fl.mount], steering[fr.mount]],
                    (mid[0], mid[1], math.atan2(fwd[1], fwd[0])), track,
                    wheelbase=linkage.wheelbase, max_steering=min(math.radians(60.0), limit))
