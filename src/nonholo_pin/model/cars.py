@@ -303,9 +303,10 @@ class Ackermann(SteeredCar):
         else:  # no wheel says whether it has a motor: the rear axle's, as the tricycle's
             driven = [left.joint, right.joint]
         if not driven:
-            raise VehicleError(f"ackermann: no wheel has a motor: {', '.join(w.joint for w in rolling)} give no effort "
-                               "> 0 in the URDF (a wheel joint without <limit effort> counts as unpowered where another "
-                               "wheel states one); add <limit effort=...> to the driven wheels' joints",
+            names = ", ".join(w.joint for w in rolling)
+            raise VehicleError(f"ackermann: no wheel has a motor: {names} give no effort > 0 in the URDF (a wheel "
+                               "joint without <limit effort> counts as unpowered where another wheel states one); add "
+                               "<limit effort=...> to the driven wheels' joints",
                                vehicle="ackermann", found=[w.joint for w in rolling])
         limit = linkage.limit(cls._joint_range(constraints.model, linkage.left),
                               cls._joint_range(constraints.model, linkage.right))
