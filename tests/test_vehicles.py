@@ -663,7 +663,7 @@ def test_cylinders_welded_to_the_base_are_hinted_only_when_no_wheel_rolls():
     the refusal keeps its hint on the arguments and adds the welded cylinders; with a wheel that rolls, or on a
     base whose only wheels hang on a rocker, the same rule."""
     from nonholo_pin.model.detection import WheelLayout
-    from nonholo_pin.model.vehicles import select_vehicle, unsupported_base
+    from nonholo_pin.model.recognition import select_vehicle, unsupported_base
 
     welded = WheelLayout(fixed=(), steered=(), casters=(), welded=("axle_l", "axle_r"))
     with pytest.raises(nh.VehicleError) as info:
