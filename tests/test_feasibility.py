@@ -265,6 +265,8 @@ def _cli(*args, timeout=300):
     (("sweep", "--offsets", "random:0:3", "--out", "never"), ["N >= 1"]),
     (("sweep", "--offsets", "random:5", "--out", "never"), ["random:N:RADIUS"]),
     (("sweep", "--offsets", "random:5:-1", "--out", "never"), ["radius > 0"]),
+    (("sweep", "--offsets", "0,0.1,0", "--friction-margin", "2", "--out", "never"), ["case 0", "friction_margin"]),
+    (("sweep", "--offsets", "0,0.1,0", "--normal-floor", "1", "--out", "never"), ["case 0", "normal_floor"]),
 ])
 def test_cli_refuses_bad_feasibility_and_random_offsets(args, words, tmp_path):
     res = _cli(*[str(tmp_path / a) if a == "never" else a for a in args])

@@ -10,7 +10,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import NonholoError, SweepError
+from ..control.feasibility import check_feasibility_options
+from ..errors import NonholoError, OptionError, SweepError
 from ..sim.tuning import settling_time
 
 __all__ = ["SweepParameter", "PARAMETERS", "Case", "CaseOutcome", "parse_values", "parse_grid", "random_offsets",
@@ -283,9 +284,16 @@ def check_cases(cases: Sequence[Case]) -> list[dict]:
     options = []
     for case in cases:
         try:
-            options.append(_track_options(case.argv))
+            opts = _track_options(case.argv)
         except SweepError as exc:
             raise SweepError(f"case {case.index}: {exc}", **{**exc.data(), "case": case.index}) from None
+        try:  # checked before anything runs, as track checks them (else every case would fail on its own)
+            check_feasibility_options(opts["feasibility"], opts["friction_margin"], opts["normal_floor"])
+        except OptionError as exc:
+            d = exc.data()
+            raise SweepError(f"case {case.index}: {exc}", option=d.get("option"), value=d.get("value"),
+                             case=case.index) from None
+        options.append(opts)
     return options
 
 
