@@ -15,7 +15,7 @@ from operator import sub as _sub
 import numpy as np
 import pinocchio as pin
 
-from ..errors import GainError, OptionError, StateError
+from ..errors import GainError, OptionError
 from ..model.chained import Heading, XAligned, wrap_angle
 from ..model.dynamics import constrained_forward_dynamics
 from . import compiled_control
@@ -29,8 +29,7 @@ from .adapted_bodies import (
     reduced_samples,
 )
 from .cascade import virtual_control_floats
-from .control_plan import frame_floats
-from .controller import ControlOutput, MotionForceController, refuse_state, refuse_u1d, to_local
+from .controller import ControlOutput, MotionForceController, kernel_frame, refuse_u1d
 from .references import U1_MIN
 
 __all__ = ["AdaptiveController", "AdaptiveOutput", "AdaptedBody", "adapted_bodies", "equivalent_parameters",
@@ -156,7 +155,6 @@ class AdaptiveController:
         self._d1, self._d2, self._d3 = model.createData(), model.createData(), model.createData()
         self._dke, self._dpe = model.createData(), model.createData()
         self._anchored = bool(self.reference.anchor_times)
-        self._last_frame, self._last_frame_cs = None, None
         self._state_floats = robot.vehicle.state_floats
         self._kz1, self._kz2 = (float(k) for k in plan.Kz[:2])
         self._heading = type(self.transform) is Heading
@@ -357,26 +355,8 @@ class AdaptiveController:
             out = self._compiled_step(t, q, v, commit)
             if out is not None:
                 return out
-        plan = self.plan
-        qv = q.tolist()
-        if not math.isfinite(sum(qv) + sum(v.tolist())):
-            refuse_state(t, q, v)
-        tr = self.transform
-        x_d, (u1d, u2d), ud_dot = self.reference.evaluate_floats(t)
-        if not plan.sigma * u1d >= U1_MIN:
-            refuse_u1d(t, u1d, plan.sigma, tr)
-        s = self._state_floats(qv)
-        if self._anchored:
-            fr = self.reference.frame_at(t)
-            if fr is not self._last_frame:
-                self._last_frame, self._last_frame_cs = fr, (None if fr.identity else frame_floats(fr))
-            if self._last_frame_cs is not None:
-                s = to_local(self._last_frame_cs, s)
-        elif plan.frame is not None:
-            s = to_local(plan.frame, s)
-        why = tr.singularity(s)
-        if why is not None:
-            raise StateError(f"t = {t:.6g} s: {why}", t=float(t))
+        plan, tr = self.plan, self.transform
+        qv, s, (x_d, (u1d, u2d), ud_dot) = self.paper.chained_state(t, q, v)  # the paper's checks and frame
         robot, nf = self.robot, plan.nf
         nu = plan.P.dot(v)
         nul = nu[:2].tolist() if nf else nu.tolist()
@@ -509,13 +489,7 @@ class AdaptiveController:
         except Exception:
             return None
         if self._anchored:
-            fr = self.reference.frame_at(t)
-            if fr is not self._kernel_frame:
-                self._kernel_frame = fr
-                if fr.identity:
-                    k.clear_frame()
-                else:
-                    k.set_frame(*frame_floats(fr))
+            self._kernel_frame = kernel_frame(k, self.reference.frame_at(t), self._kernel_frame)
         xi1, eta = self._xi
         dth = self._dtheta
         hold = None

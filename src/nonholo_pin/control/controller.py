@@ -56,6 +56,17 @@ def refuse_state(t: float, q: np.ndarray, v: np.ndarray) -> None:
         "the time step and the gains", t=float(t))
 
 
+def kernel_frame(kernel, frame, last):
+    """Hand a compiled step the reference's frame ``frame`` where it differs from ``last`` (the one it has); returns
+    ``frame``, the one it has now."""
+    if frame is not last:
+        if frame.identity:
+            kernel.clear_frame()
+        else:
+            kernel.set_frame(*frame_floats(frame))
+    return frame
+
+
 def refuse_u1d(t: float, u1d: float, sigma: float, transform) -> None:
     """Raise TrajectoryError: u1d breaks Assumption 1 for a law built with sign(u1d) = sigma."""
     raise TrajectoryError(
@@ -304,13 +315,7 @@ class MotionForceController:
         except Exception:
             return self.python_step(t, q, v)
         if self._anchored:
-            fr = self.reference.frame_at(t)
-            if fr is not self._kernel_frame:
-                self._kernel_frame = fr
-                if fr.identity:
-                    k.clear_frame()
-                else:
-                    k.set_frame(*frame_floats(fr))
+            self._kernel_frame = kernel_frame(k, self.reference.frame_at(t), self._kernel_frame)
         target = None
         if self.nf:
             # the free joints are held where the first state that steps has them: set once the step succeeds
@@ -339,15 +344,16 @@ class MotionForceController:
         st, sl, sx, sy, su, suc, sz, sxd = self._kernel_views
         return ControlOutput(out[st], out[sl], self._no_lam_d, out[sx], out[sxd], out[sy], out[su], out[suc], out[sz])
 
-    def python_step(self, t: float, q: np.ndarray, v: np.ndarray, evaluated=None, target=None) -> ControlOutput:
-        """:meth:`step` in Python, on plain floats and the plan's constant maps; raises as :meth:`step` does.
-        ``evaluated``: the reference's ``evaluate_floats(t)`` and ``target``: the joint target's
-        (q_d, q_d', q_d'') at t, when the compiled step has them already (each is called once a step)."""
-        qv, plan = q.tolist(), self.plan
+    def chained_state(self, t: float, q: np.ndarray, v: np.ndarray, evaluated=None) -> tuple[list, tuple, tuple]:
+        """(q as floats, the vehicle's state in the reference's frame, the reference's ``evaluate_floats(t)``) after
+        the checks every Python step makes first: a finite state, Assumption 1 on u1d, no chained-form singularity.
+        ``evaluated``: the reference's values at t, when the caller has them already. Raises StateError or
+        TrajectoryError as :meth:`step` does."""
+        qv = q.tolist()
         if not math.isfinite(sum(qv) + sum(v.tolist())):  # one NaN/inf anywhere makes the sum non-finite
             self._refuse_state(t, q, v)
-        tr = self.transform
-        x_d, (u1d, u2d), ud_dot = evaluated or self.reference.evaluate_floats(t)
+        evaluated = evaluated or self.reference.evaluate_floats(t)
+        u1d = evaluated[1][0]
         if not self.sigma * u1d >= U1_MIN:
             self._refuse_u1d(t, u1d)
         s = self._state_floats(qv)
@@ -357,11 +363,19 @@ class MotionForceController:
                 self._last_frame, self._last_frame_cs = fr, (None if fr.identity else frame_floats(fr))
             if self._last_frame_cs is not None:
                 s = to_local(self._last_frame_cs, s)
-        elif plan.frame is not None:
-            s = to_local(plan.frame, s)
-        why = tr.singularity(s)
+        elif self.plan.frame is not None:
+            s = to_local(self.plan.frame, s)
+        why = self.transform.singularity(s)
         if why is not None:
             raise StateError(f"t = {t:.6g} s: {why}", t=float(t))
+        return qv, s, evaluated
+
+    def python_step(self, t: float, q: np.ndarray, v: np.ndarray, evaluated=None, target=None) -> ControlOutput:
+        """:meth:`step` in Python, on plain floats and the plan's constant maps; raises as :meth:`step` does.
+        ``evaluated``: the reference's ``evaluate_floats(t)`` and ``target``: the joint target's
+        (q_d, q_d', q_d'') at t, when the compiled step has them already (each is called once a step)."""
+        plan, tr = self.plan, self.transform
+        qv, s, (x_d, (u1d, u2d), ud_dot) = self.chained_state(t, q, v, evaluated)
         robot = self.robot
         P, R_const, steer, body, nf, ac = self._hot
         v_b = v if body else robot.body_velocity(q, v)
