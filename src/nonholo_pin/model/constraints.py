@@ -355,7 +355,7 @@ class RollingConstraints:
             cols += [np.cos(d), np.sin(d)]
         if self.linkage is not None:
             lk = self.linkage
-            cols += list(lk.gradient(lk.left.sign * Q[:, lk.left.idx_q], lk.right.sign * Q[:, lk.right.idx_q]))
+            cols += list(lk.gradient(*lk.angles_many(Q)))
         return np.column_stack(cols)
 
     def jacobian_body_many(self, Q: np.ndarray) -> np.ndarray:
@@ -366,7 +366,7 @@ class RollingConstraints:
         if self.linkage is None:
             return J
         lk = self.linkage
-        gL, gR = lk.gradient(lk.left.sign * Q[:, lk.left.idx_q], lk.right.sign * Q[:, lk.right.idx_q])
+        gL, gR = lk.gradient(*lk.angles_many(Q))
         row = np.zeros((len(Q), 1, self.model.nv))
         row[:, 0, lk.left.idx_v], row[:, 0, lk.right.idx_v] = lk.left.sign * gL, lk.right.sign * gR
         return np.concatenate((J, row), axis=1)
@@ -376,9 +376,7 @@ class RollingConstraints:
         Q = np.asarray(Q, dtype=float)
         if self.linkage is None:
             return np.zeros(len(Q))
-        lk = self.linkage
-        dL, dR = lk.left.sign * Q[:, lk.left.idx_q], lk.right.sign * Q[:, lk.right.idx_q]
-        return lk.wheelbase * np.sin(dL - dR) - lk.width * np.sin(dL) * np.sin(dR)
+        return self.linkage.value(*self.linkage.angles_many(Q))
 
     # ------------------------------------------------------------------ generic builder (reference)
     def jacobian_generic(self, q: np.ndarray) -> np.ndarray:

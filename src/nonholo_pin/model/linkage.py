@@ -49,8 +49,14 @@ class AckermannLinkage:
         """(dL, dR), rad, at q (nq,) (array or list)."""
         return self.left.sign * float(q[self.left.idx_q]), self.right.sign * float(q[self.right.idx_q])
 
-    def value(self, dL: float, dR: float) -> float:
-        """h(dL, dR), m."""
+    def angles_many(self, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(dL, dR), rad, each of shape (N,), at every row of Q (N, nq)."""
+        return self.left.sign * Q[:, self.left.idx_q], self.right.sign * Q[:, self.right.idx_q]
+
+    def value(self, dL, dR):
+        """h(dL, dR), m (floats, or arrays of angles)."""
+        if isinstance(dL, np.ndarray):
+            return self.wheelbase * np.sin(dL - dR) - self.width * np.sin(dL) * np.sin(dR)
         return self.wheelbase * math.sin(dL - dR) - self.width * math.sin(dL) * math.sin(dR)
 
     def gradient(self, dL, dR):
