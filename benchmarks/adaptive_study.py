@@ -7,19 +7,22 @@ Every run: diffdrive (tiago_no_hand for ``tiago``), 25 s, dt 1 ms, the CLI's def
 lateral, 0.3 rad, at rest), URDF torque limits, the ideal plant unless "MuJoCo". "tail" is the largest position
 error over the last 5 s, against the reference evaluated at every step.
 
-circle: paper, paper-adaptive (defaults: chassis, gamma 3e5, schedule 2 cm, tracking term only), paper-integral
-    (0.75), on the nominal plant and the plant's masses x 0.8 / 1.2 / 1.5 and its chassis COM 3 cm forward.
+circle: paper, paper-adaptive (defaults: chassis, gamma 3e5, schedule 2 cm, composite term 10/s with the
+    dissipated power's estimate, sigma-modification 0.01/s), the tracking term alone (composite and leak 0),
+    paper-integral (0.75), on the nominal plant and the plant's masses x 0.8 / 1.2 / 1.5 and its chassis COM 3 cm
+    forward.
 poles: the same with Sigma2's poles at (-2, -2) in s-time (the nominal <= 1e-6 m target).
 sine: the sine path, mass x 1.2: the mass estimate at 5 / 10 / 15 / 20 / 25 s against the identifiable value and
-    the plant's chassis body, with and without the composite (energy) term, and the composite term with
-    sigma-modification 0.01/s.
-mujoco: the MuJoCo plant (mu 1): paper, paper-integral 0.75 and 1.5, paper-adaptive + integral.
+    the plant's chassis body: the defaults, the tracking term alone, the composite term without the dissipated
+    power's estimate and without sigma-modification.
+mujoco: the MuJoCo plant (mu 1): paper, paper-integral 0.75 and 1.5, paper-adaptive + integral (defaults, the
+    tracking term alone, the composite term without the dissipated power's estimate): final error, mass estimate,
+    dissipated power estimate.
 noise: sensor noise 1 cm (1e-2 m, rad, m/s or rad/s; seed 0), mass x 1.2, ``--noise-duration`` s: the error per
-    minute and the estimates' drift, without and with sigma-modification 0.05/s, and with 0.01/s plus the composite
-    term 10/s.
-defaults: candidate defaults (sigma-modification, composite rate) against every target at once: the sine's mass,
-    the circle's tails, MuJoCo with integral action, the noise run's drift (``--noise-duration`` 0: not run).
-    Not part of "all" (six noise runs).
+    minute and the estimates' drift: the defaults, the tracking term alone, sigma-modification 0.05/s alone.
+defaults: candidate defaults (sigma-modification, composite rate, dissipation weight) against every target at
+    once: the sine's mass, the circle's tails, MuJoCo with integral action, the noise run's drift
+    (``--noise-duration`` 0: not run). Not part of "all" (a noise run per candidate).
 tiago: tiago_no_hand with 2 kg at arm_tool_link on the plant, base on the circle, arm on its preset sinusoids:
     base and arm errors, payload estimate, the plant's normal forces; paper against the payload mass adapted.
 """
@@ -60,15 +63,17 @@ def run(robot_name, ref_name, law_name, duration, poles=None, plant=None, q_join
 
 
 ROBOTS: dict = {}
+#: The adaptive law's tracking (Slotine-Li) term alone: no composite term, no sigma-modification.
+TRACKING_ONLY = {"composite": 0.0, "leak": 0.0}
 
 
 def part_circle(duration, poles=None):
     title = "default gains" if poles is None else f"poles {poles}"
     print(f"\n## Circle, {title}: largest position error over the last 5 s [m]\n")
-    laws = [("paper", {}), ("paper-adaptive", {}), ("paper-adaptive", {"composite": 10.0}), ("paper-integral", {})]
-    print("| fault | paper | paper-adaptive | paper-adaptive + composite 10/s | paper-integral 0.75 | adaptive: "
-          "theta_hat final (m, mcx, mcy, Izz) | + composite | identifiable | lambda ctrl - plant, last quarter: "
-          "paper / adaptive / + composite [N] |")
+    laws = [("paper", {}), ("paper-adaptive", {}), ("paper-adaptive", TRACKING_ONLY), ("paper-integral", {})]
+    print("| fault | paper | paper-adaptive (defaults) | tracking term only | paper-integral 0.75 | defaults: "
+          "theta_hat final (m, mcx, mcy, Izz) | tracking term only | identifiable | lambda ctrl - plant, last "
+          "quarter: paper / defaults / tracking term only [N] |")
     print("|---|" + "---|" * (len(laws) + 4))
     for label, fault in FAULTS:
         cells, est, ident, lam = [], [], "", []
@@ -89,10 +94,11 @@ def part_sine(duration):
     print("| law | tail [m] | m at 5 / 10 / 15 / 20 / 25 s [kg] | final (m, mcx, mcy, Izz) | vs identifiable m | "
           "vs plant chassis body m |")
     print("|---|---|---|---|---|---|")
-    for label, name, opts in [("paper", "paper", {}), ("adaptive, tracking term only", "paper-adaptive", {}),
-                              ("adaptive + composite 10/s", "paper-adaptive", {"composite": 10.0}),
-                              ("adaptive + composite 10/s, sigma-mod 0.01/s", "paper-adaptive",
-                               {"composite": 10.0, "leak": 0.01})]:
+    for label, name, opts in [("paper", "paper", {}), ("adaptive (defaults)", "paper-adaptive", {}),
+                              ("adaptive, tracking term only", "paper-adaptive", TRACKING_ONLY),
+                              ("defaults without the dissipation estimate", "paper-adaptive",
+                               {"dissipation_gain": 0.0}),
+                              ("defaults without sigma-modification", "paper-adaptive", {"leak": 0.0})]:
         r, m = run("diffdrive", "sine", name, duration, faults={"plant_mass_scale": 1.2}, **opts)
         if name == "paper":
             print(f"| {label} | {m['tail']:.2e} | - | - | - | - |", flush=True)
@@ -109,15 +115,23 @@ def part_sine(duration):
 
 def part_mujoco(duration):
     print("\n## MuJoCo plant (mu 1), circle\n")
-    print("| law | final [m] | tail [m] |")
-    print("|---|---|---|")
+    print("| law | final [m] | tail [m] | m at the end [kg] | dissipated power estimate [W] |")
+    print("|---|---|---|---|---|")
     plant = nh.MujocoPlantOptions()
     for label, name, opts in [("paper", "paper", {}), ("paper-integral 0.75", "paper-integral", {"integral": 0.75}),
                               ("paper-integral 1.5", "paper-integral", {"integral": 1.5}),
-                              ("paper-adaptive + integral 0.75", "paper-adaptive", {"integral": 0.75})]:
+                              ("paper-adaptive + integral 0.75 (defaults)", "paper-adaptive", {"integral": 0.75}),
+                              ("paper-adaptive + integral 0.75, tracking term only", "paper-adaptive",
+                               {"integral": 0.75, **TRACKING_ONLY}),
+                              ("paper-adaptive + integral 0.75, without the dissipation estimate", "paper-adaptive",
+                               {"integral": 0.75, "dissipation_gain": 0.0})]:
         try:
-            _, m = run("diffdrive", "circle", name, duration, plant=plant, friction=1.0, **opts)
-            print(f"| {label} | {m['final']:.2e} | {m['tail']:.2e} |", flush=True)
+            r, m = run("diffdrive", "circle", name, duration, plant=plant, friction=1.0, **opts)
+            s = r.summary
+            mass = f"{s['theta_hat_final'][0]:.4g}" if "theta_hat_final" in s else "-"
+            d = s.get("dissipation_estimate_W")
+            print(f"| {label} | {m['final']:.2e} | {m['tail']:.2e} | {mass} | {'-' if d is None else f'{d:.3g}'} |",
+                  flush=True)
         except nh.MissingExtraError as exc:
             print(f"| {label} | {exc} | |")
             return
@@ -129,10 +143,10 @@ def part_noise(duration):
           f"theta at {duration:g} s | slope of theta over the second half, per minute |")
     print("|---|---|---|---|---|---|")
     fault = {"plant_mass_scale": 1.2, "sensor_noise": (1e-2, 1e-2, 1e-2), "seed": 0}
-    for label, name, opts in [("paper", "paper", {}), ("adaptive", "paper-adaptive", {}),
-                              ("adaptive, sigma-mod 0.05/s", "paper-adaptive", {"leak": 0.05}),
-                              ("adaptive, sigma-mod 0.01/s + composite 10/s", "paper-adaptive",
-                               {"leak": 0.01, "composite": 10.0})]:
+    for label, name, opts in [("paper", "paper", {}), ("adaptive (defaults)", "paper-adaptive", {}),
+                              ("adaptive, tracking term only", "paper-adaptive", TRACKING_ONLY),
+                              ("adaptive, tracking term + sigma-mod 0.05/s", "paper-adaptive",
+                               {"leak": 0.05, "composite": 0.0})]:
         r, m = run("diffdrive", "circle", name, duration, faults=fault, **opts)
         t, pos = r.arrays["t"], m["pos"]
         minutes = [float(pos[(t >= 60 * k) & (t < 60 * (k + 1))].max()) for k in range(1, int(duration // 60))]
@@ -160,6 +174,8 @@ def part_tiago(duration):
              ("paper", "2 kg", "paper", {}, {"plant_payload": ("arm_tool_link", 2.0)}),
              ("adaptive (payload mass)", "2 kg", "paper-adaptive", {"adapt": ["payload@arm_tool_link"]},
               {"plant_payload": ("arm_tool_link", 2.0)}),
+             ("adaptive (payload mass), tracking term only", "2 kg", "paper-adaptive",
+              {"adapt": ["payload@arm_tool_link"], **TRACKING_ONLY}, {"plant_payload": ("arm_tool_link", 2.0)}),
              ("adaptive (payload mass), ce law", "2 kg", "paper-adaptive",
               {"adapt": ["payload@arm_tool_link"], "law": "ce"}, {"plant_payload": ("arm_tool_link", 2.0)}),
              ("adaptive (payload mass)", "none", "paper-adaptive", {"adapt": ["payload@arm_tool_link"]}, {})]
@@ -178,18 +194,20 @@ def part_tiago(duration):
               f"{'-' if mn is None else f'{mn:.1f}'} | {m['sat']:.1f} |", flush=True)
 
 
-CANDIDATES = [(0.0, 0.0), (0.05, 0.0), (0.05, 10.0), (0.02, 10.0), (0.01, 10.0), (0.005, 10.0)]
+# (leak, composite, dissipation weight)
+CANDIDATES = [(0.0, 0.0, 0.0), (0.05, 0.0, 0.0), (0.01, 10.0, 0.0), (0.01, 10.0, 0.3), (0.005, 10.0, 0.3),
+              (0.01, 10.0, 3.0)]
 
 
 def part_defaults(duration, noise_duration):
-    print("\n## Candidate defaults (sigma-modification, composite rate): every target at once\n")
-    print("| leak [1/s] | composite [1/s] | sine, mass x 1.2: m vs identifiable | circle tails: nominal / x 0.8 / "
-          "x 1.2 / x 1.5 / COM + 3 cm [m] | MuJoCo + integral 0.75: final [m], m | noise: m at the end [kg], its "
-          "slope over the second half [kg/min] |")
-    print("|---|---|---|---|---|---|")
+    print("\n## Candidate defaults (sigma-modification, composite rate, dissipation weight): every target at once\n")
+    print("| leak [1/s] | composite [1/s] | dissipation weight | sine, mass x 1.2: m vs identifiable | circle tails: "
+          "nominal / x 0.8 / x 1.2 / x 1.5 / COM + 3 cm [m] | MuJoCo + integral 0.75: final [m], m | noise: m at the "
+          "end [kg], its slope over the second half [kg/min] |")
+    print("|---|---|---|---|---|---|---|")
     noise = {"plant_mass_scale": 1.2, "sensor_noise": (1e-2, 1e-2, 1e-2), "seed": 0}
-    for leak, comp in CANDIDATES:
-        opts = {"leak": leak, "composite": comp}
+    for leak, comp, gd in CANDIDATES:
+        opts = {"leak": leak, "composite": comp, "dissipation_gain": gd}
         r, _ = run("diffdrive", "sine", "paper-adaptive", duration, faults={"plant_mass_scale": 1.2}, **opts)
         mi, mf = r.summary["theta_identifiable"][0], r.summary["theta_hat_final"][0]
         tails = [run("diffdrive", "circle", "paper-adaptive", duration, faults=f, **opts)[1]["tail"] for _, f in FAULTS]
@@ -205,8 +223,8 @@ def part_defaults(duration, noise_duration):
             t, th = r.arrays["t"], r.arrays["theta_hat"][:, 0]
             late = t >= noise_duration / 2
             nz = f"{th[-1]:.3g}, {np.polyfit(t[late] / 60.0, th[late], 1)[0]:+.3g}"
-        print(f"| {leak:g} | {comp:g} | {100 * (mf - mi) / mi:+.2f} % | {' / '.join(f'{x:.2e}' for x in tails)} | "
-              f"{mj} | {nz} |", flush=True)
+        print(f"| {leak:g} | {comp:g} | {gd:g} | {100 * (mf - mi) / mi:+.2f} % | "
+              f"{' / '.join(f'{x:.2e}' for x in tails)} | {mj} | {nz} |", flush=True)
 
 
 def main() -> None:

@@ -213,6 +213,56 @@ def test_compiled_adaptive_step_is_the_python_one(diffdrive, circle, integral):
 
 
 @compiled
+def test_compiled_composite_term_and_leak_are_the_python_ones(diffdrive, circle):
+    """The update compiled in the adaptive step (the leak, the schedule's rho, the composite energy term and its
+    dissipated power's estimate, whose state the kernel holds) against the Python step, on the same recorded states
+    (mass x 1.5 from the 0.5 m start: saturated steps too, where the Python step asks the kernel for the composite
+    term): tau, theta_hat, rho and the dissipation estimate to 1e-9 at every step."""
+    record = _run(diffdrive, circle, AdaptiveController(
+        nh.MotionForceController(diffdrive, circle, torque_limits="urdf", kernel="python"), ["chassis"]), 3.0,
+        plant_mass_scale=1.5)
+    a = record.arrays
+    laws = [AdaptiveController(nh.MotionForceController(diffdrive, circle, torque_limits="urdf", kernel=kernel),
+                               ["chassis"], leak=0.01, composite=10.0) for kernel in ("auto", "python")]
+    assert [law.kernel for law in laws] == ["compiled", "python"]
+    saturated, worst, worst_d = 0, 0.0, 0.0
+    for t, q, v in zip(a["t"], a["q"], a["v"]):
+        oc, op = (law.step(t, q, v) for law in laws)
+        saturated += bool(op.saturated)
+        assert oc.saturated == op.saturated
+        worst = max(worst, np.abs(oc.tau - op.tau).max(), np.abs(oc.theta_hat - op.theta_hat).max(),
+                    abs(oc.rho - op.rho))
+        worst_d = max(worst_d, abs(laws[0].dissipation - laws[1].dissipation))
+    assert saturated > 0  # the kernel's composite() on the Python step is exercised
+    assert worst <= 1e-9 and worst_d <= 1e-9
+    assert np.abs(laws[0].theta_hat - laws[0].theta0).max() > 0.1  # the estimate moved: the comparison has content
+
+
+@pytest.mark.parametrize("kernel", ["python", "auto"])
+def test_composite_term_gives_work_the_energy_does_not_explain_to_the_dissipated_power(diffdrive, circle, kernel):
+    """A steady turn (constant joint velocities on the rolling manifold: every body's kinetic energy constant) under
+    a held torque tau: the actuators' work per second is P = tau . B^T v, the energy balance's change 0, so the
+    whole of it is dissipated. The composite term must attribute it to the dissipated power (d_hat -> P, rate 10/s)
+    and leave the parameters alone (their energy regressor does not change)."""
+    paper = nh.MotionForceController(diffdrive, circle, torque_limits=None, kernel=kernel)
+    law = AdaptiveController(paper, ["chassis"], leak=0.0, composite=10.0)
+    model = diffdrive.model
+    R = diffdrive.vehicle.constant_null_space
+    v = R @ np.array([0.4, 0.5])  # (nu_1, nu_2) body rates: a turn
+    tau = np.array([0.3, 0.7])
+    P = float(tau @ (law.B.T @ v))
+    assert P > 0.1
+    q = diffdrive.neutral()
+    h = 1e-3
+    grad = np.zeros(len(law.theta0))
+    for k in range(5001):
+        grad = law._composite_term(k * h, q, v, tau)
+        q = pin.integrate(model, q, v * h)
+    assert law.dissipation == pytest.approx(P, rel=1e-6)
+    assert np.abs(grad).max() <= 1e-6 * np.abs(law._gamma).max()
+
+
+@compiled
 def test_compiled_adaptive_step_with_free_joints(tiago, circle):
     from nonholo_pin.control.presets import joint_preset
 
@@ -374,11 +424,11 @@ def test_target_circle_faults_within_1e5(diffdrive, circle, fault):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("options", [{"leak": 0.05}, {"leak": 0.01, "composite": 10.0}])
+@pytest.mark.parametrize("options", [{}, {"leak": 0.05, "composite": 0.0}])
 def test_target_noise_600s_bounded_with_sigma_modification(diffdrive, circle, options):
-    """1 cm sensor noise, mass x 1.2, 600 s: the error stays bounded and, with sigma-modification (alone, or 0.01/s
-    with the composite term), the estimates do not drift (the slope of each over the last 300 s is small against its
-    value)."""
+    """1 cm sensor noise, mass x 1.2, 600 s: the error stays bounded and, at the defaults (sigma-modification
+    0.01/s with the composite term) or with sigma-modification 0.05/s on the tracking term alone, the estimates do
+    not drift (the slope of each over the last 300 s is small against its value)."""
     law = make_controller("paper-adaptive", nh.MotionForceController(diffdrive, circle, torque_limits="urdf"),
                           **options)
     run = _run(diffdrive, circle, law, 600.0, plant_mass_scale=1.2, sensor_noise=(1e-2, 1e-2, 1e-2))
@@ -390,17 +440,17 @@ def test_target_noise_600s_bounded_with_sigma_modification(diffdrive, circle, op
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("leak", [0.0, 0.01])
+@pytest.mark.parametrize("leak", [0.0, None])
 def test_target_sine_mass_estimate_within_2_percent(diffdrive, leak):
-    """Sine path, mass x 1.2, 25 s, composite term 10/s (alone, or with sigma-modification 0.01/s, which pulls the
-    estimate a little towards theta_0): the chassis mass estimate within 2 % of what the base's
+    """Sine path, mass x 1.2, 25 s, the defaults (composite term 10/s, sigma-modification 0.01/s, which pulls the
+    estimate a little towards theta_0) and without the leak: the chassis mass estimate within 2 % of what the base's
     motion shows, m_eq = the plant's chassis mass + each wheel's added m_w + I_spin / r^2 (from the URDF's values: a
     wheel translates with the chassis and spins at v / r, so its mass cannot be told from the chassis's)."""
     from nonholo_pin.control.presets import make_reference
 
     reference = make_reference("sine", vehicle=diffdrive.vehicle)
     law = make_controller("paper-adaptive", nh.MotionForceController(diffdrive, reference, torque_limits="urdf"),
-                          composite=10.0, leak=leak)
+                          **({} if leak is None else {"leak": leak}))
     run = nh.run_tracking(diffdrive, reference, law, duration=25.0, faults=nh.Faults(plant_mass_scale=1.2))
     model = diffdrive.model
     chassis = model.inertias[diffdrive.root_joint_id].mass
@@ -411,6 +461,21 @@ def test_target_sine_mass_estimate_within_2_percent(diffdrive, leak):
     m_hat = run.arrays["theta_hat"][:, 0]
     assert abs(m_hat[-1] - m_eq) <= 0.02 * m_eq
     assert abs(m_hat[0] - m_eq) > 0.15 * m_eq  # it started 20 % off: the estimate moved there
+
+
+@pytest.mark.slow
+def test_target_mujoco_with_integral_action_at_the_default_adaptation(diffdrive, circle):
+    """The MuJoCo plant (mu 1), circle, 25 s, the default adaptation with integral action 0.75/s: the final error
+    within 3e-4 m, and the mass estimate stays physical (within a factor 2 of the model's 12.5 kg: the soft contacts'
+    losses go to the dissipated power's estimate, which is positive), not the hundreds of kg a lossless energy
+    balance drives it to."""
+    pytest.importorskip("mujoco")
+    law = make_controller("paper-adaptive", nh.MotionForceController(diffdrive, circle, torque_limits="urdf"),
+                          integral=0.75)
+    run = nh.run_tracking(diffdrive, circle, law, nh.MujocoPlantOptions(), duration=25.0, friction=1.0)
+    assert run.arrays["position_error"][-1] <= 3e-4
+    assert 6.25 <= law.theta_hat[0] <= 25.0
+    assert law.dissipation > 0.0
 
 
 def test_a_slow_controller_keeps_the_adaptation_stable(diffdrive, circle):

@@ -138,11 +138,15 @@ def add_adaptive_options(p: argparse.ArgumentParser) -> None:
                    help="gain schedule: the update's gain times max over the past of 1/(1 + (max|y|/Y0)^2), m "
                    "(default 0.02)")
     p.add_argument("--adapt-leak", type=float, default=None, metavar="SIGMA",
-                   help="sigma-modification, 1/s: bounds the estimates' drift under sensor noise (default 0; 0.05 "
-                   "with noisy sensors, or 0.01 with --adapt-composite 10 on the ideal plant)")
+                   help="sigma-modification, 1/s: bounds the estimates' drift under sensor noise (default 0.01; 0: "
+                   "off)")
     p.add_argument("--adapt-composite", type=float, default=None, metavar="RATE",
-                   help="energy prediction-error term, 1/s (default 0: off; learns weakly excited parameters; only "
-                   "on the ideal plant: wrong on dissipating contacts)")
+                   help="energy prediction-error term, 1/s: learns what the motion excites, such as the mass on the "
+                   "sine path (default 10; 0: off)")
+    p.add_argument("--adapt-dissipation", type=float, default=None, metavar="G",
+                   help="weight of the dissipated power the composite term estimates beside the parameters (the "
+                   "plant's unmodelled losses, such as soft contacts; default 0.3; 0: none, the energy balance then "
+                   "assumes a plant without losses)")
     p.add_argument("--payload-point", type=_floats(3), default=None, metavar="X,Y,Z",
                    help="where a payload@LINK mass sits in LINK's frame, m (default 0,0,0)")
     p.add_argument("--integral", type=float, default=None, metavar="KI",
@@ -154,7 +158,8 @@ def add_adaptive_options(p: argparse.ArgumentParser) -> None:
 #: The adaptive options and the keyword each becomes.
 ADAPT_FLAGS = (("adapt", "--adapt"), ("adapt_gain", "--adapt-gain"), ("adapt_law", "--adapt-law"),
                 ("adapt_schedule", "--adapt-schedule"), ("adapt_leak", "--adapt-leak"),
-                ("adapt_composite", "--adapt-composite"), ("payload_point", "--payload-point"))
+                ("adapt_composite", "--adapt-composite"), ("adapt_dissipation", "--adapt-dissipation"),
+                ("payload_point", "--payload-point"))
 
 
 def _adapt_gain(text: str):
@@ -198,7 +203,8 @@ def controller_options(args, name: str | None = None) -> tuple[str, dict]:
         if args.adapt_gain is not None:
             kw["adapt_gain"] = _adapt_gain(args.adapt_gain)
         for key, opt in (("adapt_law", "law"), ("adapt_schedule", "schedule"), ("adapt_leak", "leak"),
-                         ("adapt_composite", "composite"), ("payload_point", "payload_point")):
+                         ("adapt_composite", "composite"), ("adapt_dissipation", "dissipation_gain"),
+                         ("payload_point", "payload_point")):
             if getattr(args, key, None) is not None:
                 kw[opt] = getattr(args, key)
     return name, kw

@@ -15,13 +15,18 @@
 // The adaptive law's step (control/adaptive.py, constant structure only): set_adaptive(E) and step_adaptive add,
 // to the same arithmetic, integral action's terms on the virtual law (its states and gains come in as
 // arguments) and the Slotine-Li regressor's two calls: w += Y_SL E dtheta, and the update's gradient
-// g = E^T Y_SL^T s is appended to the output. The estimate's update and projection stay in Python.
+// g = E^T Y_SL^T s is appended to the output. set_update(gamma, leak, y0) appends the update's rate after it,
+// -rho Gamma g - leak dtheta (- the composite term), and rho (the gain schedule: max(rho, 1 / (1 + (max|y| / y0)^2))
+// on a committed step); set_composite adds the composite energy term, whose state (the leaky energy balance and
+// the dissipated power's estimate) the kernel holds, advanced on committed steps only (commit_t finite) and by
+// composite() where the Python step computes tau. The Euler step and the projection stay in Python.
 //
 // The step returns None, and the caller takes its Python step, wherever the Python step would refuse or
 // branch (a non-finite state, a state beyond a chained form's bounds, a torque beyond its bound, a solve near
 // its refusal threshold): the Python step then raises its own error or computes the saturated step. So the
 // compiled step never decides anything the Python one does not.
 #include "model/_rebuilt_model.hpp"
+#include <pinocchio/algorithm/joint-configuration.hpp>
 #include <pinocchio/algorithm/regressor.hpp>
 #include <pinocchio/algorithm/rnea.hpp>
 #include <Eigen/LU>
@@ -98,6 +103,19 @@ struct ControlKernel {
   MatrixXd Ysl;
   bool integral = false;
   double ki = 0.0, xi1 = 0.0, eta = 0.0, dcw0 = 0.0, dcw1 = 0.0, cI = 0.0;
+  // the update (set_update): gamma (p,), the leak (1/s), the schedule's y0 (m; 0: none), per step rho and the
+  // committed step's t (NaN: an RK4 stage or a repeated t, nothing advances)
+  bool update = false;
+  VectorXd gamma;
+  double leak = 0.0, y0 = 0.0, rho = 1.0, commit_t = std::nan("");
+  // the composite energy term (set_composite; AdaptiveController._composite_term): pi0 (10 (njoints - 1),), B^T
+  // (r, nv), its rate (1/s), window (s), normaliser and the dissipated power's weight; its state
+  bool comp = false;
+  VectorXd pi0, Fc, Kc, Kprev, qprev, tauprev, qdiff, Fa, gc;
+  MatrixXd BT;
+  double c_rate = 0.0, c_window = 1.0, c_nu = 0.0, c_gd = 0.0, c_dr = 0.0;
+  double Wc = 0.0, Tc = 0.0, d_hat = 0.0, d_rate = 0.0, t_prev = std::nan("");
+  pinocchio::Data data3;
 
   ControlKernel(const nonholo_pin::ModelDescription& desc, const MatrixXd& P_, const MatrixXd& R_,
                      const MatrixXd& K_, int r_, int transform_, double max_heading_, double ox_, double oy_,
@@ -194,6 +212,47 @@ struct ControlKernel {
     dtheta = VectorXd::Zero(E.cols());
     nu_r.resize(k);
     nu_rd.resize(k);
+  }
+
+  void set_update(const VectorXd& gamma_, double leak_, double y0_) {
+    if (!adaptive || gamma_.size() != E.cols()) throw std::invalid_argument("set_update needs set_adaptive, gamma (p,)");
+    update = true, gamma = gamma_, leak = leak_, y0 = y0_;
+  }
+
+  void set_composite(const VectorXd& pi0_, const MatrixXd& BT_, double rate, double window, double nu, double gd,
+                     double dr) {
+    if (!update || pi0_.size() != E.rows() || BT_.rows() != r || BT_.cols() != model.nv)
+      throw std::invalid_argument("set_composite needs set_update, pi0 (10 (njoints - 1),), B^T (r, nv)");
+    comp = true, pi0 = pi0_, BT = BT_, c_rate = rate, c_window = window, c_nu = nu, c_gd = gd, c_dr = dr;
+    data3 = pinocchio::Data(model);
+    Fc = VectorXd::Zero(E.rows());
+    qprev = VectorXd::Zero(model.nq), Kprev = VectorXd::Zero(E.rows()), tauprev = VectorXd::Zero(r);
+    Wc = Tc = d_hat = d_rate = 0.0, t_prev = std::nan("");
+  }
+
+  // the composite term's rate into gc (p,): Gamma Fa c e / n2, n2 = nu + Fa Gamma Fa + gd T^2, e = F pi0 + Fa dtheta
+  // + T d_hat - W, and d_hat's, -dr gd T e / n2; advances the leaky balance from the last call (the actuators' work
+  // of its held tau) and d_hat
+  void composite(double t, VecRef q, VecRef v, const double* tau) {
+    pinocchio::computeKineticEnergyRegressor(model, data3, q, v);
+    pinocchio::computePotentialEnergyRegressor(model, data3, q);
+    Kc = (data3.kineticEnergyRegressor + data3.potentialEnergyRegressor).transpose();
+    if (t_prev == t_prev && t > t_prev) {
+      const double h = t - t_prev, a = std::exp(-h / c_window);
+      Fc = a * Fc + (Kc - Kprev);
+      qdiff.resize(model.nv);
+      pinocchio::difference(model, qprev, q, qdiff);
+      Wc = a * Wc + tauprev.dot(BT * qdiff);
+      Tc = a * Tc + h;
+      d_hat = std::max(0.0, d_hat + h * d_rate);
+    }
+    t_prev = t, qprev = q, Kprev = Kc, tauprev = Eigen::Map<const VectorXd>(tau, r);
+    Fa.noalias() = E.transpose() * Fc;
+    const double e = Fc.dot(pi0) + Fa.dot(dtheta) + Tc * d_hat - Wc;
+    gc = gamma.cwiseProduct(Fa);
+    const double n2 = c_nu + Fa.dot(gc) + c_gd * Tc * Tc;
+    d_rate = -c_dr * c_gd * Tc * e / n2;
+    gc *= c_rate * e / n2;
   }
 
   // AckermannLinkage.rates: (g_L, g_R) at phi
@@ -347,7 +406,7 @@ struct ControlKernel {
     }
     const int rm = r + m;
     const int p = adaptive ? static_cast<int>(E.cols()) : 0;
-    py::array_t<double> out(rm + 3 * n + 3 * k + p);
+    py::array_t<double> out(rm + 3 * n + 3 * k + p + (update ? p + 1 : 0));
     double* o = out.mutable_data();
     double* ox_ = o + rm;  // x, y, u, u_c, z, x_d
     double *oy_ = ox_ + n, *ou = oy_ + n, *ouc = ou + k, *oz = ouc + k, *oxd = oz + k;
@@ -422,6 +481,23 @@ struct ControlKernel {
         if (std::abs(o[i]) > bounds[i]) return py::none();
     for (int i = 0; i < n; ++i) ox_[i] = x[i], oy_[i] = y[i], oxd[i] = xd[i];
     ou[0] = u1, ou[1] = u2, ouc[0] = uc1, ouc[1] = uc2, oz[0] = z1, oz[1] = z2;
+    if (update) {  // AdaptiveController._step's update on a committed step: rho first, then the rate
+      const bool committed = commit_t == commit_t;
+      if (committed && y0 > 0.0) {
+        const double ey = std::max(std::abs(y[0]), std::max(std::abs(y[1]), std::abs(y[2]))) / y0;
+        const double r_new = 1.0 / (1.0 + ey * ey);
+        if (r_new > rho) rho = r_new;
+      }
+      const Eigen::Map<const VectorXd> g(o + rm + 3 * n + 3 * k, p);
+      Eigen::Map<VectorXd> pend(o + rm + 3 * n + 3 * k + p, p);
+      pend = (-rho) * gamma.cwiseProduct(g);
+      if (leak != 0.0) pend -= leak * dtheta;
+      if (comp && committed) {
+        composite(commit_t, q, v, o);
+        pend -= gc;
+      }
+      o[rm + 3 * n + 3 * k + 2 * p] = rho;
+    }
     return std::move(out);
   }
 };
@@ -446,6 +522,31 @@ PYBIND11_MODULE(_control_kernel, m) {
       .def("set_hold", &ControlKernel::set_hold)
       .def("set_steered", &ControlKernel::set_steered)
       .def("set_adaptive", &ControlKernel::set_adaptive)
+      .def("set_update", &ControlKernel::set_update)
+      .def("set_composite", &ControlKernel::set_composite)
+      // the composite term's rate (p,) where the Python step computes tau (a saturated step); advances its state
+      .def("composite",
+           [](ControlKernel& s, double t, VecRef q, VecRef v, VecRef tau, VecRef dtheta) {
+             if (!s.comp || tau.size() != s.r || dtheta.size() != s.E.cols() || q.size() != s.model.nq ||
+                 v.size() != s.model.nv)
+               throw std::invalid_argument("composite needs set_composite, q (nq,), v (nv,), tau (r,), dtheta (p,)");
+             s.dtheta = dtheta;
+             s.composite(t, q, v, tau.data());
+             return VectorXd(s.gc);
+           })
+      .def("composite_state",
+           [](const ControlKernel& s) {
+             return py::make_tuple(s.Fc, s.Wc, s.Tc, s.d_hat, s.d_rate, s.t_prev, s.qprev, s.Kprev, s.tauprev);
+           })
+      .def("set_composite_state",
+           [](ControlKernel& s, const VectorXd& F, double W, double T, double d_hat, double d_rate, double t_prev,
+              const VectorXd& qprev, const VectorXd& Kprev, const VectorXd& tauprev) {
+             if (!s.comp || F.size() != s.Fc.size() || qprev.size() != s.model.nq || Kprev.size() != s.Fc.size() ||
+                 tauprev.size() != s.r)
+               throw std::invalid_argument("set_composite_state needs set_composite and the sizes of its state");
+             s.Fc = F, s.Wc = W, s.Tc = T, s.d_hat = d_hat, s.d_rate = d_rate, s.t_prev = t_prev;
+             s.qprev = qprev, s.Kprev = Kprev, s.tauprev = tauprev;
+           })
       .def("set_integral",
            [](ControlKernel& s, double ki, double dcw0, double dcw1, double cI) {
              s.integral = true, s.ki = ki, s.dcw0 = dcw0, s.dcw1 = dcw1, s.cI = cI;
@@ -453,26 +554,27 @@ PYBIND11_MODULE(_control_kernel, m) {
       // the adaptive step: dtheta (p,) = theta_hat - theta_0 and the integral states, then as step / step_target
       .def("step_adaptive",
            [](ControlKernel& s, VecRef q, VecRef v, double u1d, double u2d, double u1d_dot, double u2d_dot,
-              VecRef dtheta, double xi1, double eta, double xd1, double xd2, double xd3) {
+              VecRef dtheta, double xi1, double eta, double rho, double commit_t, double xd1, double xd2,
+              double xd3) {
              if (s.adaptive) {
                if (dtheta.size() != s.E.cols()) throw std::invalid_argument("dtheta needs p entries");
                s.dtheta = dtheta;
              }
-             s.xi1 = xi1, s.eta = eta;
+             s.xi1 = xi1, s.eta = eta, s.rho = rho, s.commit_t = commit_t;
              const double xd[4] = {xd1, xd2, xd3, 0.0};
              return s.step(q, v, u1d, u2d, u1d_dot, u2d_dot, xd, nullptr, nullptr, nullptr);
            })
       .def("step_adaptive_target",
            [](ControlKernel& s, VecRef q, VecRef v, double u1d, double u2d, double u1d_dot, double u2d_dot,
-              VecRef dtheta, double xi1, double eta, const VectorXd& q_d, const VectorXd& qd_d,
-              const VectorXd& qdd_d, double xd1, double xd2, double xd3) {
+              VecRef dtheta, double xi1, double eta, double rho, double commit_t, const VectorXd& q_d,
+              const VectorXd& qd_d, const VectorXd& qdd_d, double xd1, double xd2, double xd3) {
              if (q_d.size() != s.nf || qd_d.size() != s.nf || qdd_d.size() != s.nf)
                throw std::invalid_argument("the joint target's q_d, q_d', q_d'' need nf entries each");
              if (s.adaptive) {
                if (dtheta.size() != s.E.cols()) throw std::invalid_argument("dtheta needs p entries");
                s.dtheta = dtheta;
              }
-             s.xi1 = xi1, s.eta = eta;
+             s.xi1 = xi1, s.eta = eta, s.rho = rho, s.commit_t = commit_t;
              const double xd[4] = {xd1, xd2, xd3, 0.0};
              return s.step(q, v, u1d, u2d, u1d_dot, u2d_dot, xd, &q_d, &qd_d, &qdd_d);
            })

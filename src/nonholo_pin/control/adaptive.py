@@ -34,10 +34,26 @@ from .references import U1_MIN
 
 __all__ = ["AdaptiveController", "AdaptiveOutput", "AdaptedBody", "adapted_bodies", "equivalent_parameters",
            "DEFAULT_ADAPT_GAIN", "DEFAULT_PAYLOAD_GAIN", "DEFAULT_SCHEDULE_M", "DEFAULT_INTEGRAL_BAND",
-           "DEFAULT_INTEGRAL_GAIN", "ADAPT_LAWS", "GAIN_PERIOD_S"]
+           "DEFAULT_INTEGRAL_GAIN", "DEFAULT_LEAK", "DEFAULT_COMPOSITE", "DEFAULT_DISSIPATION_GAIN",
+           "DEFAULT_DISSIPATION_RATE", "ADAPT_LAWS",
+           "GAIN_PERIOD_S"]
 
 #: The gain schedule's y0 (m): rho = max over the past of 1 / (1 + (max |y_i| / y0)^2).
 DEFAULT_SCHEDULE_M = 0.02
+#: sigma-modification (1/s): theta_hat' gains -leak (theta_hat - theta_0); bounds the drift of the directions the
+#: motion does not excite (sensor noise).
+DEFAULT_LEAK = 0.01
+#: Rate (1/s) of the composite energy term: learns what the motion excites without the feedback's attenuation.
+DEFAULT_COMPOSITE = 10.0
+#: Weight G of the dissipated power in the composite term's normaliser n^2 = nu + F Gamma F^T + G T^2: an energy
+#: error while the motion excites the parameters (F Gamma F^T >> G T^2) goes to them, a persistent one while it
+#: excites nothing (F -> 0: a steady turn on dissipating contacts) to the dissipated power, instead of a parameter
+#: pushed along a vanishing F. 0: no dissipation estimate (a lossless plant assumed).
+DEFAULT_DISSIPATION_GAIN = 0.3
+#: Rate (1/s) at which the dissipated power's estimate follows a persistent energy error while the motion excites
+#: nothing: slower than the parameters' (the composite rate), so that the oscillating errors of an exciting motion
+#: are not rectified into it (it is projected onto d >= 0).
+DEFAULT_DISSIPATION_RATE = 1.0
 #: The integral states start once max |y_i| is first below this (m or rad), and stay frozen on saturated steps.
 DEFAULT_INTEGRAL_BAND = 0.05
 #: KI (1/s) of the ``paper-integral`` law when none is given.
@@ -49,6 +65,8 @@ ADAPT_LAWS = ("nominal-gain", "ce")
 #: (GAIN_PERIOD_S / h)^2, which keeps the adaptation loop's bandwidth (~ sqrt(gamma)) a fixed fraction of the rate.
 GAIN_PERIOD_S = 1e-3
 _INV_SQRT8 = 1.0 / math.sqrt(8.0)
+#: The composite term's normaliser's floor (J^2 Gamma units): keeps the gradient finite before any motion.
+COMPOSITE_NU = 1e-9
 
 
 @dataclass
@@ -84,10 +102,17 @@ class AdaptiveController:
     schedule : float or None
         y0 (m) of the gain schedule rho(t); None: rho = 1.
     leak : float
-        sigma-modification, 1/s: theta_hat' gains -leak (theta_hat - theta_0) (bounds drift under noise).
+        sigma-modification, 1/s: theta_hat' gains -leak (theta_hat - theta_0) (bounds drift under noise; 0: off).
     composite : float
-        Rate (1/s) of the energy prediction-error term (learns what the motion excites faster; 0: off). Wrong on a
-        plant that dissipates (MuJoCo's contacts): off by default.
+        Rate (1/s) of the energy prediction-error term (learns what the motion excites, without the feedback's
+        attenuation; 0: off).
+    composite_window : float
+        s, the energy balance's leaky window.
+    dissipation_gain : float
+        Weight of the power the plant dissipates beyond the model, estimated (>= 0) by the composite term beside the
+        parameters (:data:`DEFAULT_DISSIPATION_GAIN`); 0: none (a lossless plant assumed).
+    dissipation_rate : float
+        1/s, how fast that estimate follows a persistent energy error (:data:`DEFAULT_DISSIPATION_RATE`).
     integral : float or None
         KI (1/s) of integral action on the chained error; None: off.
     integral_band : float
@@ -104,8 +129,10 @@ class AdaptiveController:
 
     def __init__(self, paper: MotionForceController, adapt=("chassis",), *, adapt_gain=None,
                  payload_point=(0.0, 0.0, 0.0), law: str = "nominal-gain", schedule: float | None = DEFAULT_SCHEDULE_M,
-                 leak: float = 0.0, composite: float = 0.0, composite_window: float = 1.0,
-                 integral: float | None = None, integral_band: float = DEFAULT_INTEGRAL_BAND):
+                 leak: float = DEFAULT_LEAK, composite: float = DEFAULT_COMPOSITE, composite_window: float = 1.0,
+                 dissipation_gain: float = DEFAULT_DISSIPATION_GAIN,
+                 dissipation_rate: float = DEFAULT_DISSIPATION_RATE, integral: float | None = None,
+                 integral_band: float = DEFAULT_INTEGRAL_BAND):
         plan = paper.plan
         robot = paper.robot
         why = None
@@ -121,7 +148,9 @@ class AdaptiveController:
         if law not in ADAPT_LAWS:
             raise OptionError(f"unknown adaptive law {law!r}; known: {', '.join(ADAPT_LAWS)}", option="adapt_law",
                               value=law, known=ADAPT_LAWS)
-        for name, value, low in (("adapt_leak", leak, 0.0), ("adapt_composite", composite, 0.0)):
+        for name, value, low in (("adapt_leak", leak, 0.0), ("adapt_composite", composite, 0.0),
+                                 ("adapt_dissipation", dissipation_gain, 0.0),
+                                 ("dissipation_rate", dissipation_rate, 0.0)):
             if not (isinstance(value, int | float) and math.isfinite(value) and value >= low):
                 raise GainError(f"{name} must be a finite number >= 0 (1/s), got {value!r}", gain=name, value=value)
         for name, value in (("adapt_schedule", schedule), ("integral_band", integral_band)):
@@ -146,6 +175,7 @@ class AdaptiveController:
         self.hold_position = None if paper.hold_position is None else paper.hold_position.copy()
         self.law, self.schedule, self.leak = law, schedule, float(leak)
         self.composite, self.composite_window = float(composite), float(composite_window)
+        self.dissipation_gain, self.dissipation_rate = float(dissipation_gain), float(dissipation_rate)
         self.integral = None if integral is None else float(integral)
         self.integral_band = float(integral_band)
         self.payload_point = tuple(float(c) for c in payload_point)
@@ -202,8 +232,10 @@ class AdaptiveController:
         self._masses = [sl.start for b, sl, _ in self._proj if b.projection == "nonnegative"]
         self.rho = 1.0 if schedule is None else 0.0
         self._pi0 = rg.model_parameters(model)
+        # the energy balance's state: the leaky sums F (energy regressors' changes), W (actuators' work), T (time),
+        # the dissipated power's estimate d_hat (W) and its rate, the previous step's (t, q, regressor, tau)
         self._F = np.zeros(E.shape[0])
-        self._W = 0.0
+        self._W = self._T = self._d_hat = self._d_rate = 0.0
         self._prev = None
         # integral action: Sigma2's polynomial p(s) (s + kappa), Sigma1 (s + k1)(s + KI); the ADDED weights only
         self._xi = (0.0, 0.0)
@@ -236,12 +268,22 @@ class AdaptiveController:
             return
         if self.bodies:
             k.set_adaptive(np.asarray(self.embedding, dtype=float))
+            k.set_update(np.asarray(self._gamma, dtype=float), self.leak,
+                         0.0 if self.schedule is None else float(self.schedule))
+            if self.composite:
+                k.set_composite(np.asarray(self._pi0, dtype=float), np.ascontiguousarray(self.B.T, dtype=float),
+                                self.composite, self.composite_window, COMPOSITE_NU, self.dissipation_gain,
+                                self.dissipation_rate)
+                if self._prev is not None:  # a copy made mid-run: the energy balance's state goes on
+                    pt, pq, pk, ptau = self._prev
+                    k.set_composite_state(self._F, self._W, self._T, self._d_hat, self._d_rate, pt, pq, pk, ptau)
         if self.integral is not None:
             k.set_integral(self.integral, self._dcw[0], self._dcw[1], self._cI)
         if self.plan.frame is not None:
             k.set_frame(*self.plan.frame)
         r, m = self.plan.r, self.plan.m
-        self._g_slice = slice(r + m + 3 * self.transform.n + 3 * self.plan.k, None)
+        g0, p = r + m + 3 * self.transform.n + 3 * self.plan.k, len(self.theta0)
+        self._g_slice, self._pend_slice = slice(g0, g0 + p), slice(g0 + p, g0 + 2 * p)
         self._kernel_views = (slice(0, r), slice(r, r + m)) + tuple(
             slice(r + m + v.start, r + m + v.stop) for v in self.plan.views)
         self._kernel_frame = self._kernel_hold = self._kernel_target = None
@@ -250,6 +292,10 @@ class AdaptiveController:
     def __getstate__(self):
         state = self.__dict__.copy()
         state["_kernel"] = None  # a C++ object: rebuilt from the rest
+        if self._kernel is not None and self.composite and self.bodies:  # the energy balance's state it holds
+            F, W, T, d_hat, d_rate, pt, pq, pk, ptau = self._kernel.composite_state()
+            state.update(_F=np.array(F), _W=W, _T=T, _d_hat=d_hat, _d_rate=d_rate,
+                         _prev=None if not math.isfinite(pt) else (pt, np.array(pq), np.array(pk), np.array(ptau)))
         return state
 
     def __setstate__(self, state):
@@ -492,6 +538,9 @@ class AdaptiveController:
             self._kernel_frame = kernel_frame(k, self.reference.frame_at(t), self._kernel_frame)
         xi1, eta = self._xi
         dth = self._dtheta
+        committing = commit and self._t_last == t
+        ct = t if committing else math.nan  # the kernel advances the energy balance and rho on committed steps
+        rho = self.rho
         hold = None
         if self.nf:
             jt = self.paper.joint_target
@@ -503,14 +552,15 @@ class AdaptiveController:
                     target = jt.fn(t)
                 except Exception:
                     return None
-                out = k.step_adaptive_target(q, v, u1d, u2d, ud_dot[0], ud_dot[1], dth, xi1, eta, *target, *x_d)
+                out = k.step_adaptive_target(q, v, u1d, u2d, ud_dot[0], ud_dot[1], dth, xi1, eta, rho, ct, *target,
+                                              *x_d)
             else:
                 if self._kernel_hold is not hold or self._kernel_target is not jt:
                     k.set_hold(hold if jt.hold is None else jt.hold)
                     self._kernel_hold, self._kernel_target = hold, jt
-                out = k.step_adaptive(q, v, u1d, u2d, ud_dot[0], ud_dot[1], dth, xi1, eta, *x_d)
+                out = k.step_adaptive(q, v, u1d, u2d, ud_dot[0], ud_dot[1], dth, xi1, eta, rho, ct, *x_d)
         else:
-            out = k.step_adaptive(q, v, u1d, u2d, ud_dot[0], ud_dot[1], dth, xi1, eta, *x_d)
+            out = k.step_adaptive(q, v, u1d, u2d, ud_dot[0], ud_dot[1], dth, xi1, eta, rho, ct, *x_d)
         if out is None:
             return None
         if not plan.sigma * u1d >= U1_MIN:
@@ -519,11 +569,10 @@ class AdaptiveController:
             self.hold_position = hold
         st, sl, sx, sy, su, suc, sz, sxd = self._kernel_views
         tau = out[st]
-        if commit and self._t_last == t:
-            y = out[sy].tolist()
-            ey = max(abs(y[0]), abs(y[1]), abs(y[2]))
+        if committing:
             if self.integral is not None:
-                if not self._ki_on and ey < self.integral_band:
+                y = out[sy].tolist()
+                if not self._ki_on and max(abs(y[0]), abs(y[1]), abs(y[2])) < self.integral_band:
                     self._ki_on = True
                     self.integral_started = float(t)
                 if self._ki_on:
@@ -532,36 +581,45 @@ class AdaptiveController:
                     self._pending_xi = (zeta1, u1d * y[2])
                 else:
                     self._pending_xi = (0.0, 0.0)
-            if self.bodies:
-                if self.schedule is not None:
-                    ey /= self.schedule
-                    r_new = 1.0 / (1.0 + ey * ey)
-                    if r_new > self.rho:
-                        self.rho = r_new
-                pend = (-self.rho) * (self._gamma * out[self._g_slice])
-                if self.leak:
-                    pend -= self.leak * self._dtheta
-                if self.composite:
-                    pend -= self._composite_term(t, q, v, tau)
-                self._pending_theta = pend
+            if self.bodies:  # the kernel's update: rho, then -rho Gamma g - leak (theta_hat - theta_0) - composite
+                self.rho = float(out[-1])
+                self._pending_theta = out[self._pend_slice]
         return AdaptiveOutput(tau, out[sl], self._no_lam_d, out[sx], out[sxd], out[sy], out[su], out[suc], out[sz],
                               False, self.theta_hat, None if self.integral is None else np.array(self._xi), self.rho)
 
     def _composite_term(self, t, q, v, tau) -> np.ndarray:
-        """Gamma F^T e c / (nu + F Gamma F^T): the energy balance's prediction error e = F theta_hat - W."""
+        """Gamma F^T e c / (nu + F Gamma F^T + gamma_d T^2): the energy balance's prediction error
+        e = F theta_hat + T d_hat - W over a leaky window, d_hat (>= 0) the dissipated power, estimated with it
+        (docs/adaptive.md, "The composite energy term"). Advances that state (t: a committed step's)."""
+        if self._kernel is not None:  # the kernel holds the state (its fused step or this, on a Python step)
+            return self._kernel.composite(t, q, v, tau, self._dtheta)
         model = self._model
         K = pin.computeKineticEnergyRegressor(model, self._dke, q, v) + pin.computePotentialEnergyRegressor(
             model, self._dpe, q)
         prev = self._prev
         if prev is not None and t > prev[0]:
-            a = math.exp(-(t - prev[0]) / self.composite_window)
+            h = t - prev[0]
+            a = math.exp(-h / self.composite_window)
             self._F = a * self._F + (K - prev[2])
             self._W = a * self._W + prev[3].dot(self.B.T @ pin.difference(model, prev[1], q))
+            self._T = a * self._T + h
+            self._d_hat = max(0.0, self._d_hat + h * self._d_rate)
         self._prev = (t, q.copy(), np.array(K), tau.copy())
         Fa = self._ET.dot(self._F)
-        e = self._F.dot(self._pi0 + self._delta_full()) - self._W
+        T, gd = self._T, self.dissipation_gain
+        e = self._F.dot(self._pi0) + Fa.dot(self._dtheta) + T * self._d_hat - self._W
         GF = self._gamma * Fa
-        return GF * (self.composite * e / (1e-9 + Fa.dot(GF)))
+        n2 = COMPOSITE_NU + Fa.dot(GF) + gd * T * T
+        k = self.composite * e / n2
+        self._d_rate = -self.dissipation_rate * gd * T * e / n2
+        return GF * k
+
+    @property
+    def dissipation(self) -> float:
+        """The composite term's estimate of the power the plant dissipates beyond the model (W; 0 without it)."""
+        if self._kernel is not None and self.composite and self.bodies:
+            return float(self._kernel.composite_state()[3])
+        return float(self._d_hat)
 
     # ------------------------------------------------------------------ logs and summary
     def log_arrays(self, outputs) -> dict:
@@ -588,6 +646,8 @@ class AdaptiveController:
             "fixed_parameters": list(self.fixed_parameters),
             "adapt_gain": {b.name: b.gain for b in self.bodies},
             "adapt_schedule_m": self.schedule, "adapt_leak_per_s": self.leak, "adapt_composite_per_s": self.composite,
+            "adapt_dissipation_gain": self.dissipation_gain if self.composite else None,
+            "dissipation_estimate_W": self.dissipation if self.composite else None,
             "theta_hat_initial": self.theta0.tolist(), "theta_hat_final": self.theta_hat.tolist(),
             "projections": int(self.projections)})
         if plant_robot is not None:
