@@ -138,8 +138,7 @@ def adaptive_table(repeat: int) -> None:
         "integral 0.75 only (compiled)": law("auto", adapt=None, integral=0.75),
         "integral 0.75 only (Python)": law("python", adapt=None, integral=0.75),
         "adaptive, ce law (Python)": law("auto", adapt=["chassis"], law="ce"),
-        "adaptive + composite 10/s (compiled)": law("auto", adapt=["chassis"], composite=10.0),
-        "adaptive + leak 0.01 + composite 10 (compiled)": law("auto", adapt=["chassis"], leak=0.01, composite=10.0),
+        "adaptive, tracking term only (compiled)": law("auto", adapt=["chassis"], leak=0.0, composite=0.0),
     }
     for name, c in laws.items():
         if "compiled" in name and c.kernel != "compiled":

@@ -242,20 +242,20 @@ def test_compiled_composite_term_and_leak_are_the_python_ones(diffdrive, circle)
 def test_composite_term_gives_work_the_energy_does_not_explain_to_the_dissipated_power(diffdrive, circle, kernel):
     """A steady turn (constant joint velocities on the rolling manifold: every body's kinetic energy constant) under
     a held torque tau: the actuators' work per second is P = tau . B^T v, the energy balance's change 0, so the
-    whole of it is dissipated. The composite term must attribute it to the dissipated power (d_hat -> P, rate 10/s)
-    and leave the parameters alone (their energy regressor does not change)."""
+    whole of it is dissipated. The composite term must attribute it to the dissipated power (d_hat -> P at its rate,
+    1/s) and leave the parameters alone (their energy regressor does not change)."""
     paper = nh.MotionForceController(diffdrive, circle, torque_limits=None, kernel=kernel)
     law = AdaptiveController(paper, ["chassis"], leak=0.0, composite=10.0)
     model = diffdrive.model
     R = diffdrive.vehicle.constant_null_space
     v = R @ np.array([0.4, 0.5])  # (nu_1, nu_2) body rates: a turn
-    tau = np.array([0.3, 0.7])
+    tau = 0.5 * (law.B.T @ v) + np.array([0.1, -0.05])  # pushing along the motion: the actuators put work in
     P = float(tau @ (law.B.T @ v))
     assert P > 0.1
     q = diffdrive.neutral()
     h = 1e-3
     grad = np.zeros(len(law.theta0))
-    for k in range(5001):
+    for k in range(20001):  # 20 s at the dissipation estimate's rate, 1/s: converged to e^-20
         grad = law._composite_term(k * h, q, v, tau)
         q = pin.integrate(model, q, v * h)
     assert law.dissipation == pytest.approx(P, rel=1e-6)
