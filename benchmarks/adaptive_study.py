@@ -4,7 +4,8 @@
                                         [--noise-duration 600]
 
 Every run: diffdrive (tiago_no_hand for ``tiago``), 25 s, dt 1 ms, the CLI's default start (reference pose + 0.5 m
-lateral, 0.3 rad, at rest), URDF torque limits, the ideal plant unless "MuJoCo". "tail" is the largest position
+lateral, 0.3 rad, at rest), URDF torque limits, the ideal plant unless "MuJoCo", the feasibility filter off (it
+wraps the paper's law only: the laws compared as they are). "tail" is the largest position
 error over the last 5 s, against the reference evaluated at every step.
 
 circle: paper, paper-adaptive (defaults: chassis, gamma 3e5, schedule 2 cm, composite term 10/s with the
@@ -53,8 +54,9 @@ def run(robot_name, ref_name, law_name, duration, poles=None, plant=None, q_join
     paper = nh.MotionForceController(robot, reference, gains=gains, torque_limits="urdf", joint_target=joint_target)
     law = make_controller(law_name, paper, **options)
     t0 = time.perf_counter()
+    # the laws as they are: the feasibility filter wraps the paper's law only (docs/feasibility.md)
     r = nh.run_tracking(robot, reference, law, plant, duration=duration, q_joints=q_joints,
-                        faults=nh.Faults(**faults), friction=friction)
+                        faults=nh.Faults(**faults), friction=friction, feasibility="off")
     a = r.arrays
     pos, _ = tracking_errors(reference, a["t"], a["pose"])
     tail = a["t"] >= a["t"][-1] - 5.0

@@ -360,6 +360,7 @@ def test_run_logs_and_summary(tmp_path):
     assert summary["theta_identifiable"][0] == pytest.approx(15.6)
     assert summary["theta_plant"][0] == pytest.approx(15.0)
     assert len(summary["theta_error_vs_identifiable"]) == 4 and summary["integral_gain_per_s"] == 0.5
+    assert summary["dissipation_estimate_W"] >= 0.0 and summary["adapt_composite_per_s"] > 0.0
     assert (plots / "parameters.png").is_file()
     assert "lam" in data and "lam_controller" in data
 
@@ -376,6 +377,8 @@ def test_run_logs_and_summary(tmp_path):
     (["--plant-payload", "no_link,2"], ["no link 'no_link'"]),
     (["--plant-payload", "base_link,-2"], ["positive"]),
     (["--controller", "paper-adaptive", "--adapt-leak=-1"], ["adapt_leak"]),
+    (["--controller", "paper-adaptive", "--adapt-dissipation", "nan"], ["adapt_dissipation"]),
+    (["--adapt-dissipation", "1"], ["--adapt-dissipation", "paper-adaptive"]),
 ])
 def test_cli_bad_input_exits_2_with_a_message(argv, words, tmp_path, capsys):
     assert main(["track", "--quiet", "--duration", "0.01", "--out", str(tmp_path / "o"), *argv]) == 2
