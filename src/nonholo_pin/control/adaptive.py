@@ -35,8 +35,7 @@ from .references import U1_MIN
 __all__ = ["AdaptiveController", "AdaptiveOutput", "AdaptedBody", "adapted_bodies", "equivalent_parameters",
            "DEFAULT_ADAPT_GAIN", "DEFAULT_PAYLOAD_GAIN", "DEFAULT_SCHEDULE_M", "DEFAULT_INTEGRAL_BAND",
            "DEFAULT_INTEGRAL_GAIN", "DEFAULT_LEAK", "DEFAULT_COMPOSITE", "DEFAULT_DISSIPATION_GAIN",
-           "DEFAULT_DISSIPATION_RATE", "ADAPT_LAWS",
-           "GAIN_PERIOD_S"]
+           "DEFAULT_DISSIPATION_RATE", "ADAPT_LAWS", "GAIN_PERIOD_S"]
 
 #: The gain schedule's y0 (m): rho = max over the past of 1 / (1 + (max |y_i| / y0)^2).
 DEFAULT_SCHEDULE_M = 0.02
@@ -148,11 +147,11 @@ class AdaptiveController:
         if law not in ADAPT_LAWS:
             raise OptionError(f"unknown adaptive law {law!r}; known: {', '.join(ADAPT_LAWS)}", option="adapt_law",
                               value=law, known=ADAPT_LAWS)
-        for name, value, low in (("adapt_leak", leak, 0.0), ("adapt_composite", composite, 0.0),
-                                 ("adapt_dissipation", dissipation_gain, 0.0),
-                                 ("dissipation_rate", dissipation_rate, 0.0)):
-            if not (isinstance(value, int | float) and math.isfinite(value) and value >= low):
-                raise GainError(f"{name} must be a finite number >= 0 (1/s), got {value!r}", gain=name, value=value)
+        for name, value, unit in (("adapt_leak", leak, "1/s"), ("adapt_composite", composite, "1/s"),
+                                  ("adapt_dissipation", dissipation_gain, "its weight"),
+                                  ("dissipation_rate", dissipation_rate, "1/s")):
+            if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0.0):
+                raise GainError(f"{name} must be a finite number >= 0 ({unit}), got {value!r}", gain=name, value=value)
         for name, value in (("adapt_schedule", schedule), ("integral_band", integral_band)):
             if value is not None and not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
                 raise GainError(f"{name} must be a positive finite number (m), got {value!r}", gain=name, value=value)
