@@ -1,7 +1,7 @@
 """The adaptive law and integral action against the issue's targets: the tables of docs/adaptive.md.
 
-    python benchmarks/adaptive_study.py [--part circle|poles|sine|mujoco|noise|tiago|defaults|all] [--duration 25]
-                                        [--noise-duration 600]
+    python benchmarks/adaptive_study.py [--part circle|poles|sine|mujoco|noise|noise-short|tiago|defaults|all]
+                                        [--duration 25] [--noise-duration 600]
 
 Every run: diffdrive (tiago_no_hand for ``tiago``), 25 s, dt 1 ms, the CLI's default start (reference pose + 0.5 m
 lateral, 0.3 rad, at rest), URDF torque limits, the ideal plant unless "MuJoCo", the feasibility filter off (it
@@ -21,6 +21,8 @@ mujoco: the MuJoCo plant (mu 1): paper, paper-integral 0.75 and 1.5, paper-adapt
     dissipated power estimate.
 noise: sensor noise 1 cm (1e-2 m, rad, m/s or rad/s; seed 0), mass x 1.2, ``--noise-duration`` s: the error per
     minute and the estimates' drift: the defaults, the tracking term alone, sigma-modification 0.05/s alone.
+noise-short: sensor noise 1 mm, nominal plant, 25 s: the estimates' bias under noise with and without the composite
+    term.
 defaults: candidate defaults (sigma-modification, composite rate, dissipation weight) against every target at
     once: the sine's mass, the circle's tails, MuJoCo with integral action, the noise run's drift
     (``--noise-duration`` 0: not run). Not part of "all" (a noise run per candidate).
@@ -165,6 +167,19 @@ def part_noise(duration):
               f"{', '.join(f'{x:+.3g}' for x in slope)} |", flush=True)
 
 
+def part_noise_short(duration):
+    print(f"\n## Sensor noise 1 mm, nominal plant, circle, {duration:g} s: the estimates under noise\n")
+    print("| law | tail [m] | theta at the end (m, mcx, mcy, Izz) |")
+    print("|---|---|---|")
+    fault = {"sensor_noise": (1e-3, 1e-3, 1e-3), "seed": 0}
+    for label, opts in [("adaptive (defaults)", {}), ("without the dissipation estimate", {"dissipation_gain": 0.0}),
+                        ("tracking term + sigma-mod 0.01/s", {"composite": 0.0}), ("tracking term only", TRACKING_ONLY),
+                        ("tracking term + sigma-mod 0.05/s", {"composite": 0.0, "leak": 0.05})]:
+        r, m = run("diffdrive", "circle", "paper-adaptive", duration, faults=fault, **opts)
+        th = ", ".join(f"{x:.4g}" for x in r.summary["theta_hat_final"])
+        print(f"| {label} | {m['tail']:.2e} | {th} |", flush=True)
+
+
 def part_tiago(duration):
     print("\n## tiago_no_hand, 2 kg at arm_tool_link (plant), base on the circle, arm on its preset\n")
     print("| law | plant payload | base tail [m] | arm tail [rad] | arm max [rad] | payload estimate at 0.5 / 1 / 2 / "
@@ -231,15 +246,16 @@ def part_defaults(duration, noise_duration):
 
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--part", default="all", choices=("circle", "poles", "sine", "mujoco", "noise", "tiago", "defaults",
-                                                      "all"))
+    p.add_argument("--part", default="all", choices=("circle", "poles", "sine", "mujoco", "noise", "noise-short",
+                                                      "tiago", "defaults", "all"))
     p.add_argument("--duration", type=float, default=25.0)
     p.add_argument("--noise-duration", type=float, default=600.0)
     args = p.parse_args()
     start = time.perf_counter()
     print(f"nonholo_pin {nh.__version__}, Python {platform.python_version()}, numpy {np.__version__}; dt 1 ms, "
           f"start 0.5 m / 0.3 rad off at rest, URDF torque limits")
-    parts = ("circle", "poles", "sine", "mujoco", "tiago", "noise") if args.part == "all" else (args.part,)
+    parts = (("circle", "poles", "sine", "mujoco", "tiago", "noise", "noise-short") if args.part == "all"
+             else (args.part,))
     for part in parts:
         if part == "circle":
             part_circle(args.duration)
@@ -253,6 +269,8 @@ def main() -> None:
             part_tiago(args.duration)
         elif part == "defaults":
             part_defaults(args.duration, args.noise_duration)
+        elif part == "noise-short":
+            part_noise_short(args.duration)
         else:
             part_noise(args.noise_duration)
     print(f"\n(wall time {time.perf_counter() - start:.0f} s)")
