@@ -183,6 +183,7 @@ def test_joint_sinusoids_are_their_closed_form_and_unnamed_joints_hold_their_cen
     q0 = robot.neutral()
     rng = np.random.default_rng(4)
     c = rng.uniform(-0.3, 0.3, size=len(names))
+    c[0] = rng.uniform(0.05, 0.3)  # the torso (m) moves 0.05 m within its [0, 0.35]
     q0 = robot.set_free_positions(q0, c)
     c = robot.free_positions(q0)  # the centres as the configuration holds them
     moves = {names[0]: (0.05, 2), names[3]: (-0.3, 0.5)}
@@ -200,6 +201,35 @@ def test_joint_sinusoids_are_their_closed_form_and_unnamed_joints_hold_their_cen
     assert str(info.value).startswith(f"joint target names ['elbow'] are not free joints; free joints: "
                                       f"{', '.join(names)}")
     assert (info.value.option, info.value.value, info.value.known) == ("moves", ["elbow"], list(names))
+
+
+def test_joint_sinusoids_past_a_joint_limit_are_refused_with_the_urdf_limits():
+    """A moving joint whose range c +- |A| leaves its URDF limits is refused, naming the joint and the limits as the
+    URDF text gives them (read here with ElementTree): tiago's arm_6 at 1.37 rad moving 0.4 rad (limit 1.41), and
+    arm_1 at 0.2 moving -0.3 (a negative amplitude reaches c - 0.3 < 0, its lower limit); inside, accepted."""
+    import xml.etree.ElementTree as ET
+
+    from nonholo_pin.model.sources import read_urdf
+
+    robot = nh.load_robot("tiago_no_hand")
+    limit = {j.get("name"): j.find("limit") for j in ET.fromstring(read_urdf("tiago_no_hand").xml).iter("joint")
+             if j.get("type") == "revolute"}  # a transmission's <joint> has no type
+    names = robot.free_joint_names
+    centres = np.zeros(len(names))
+    centres[names.index("torso_lift_joint")] = 0.15
+    centres[names.index("arm_1_joint")] = 0.2
+    centres[names.index("arm_6_joint")] = 1.37
+    q0 = robot.set_free_positions(robot.neutral(), centres)
+    for joint, move in (("arm_6_joint", (0.4, 0.9)), ("arm_1_joint", (-0.3, 0.5))):
+        lo, hi = float(limit[joint].get("lower")), float(limit[joint].get("upper"))
+        c = centres[names.index(joint)]
+        with pytest.raises(nh.OptionError) as info:
+            JointTarget.sinusoids(robot, q0, {"torso_lift_joint": (0.05, 0.4), joint: move})
+        assert str(info.value).startswith(f"joint target {joint}: c +- A = [{c - abs(move[0]):.4g}, "
+                                          f"{c + abs(move[0]):.4g}] leaves the joint's limits [{lo:.4g}, {hi:.4g}]")
+        assert (info.value.option, info.value.value) == ("moves", joint)
+    inside = JointTarget.sinusoids(robot, q0, {"arm_6_joint": (0.04, 0.9), "arm_1_joint": (-0.2, 0.5)})
+    assert inside(0.0, len(names))[0][names.index("arm_6_joint")] == 1.37
 
 
 @pytest.mark.parametrize("kz", [[3.0], [3.0, 3.0, 3.0]])

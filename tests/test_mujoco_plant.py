@@ -313,6 +313,41 @@ def test_tiago_tracks_the_circle_with_its_arm_held(tiago):
     assert np.sqrt(np.mean((predicted - measured) ** 2)) <= 1e-2 * np.sqrt(np.mean(predicted ** 2))
 
 
+def test_tiago_arm_follows_its_preset_motion_on_mujoco(tiago):
+    """tiago_no_hand on the circle from 0.5 m / 0.3 rad with its torso and arm on the preset sinusoids, 12 s on
+    MuJoCo at mu = 0.8. Every free joint within 5e-4 rad (or m) of its closed-form target c + A sin(w t) after 3 s
+    (measured 5.0e-5), every moving joint at least 1e-3 inside MuJoCo's joint limits (measured 0.031, arm_2) and the
+    base within 5e-3 m of the circle at 12 s (measured 4.9e-4). A preset past the limits fails all three (arm_6
+    moving 0.4 rad about 1.37 against its 1.41 limit, arm_1 0.3 about 0.2 against 0: joint error 0.36 rad, 2.8e-3
+    past a limit, base 3.4e-2 m off)."""
+    from nonholo_pin.control.presets import TIAGO_HOME, TIAGO_MOTION
+    from nonholo_pin.sim.plant_options import MujocoPlantOptions
+    from nonholo_pin.sim.scenario import run_tracking
+
+    q_joints, target = joint_preset(tiago)
+    ref = make_reference("circle", vehicle=tiago.vehicle)
+    law = nh.MotionForceController(tiago, ref, joint_target=target, torque_limits="urdf")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)  # the antennas' inertias (see the mapping tests)
+        run = run_tracking(tiago, ref, law, MujocoPlantOptions(), duration=12.0, q_joints=q_joints, friction=0.8)
+    a = run.arrays
+    names = tiago.free_joint_names
+    t = a["t"]
+    qf = tiago.free_positions_many(a["q"])
+    centre = np.array([TIAGO_HOME.get(n, 0.0) for n in names])
+    amp = np.array([TIAGO_MOTION.get(n, (0.0, 0.0))[0] for n in names])
+    w = np.array([TIAGO_MOTION.get(n, (0.0, 0.0))[1] for n in names])
+    q_d = centre + amp * np.sin(np.outer(t, w))
+    late = t >= 3.0
+    assert np.abs(qf[late] - q_d[late]).max() <= 5e-4
+    m = mujoco_plant.MujocoPlant(tiago, law.B, friction=0.8).model
+    lo = np.array([m.jnt_range[m.joint(n).id][0] for n in names])
+    hi = np.array([m.jnt_range[m.joint(n).id][1] for n in names])
+    moving = amp != 0.0
+    assert min((qf - lo)[:, moving].min(), (hi - qf)[:, moving].min()) >= 1e-3
+    assert a["position_error"][-1] <= 5e-3
+
+
 # ------------------------------------------------------------------------------------------------ report
 def test_contact_report_closed_forms():
     t = np.linspace(0.0, 10.0, 101)

@@ -177,6 +177,30 @@ def test_tiago_joint_preset_is_the_home_pose_moving_as_its_sinusoids():
     assert joint_preset(nh.load_robot("diffdrive")) == (None, None)
 
 
+@pytest.mark.parametrize("name", ["tiago", "tiago_no_hand"])
+def test_tiago_joint_preset_stays_within_the_urdf_joint_limits(name):
+    """Every free joint's preset target, sampled over 60 s at 10 ms, stays inside the limits of the URDF text
+    (read here with ElementTree, not the robot model): the MuJoCo plant, like the robot, stops a joint there."""
+    import xml.etree.ElementTree as ET
+
+    from nonholo_pin.control.presets import joint_preset
+    from nonholo_pin.model.sources import read_urdf
+
+    robot = nh.load_robot(name)
+    limits = {j.get("name"): j.find("limit") for j in ET.fromstring(read_urdf(name).xml).iter("joint")
+              if j.get("type") in ("revolute", "prismatic")}
+    _, target = joint_preset(robot)
+    names = robot.free_joint_names
+    qd = np.array([target(t, len(names))[0] for t in np.arange(0.0, 60.0, 0.01)])
+    checked = 0
+    for k, joint in enumerate(names):
+        if joint in limits:
+            lo, hi = float(limits[joint].get("lower")), float(limits[joint].get("upper"))
+            assert lo <= qd[:, k].min() and qd[:, k].max() <= hi, (joint, qd[:, k].min(), qd[:, k].max(), lo, hi)
+            checked += 1
+    assert checked >= 10 and np.ptp(qd, axis=0).max() > 0.5  # the arm's joints are checked, and they move
+
+
 @pytest.mark.parametrize("make", [lambda: SinePath(), lambda: nh.Circle()], ids=["sine", "circle"])
 def test_whole_number_times_evaluate_as_the_same_floats(make):
     ref = make()

@@ -66,7 +66,7 @@ def test_base_tracks_while_the_arm_moves(name, ref):
     assert np.abs(a["joint_error"][-1][arm]).max() <= 1e-3  # torso (m) and arm (rad) follow their sinusoids
     assert np.abs(a["joint_error"][-1]).max() <= 1e-3  # fingers and head held
     qf = np.array([robot.free_positions(q) for q in a["q"][::100]])
-    assert np.ptp(qf[:, arm], axis=0).max() > 0.5  # the arm really moved (0.4 rad amplitude on arm_6)
+    assert np.ptp(qf[:, arm], axis=0).max() > 0.5  # the arm really moved (0.4 rad amplitude on arm_5)
     assert np.abs(a["lam_controller"] - a["lam"]).max() <= 1e-6
     movable = [j for j in parse_urdf(read_urdf(name).xml).robot.joints if j.type != "fixed"]
     assert robot.nv == 3 + len(movable)  # nothing removed or locked in the model

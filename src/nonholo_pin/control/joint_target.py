@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import OptionError
+from ..model.limits import free_position_limits
 
 __all__ = ["JointTarget"]
 
@@ -59,6 +60,13 @@ class JointTarget:
             Configuration whose free-joint positions are the centres c (rad or m).
         moves : dict
             ``joint name -> (amplitude A in rad or m, angular frequency w in rad/s)``.
+
+        Raises
+        ------
+        OptionError
+            A name that is not a free joint (``.known``: the free joints), or a moving joint whose range
+            c +- |A| leaves its position limits (``.value``: the joint; the MuJoCo plant, like the robot, would
+            stop it at the limit and the base's law would carry the arm's unplanned forces).
         """
         names = robot.free_joint_names
         unknown = sorted(set(moves) - set(names))
@@ -68,6 +76,12 @@ class JointTarget:
         c = robot.free_positions(q_center)
         A = np.array([moves.get(n, (0.0, 0.0))[0] for n in names], dtype=float)
         w = np.array([moves.get(n, (0.0, 0.0))[1] for n in names], dtype=float)
+        lo, hi = free_position_limits(robot)
+        for k, n in enumerate(names):
+            if n in moves and (c[k] - abs(A[k]) < lo[k] or c[k] + abs(A[k]) > hi[k]):
+                raise OptionError(f"joint target {n}: c +- A = [{c[k] - abs(A[k]):.4g}, {c[k] + abs(A[k]):.4g}] "
+                                  f"leaves the joint's limits [{lo[k]:.4g}, {hi[k]:.4g}]; lower the amplitude or "
+                                  "move the centre", option="moves", value=n)
         Aw, mAww = A * w, -A * w * w  # the products of the derivatives, formed once
 
         def fn(t):

@@ -75,11 +75,13 @@ def _path_reference(path, speed, vehicle, origin):
     return PathReference.from_csv(path, vehicle=vehicle, speed=speed, placement=tuple(float(o) for o in origin))
 
 
-#: TIAGo's arm "home" pose (rad) and a smooth torso/arm motion (amplitude rad or m, frequency rad/s).
+#: TIAGo's arm "home" pose (rad) and a smooth torso/arm motion (amplitude rad or m, frequency rad/s) inside the
+#: URDF's joint limits (arm_1 [0, 2.75], arm_2 [-1.57, 1.09], arm_4 [-0.39, 2.36], arm_5 +-2.09; arm_6, at 1.37 of
+#: its 1.41, is held): a target past a limit is one the robot, and the MuJoCo plant, cannot follow.
 TIAGO_HOME = {"torso_lift_joint": 0.15, "arm_1_joint": 0.2, "arm_2_joint": -1.34, "arm_3_joint": -0.2,
               "arm_4_joint": 1.94, "arm_5_joint": -1.57, "arm_6_joint": 1.37, "arm_7_joint": 0.0}
-TIAGO_MOTION = {"torso_lift_joint": (0.05, 0.4), "arm_1_joint": (0.3, 0.5), "arm_2_joint": (0.2, 0.7),
-                "arm_4_joint": (0.3, 0.6), "arm_6_joint": (0.4, 0.9)}
+TIAGO_MOTION = {"torso_lift_joint": (0.05, 0.4), "arm_1_joint": (0.15, 0.5), "arm_2_joint": (0.2, 0.7),
+                "arm_4_joint": (0.3, 0.6), "arm_5_joint": (0.4, 0.9)}
 #: Joint presets of the named robots: (centre positions, moves). Data only; the controller is generic.
 JOINT_PRESETS = {"tiago": (TIAGO_HOME, TIAGO_MOTION), "tiago_no_hand": (TIAGO_HOME, TIAGO_MOTION),
                  "tiago_dual": ({}, {})}

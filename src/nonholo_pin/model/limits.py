@@ -5,6 +5,9 @@ x-y-yaw root variant rewrites for its added joints). A joint without a ``<limit 
 effort limit (``nan`` here, ``null`` in summary.json). Base coordinates actuated as ``"all"``
 (``root_vx``, ``root_vy``, ``root_omega``) have none.
 
+:func:`free_position_limits` gives the free joints' position limits (an arm's range of motion), which a target
+must stay within: the MuJoCo plant holds a joint at its limit, the ideal plant does not.
+
 :func:`torque_limits` turns the user's choice (``"urdf"``, ``"none"``, a number, or one number per
 actuator) into the per-actuator bound the controller clips tau to.
 """
@@ -19,7 +22,7 @@ import numpy as np
 
 from ..errors import OptionError
 
-__all__ = ["ActuatorLimits", "actuator_limits", "torque_limits", "TORQUE_LIMIT_CHOICES"]
+__all__ = ["ActuatorLimits", "actuator_limits", "free_position_limits", "torque_limits", "TORQUE_LIMIT_CHOICES"]
 
 TORQUE_LIMIT_CHOICES = ("urdf", "none")
 
@@ -75,6 +78,24 @@ def actuator_limits(robot, names: Sequence[str]) -> ActuatorLimits:
         units.append("N" if j.type == "prismatic" else "N m")
         revolute.append(j.type in ("revolute", "continuous"))
     return ActuatorLimits(list(names), np.array(effort), np.array(velocity), units, np.array(revolute, dtype=bool))
+
+
+def free_position_limits(robot) -> tuple[np.ndarray, np.ndarray]:
+    """(lower, upper) position limits of the free joints, each shape (nf,), rad or m, ``free_joint_names`` order.
+
+    From the robot model (its URDF's ``<limit lower upper>``); -inf / inf for a joint without a range (an unbounded
+    revolute joint, or a URDF limit with lower >= upper).
+    """
+    model = robot.model
+    lo, hi = np.full(len(robot.free_joint_names), -np.inf), np.full(len(robot.free_joint_names), np.inf)
+    for k, name in enumerate(robot.free_joint_names):
+        jm = model.joints[model.getJointId(name)]
+        if jm.nq != 1:
+            continue
+        a, b = float(model.lowerPositionLimit[jm.idx_q]), float(model.upperPositionLimit[jm.idx_q])
+        if a < b:
+            lo[k], hi[k] = a, b
+    return lo, hi
 
 
 def torque_limits(spec, limits: ActuatorLimits) -> np.ndarray | None:
