@@ -27,8 +27,7 @@ _SOURCE = Path(__file__).with_name("_control_kernel.cpp")
 _TRANSFORMS = {Heading: 0, XAligned: 1, CarXAligned: 2}
 # the steered vehicles whose steering angle, map functions and map_dot the kernel has (exact types, as above)
 _STEERED = (CarLike, Ackermann)
-# the steering basis' functions by the kernel's codes (SteeringExpansion.jacobian_names, .map_names)
-_J_FUNCTIONS = {"one": 0, "cos": 1, "sin": 2, "linkage": 3}
+# the steering basis' map functions by the kernel's codes (SteeringExpansion.map_names)
 _MAP_FUNCTIONS = {("one",): 0, ("tan",): 1, ("rate", 0): 2, ("rate", 1): 3}
 
 
@@ -111,8 +110,7 @@ def control_kernel(controller):
         if steered:
             st = plan.steering
             ex = st.expansion
-            fkind = [_J_FUNCTIONS[n[0]] + (int(n[1]) if n[0] == "linkage" else 0) for n in ex.jacobian_names]
-            fidx = [int(n[1]) if n[0] in ("cos", "sin") else 0 for n in ex.jacobian_names]
+            fkind, fidx = kernels.jacobian_function_codes(ex.jacobian_names)
             gkind = [_MAP_FUNCTIONS[n] for n in ex.map_names]
             joints, lk = ex.steering, ex.linkage
             link = (False, 0.0, 0.0, 0, 0) if lk is None else (True, lk.wheelbase, lk.width, *ex.linkage_joints)

@@ -33,6 +33,23 @@ JOINT_TYPES = {
 
 _HEADER = Path(__file__).with_name("_rebuilt_model.hpp")
 
+# The steering basis' J-term functions (SteeringExpansion.jacobian_names) by the codes both kernels read.
+_J_FUNCTIONS = {"one": 0, "cos": 1, "sin": 2}
+
+
+def jacobian_function_codes(names) -> tuple[list[int], list[int]]:
+    """(kind, index) per J term, as both kernels read them: kind 0 one, 1 cos / 2 sin of the steering joint
+    ``index``, 3 / 4 the linkage row's dh/d dL, dh/d dR (index 0)."""
+    kinds, idx = [], []
+    for name in names:
+        if name[0] == "linkage":
+            kinds.append(3 + int(name[1]))
+            idx.append(0)
+        else:
+            kinds.append(_J_FUNCTIONS[name[0]])
+            idx.append(int(name[1]) if len(name) > 1 else 0)
+    return kinds, idx
+
 
 def import_kernel(module: str) -> tuple[ModuleType | None, str | None]:
     """(the compiled module, None), or (None, the import error) where the wheel was built without it."""

@@ -23,24 +23,6 @@ def unavailable_reason() -> str | None:
     return kernels.unavailable_reason(_rk4_kernel, _IMPORT_ERROR, _SOURCE, "the compiled RK4 step")
 
 
-#: The J terms' functions (RollingConstraints.jacobian_terms) by the kernel's codes for them.
-_FUNCTIONS = {"one": 0, "cos": 1, "sin": 2}
-
-
-def _function_codes(names) -> tuple[list[int], list[int]]:
-    """(kind, index) per J term for the kernel: 0 one, 1 cos / 2 sin of steering joint index, 3 / 4 the linkage
-    row's dh/d dL, dh/d dR."""
-    kinds, idx = [], []
-    for name in names:
-        if name[0] == "linkage":
-            kinds.append(3 + int(name[1]))
-            idx.append(0)
-        else:
-            kinds.append(_FUNCTIONS[name[0]])
-            idx.append(int(name[1]) if len(name) > 1 else 0)
-    return kinds, idx
-
-
 def steered_rk4(model, B: np.ndarray, expansion, baumgarte: float, position_gain: float):
     """The compiled RK4 step for steered wheels on the planar root: J and its drift per stage as the steering
     sums of ``expansion`` (:class:`~nonholo_pin.model.steering.SteeringExpansion`), Baumgarte's k_b J v and, on a
@@ -68,7 +50,7 @@ def steered_rk4(model, B: np.ndarray, expansion, baumgarte: float, position_gain
     ex = expansion
     J0 = ex.jacobian(ex.constraints.jacobian_functions(pin.neutral(model)))
     kernel = constant_jacobian_rk4(model, B, J0, baumgarte, True)
-    kinds, idx = _function_codes(ex.jacobian_names)
+    kinds, idx = kernels.jacobian_function_codes(ex.jacobian_names)
     lk = ex.linkage
     joints = ex.steering
     if lk is None:
