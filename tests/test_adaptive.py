@@ -262,6 +262,28 @@ def test_composite_term_gives_work_the_energy_does_not_explain_to_the_dissipated
     assert np.abs(grad).max() <= 1e-6 * np.abs(law._gamma).max()
 
 
+@pytest.mark.parametrize("kernel, law_name", [("python", "nominal-gain"), ("python", "ce"), ("auto", "nominal-gain")])
+def test_a_law_pickled_mid_run_steps_as_the_original(diffdrive, circle, kernel, law_name):
+    """A default law (composite term on) pickled after 0.3 s of a mass x 1.2 run, as a process pool or a Dask worker
+    would: the copy's next 300 steps on the run's recorded states give the original's tau and theta_hat exactly
+    (pinocchio's Data buffers are made anew on load: pickled, they lose the energy regressors' storage)."""
+    import pickle
+
+    def make():
+        return AdaptiveController(nh.MotionForceController(diffdrive, circle, torque_limits="urdf", kernel=kernel),
+                                  ["chassis"], law=law_name)
+
+    a = _run(diffdrive, circle, make(), 0.6, plant_mass_scale=1.2).arrays
+    law = make()
+    for t, q, v in zip(a["t"][:300], a["q"][:300], a["v"][:300]):
+        law.step(t, q, v)
+    other = pickle.loads(pickle.dumps(law))
+    for t, q, v in zip(a["t"][300:600], a["q"][300:600], a["v"][300:600]):
+        o1, o2 = law.step(t, q, v), other.step(t, q, v)
+        assert np.array_equal(o1.tau, o2.tau) and np.array_equal(o1.theta_hat, o2.theta_hat)
+    assert np.abs(law.theta_hat - law.theta0).max() > 1e-3  # the estimate moved: the state carried has content
+
+
 @compiled
 def test_compiled_adaptive_step_with_free_joints(tiago, circle):
     from nonholo_pin.control.presets import joint_preset
@@ -281,7 +303,7 @@ def test_lyapunov_function_does_not_increase_on_the_nominal_plant(diffdrive, cir
     non-increasing along an unsaturated run. gamma 3e4: at the default 3e5 the explicit Euler update's
     h^2/2 g' Gamma g term shows as increases of 1e-4 V(0) in the first 30 ms (the continuous law's V' <= 0 holds)."""
     paper = nh.MotionForceController(diffdrive, circle, torque_limits=None, kernel="python")
-    law = AdaptiveController(paper, ["chassis"], schedule=None, adapt_gain=3e4)
+    law = AdaptiveController(paper, ["chassis"], schedule=None, adapt_gain=3e4, leak=0.0, composite=0.0)
     run = nh.run_tracking(diffdrive, circle, law, duration=2.0, offset=(0.0, 0.02, 0.02))
     a = run.arrays
     model, data = diffdrive.model, diffdrive.model.createData()
@@ -360,7 +382,10 @@ def test_run_logs_and_summary(tmp_path):
     assert summary["theta_identifiable"][0] == pytest.approx(15.6)
     assert summary["theta_plant"][0] == pytest.approx(15.0)
     assert len(summary["theta_error_vs_identifiable"]) == 4 and summary["integral_gain_per_s"] == 0.5
-    assert summary["dissipation_estimate_W"] >= 0.0 and summary["adapt_composite_per_s"] > 0.0
+    # the documented defaults (docs/adaptive.md "Options") recorded, the dissipated power a finite estimate
+    assert (summary["adapt_composite_per_s"], summary["adapt_leak_per_s"], summary["adapt_dissipation_gain"]) == (
+        10.0, 0.01, 0.3)
+    assert np.isfinite(summary["dissipation_estimate_W"])
     assert (plots / "parameters.png").is_file()
     assert "lam" in data and "lam_controller" in data
 

@@ -70,3 +70,23 @@ def test_base_tracks_while_the_arm_moves(name, ref):
     assert np.abs(a["lam_controller"] - a["lam"]).max() <= 1e-6
     movable = [j for j in parse_urdf(read_urdf(name).xml).robot.joints if j.type != "fixed"]
     assert robot.nv == 3 + len(movable)  # nothing removed or locked in the model
+
+
+def test_a_preset_that_does_not_fit_a_description_names_the_way_out(tmp_path, capsys):
+    """tiago_no_hand's URDF with arm_5's limits narrowed to +-1 rad (the preset moves it over [-1.97, -1.17]): the
+    run is refused with exit 2, the joint and both ranges named and --hold-joints offered; with it the run goes."""
+    import re
+
+    from nonholo_pin.cli import main
+
+    src = read_urdf("tiago_no_hand")
+    xml, n = re.subn(r'(<joint name="arm_5_joint".*?<limit[^>]*?)lower="[^"]*"([^>]*?)upper="[^"]*"',
+                     r'\1lower="-1.0"\2upper="1.0"', src.xml, count=1, flags=re.S)
+    assert n == 1
+    path = tmp_path / "tiago_no_hand.urdf"  # the same file name: the preset is looked up by it
+    path.write_text(xml)
+    argv = ["track", "--robot", str(path), "--duration", "0.01", "--quiet", "--out", str(tmp_path / "run")]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert "arm_5_joint" in err and "[-1, 1]" in err and "[-1.97, -1.17]" in err and "--hold-joints" in err
+    assert main(argv + ["--hold-joints"]) == 0

@@ -66,6 +66,8 @@ GAIN_PERIOD_S = 1e-3
 _INV_SQRT8 = 1.0 / math.sqrt(8.0)
 #: The composite term's normaliser's floor (J^2 Gamma units): keeps the gradient finite before any motion.
 COMPOSITE_NU = 1e-9
+# the pinocchio Data buffers the step writes into (one per concurrent algorithm call)
+_DATA = ("_data", "_d1", "_d2", "_d3", "_dke", "_dpe")
 
 
 @dataclass
@@ -180,9 +182,8 @@ class AdaptiveController:
         self.payload_point = tuple(float(c) for c in payload_point)
         self.plan = plan
         model = robot.model
-        self._model, self._data = model, model.createData()
-        self._d1, self._d2, self._d3 = model.createData(), model.createData(), model.createData()
-        self._dke, self._dpe = model.createData(), model.createData()
+        self._model = model
+        self._make_data()
         self._anchored = bool(self.reference.anchor_times)
         self._state_floats = robot.vehicle.state_floats
         self._kz1, self._kz2 = (float(k) for k in plan.Kz[:2])
@@ -288,9 +289,16 @@ class AdaptiveController:
         self._kernel_frame = self._kernel_hold = self._kernel_target = None
         self._kernel = k
 
+    def _make_data(self) -> None:
+        m = self._model
+        self._data, self._d1, self._d2, self._d3 = m.createData(), m.createData(), m.createData(), m.createData()
+        self._dke, self._dpe = m.createData(), m.createData()
+
     def __getstate__(self):
         state = self.__dict__.copy()
         state["_kernel"] = None  # a C++ object: rebuilt from the rest
+        for name in _DATA:  # pinocchio's Data loses its regressor buffers through pickle: made anew on load
+            del state[name]
         if self._kernel is not None and self.composite and self.bodies:  # the energy balance's state it holds
             F, W, T, d_hat, d_rate, pt, pq, pk, ptau = self._kernel.composite_state()
             state.update(_F=np.array(F), _W=W, _T=T, _d_hat=d_hat, _d_rate=d_rate,
@@ -299,6 +307,7 @@ class AdaptiveController:
 
     def __setstate__(self, state):
         self.__dict__.update(state)
+        self._make_data()
         self._init_kernel()
 
     @property

@@ -101,6 +101,11 @@ def joint_preset(robot, name: str | None = None):
     for jn, val in centre.items():
         jm = robot.model.joints[robot.model.getJointId(jn)]
         q[jm.idx_q] = val
-    return q, JointTarget.sinusoids(robot, q, moves)
+    try:
+        return q, JointTarget.sinusoids(robot, q, moves)
+    except OptionError as e:  # the user did not choose these moves: say whose they are and the way out
+        raise OptionError(f"{robot.source.path}: the preset arm motion of '{name}' does not fit this description: "
+                          f"{e}; hold the joints (--hold-joints on the command line) or give a JointTarget of "
+                          "your own", option="hold_joints", value=name) from e
 
 

@@ -53,7 +53,7 @@ class AckermannLinkage:
         """(dL, dR), rad, each of shape (N,), at every row of Q (N, nq)."""
         return self.left.sign * Q[:, self.left.idx_q], self.right.sign * Q[:, self.right.idx_q]
 
-    def value(self, dL, dR):
+    def value(self, dL: float | np.ndarray, dR: float | np.ndarray) -> float | np.ndarray:
         """h(dL, dR), m (floats, or arrays of angles)."""
         if isinstance(dL, np.ndarray):
             return self.wheelbase * np.sin(dL - dR) - self.width * np.sin(dL) * np.sin(dR)
