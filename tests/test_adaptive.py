@@ -238,6 +238,29 @@ def test_compiled_composite_term_and_leak_are_the_python_ones(diffdrive, circle)
     assert np.abs(laws[0].theta_hat - laws[0].theta0).max() > 0.1  # the estimate moved: the comparison has content
 
 
+def test_composite_energy_balance_closes_on_the_nominal_plant(diffdrive, circle):
+    """The composite term's window sums on a nominal run from the default start (unbounded torque, 2 s): the
+    energy change F theta_0 (Pinocchio's kinetic and potential energy regressors at the nominal parameters) equals
+    the actuators' work W (the run's applied torque times the wheels' angle change), the plant being lossless and
+    its RK4 step exact to round-off at this step; |F theta_0 - W| <= 1e-10 J where W reaches joules. The torque
+    of the next step in its place (a timing slip) leaves 5e-2 J: the check sees it."""
+    a = _run(diffdrive, circle, AdaptiveController(
+        nh.MotionForceController(diffdrive, circle, torque_limits=None, kernel="python"), ["chassis"]), 2.0).arrays
+    assert not a["saturated"].any()
+    for lag, bound in ((0, 1e-10), (1, None)):
+        probe = AdaptiveController(nh.MotionForceController(diffdrive, circle, torque_limits=None, kernel="python"),
+                                   ["chassis"], composite=10.0, dissipation_gain=0.0, leak=0.0)
+        gap, work = 0.0, 0.0
+        for t, q, v, tau in zip(a["t"], a["q"], a["v"], np.roll(a["tau"], -lag, axis=0)):
+            probe._composite_term(t, q, v, tau)
+            gap, work = max(gap, abs(probe._F.dot(probe._pi0) - probe._W)), max(work, abs(probe._W))
+        assert work > 1.0
+        if bound is not None:
+            assert gap <= bound
+        else:
+            assert gap > 1e-3
+
+
 @pytest.mark.parametrize("kernel", ["python", "auto"])
 def test_composite_term_gives_work_the_energy_does_not_explain_to_the_dissipated_power(diffdrive, circle, kernel):
     """A steady turn (constant joint velocities on the rolling manifold: every body's kinetic energy constant) under
