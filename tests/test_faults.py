@@ -14,7 +14,8 @@ import yourdfpy
 import nonholo_pin as nh
 from nonholo_pin.control.baselines import make_controller
 from nonholo_pin.model.perturb import find_chassis_link, perturbed_robot, perturbed_urdf
-from nonholo_pin.sim.faults import SampledController, SensorNoise, check_control_rate, check_faults, check_sensor_noise
+from nonholo_pin.sim.faults import (SampledController, SensorNoise, check_control_rate, check_faults, check_payload,
+                                    check_sensor_noise)
 from nonholo_pin.sim.scenario import run_tracking
 
 
@@ -265,3 +266,25 @@ def test_normal_forces_carry_the_plants_mass_under_mismatch():
     g = 9.81
     assert totals[0] == pytest.approx(robot.total_mass * g, rel=1e-3)
     assert totals[1] == pytest.approx(1.5 * robot.total_mass * g, rel=1e-3)
+
+
+# ------------------------------------------------------------------------ payload
+def test_a_payload_is_a_link_and_a_positive_mass_with_an_optional_point():
+    """LINK,KG puts the mass at the link's origin; LINK,KG,X,Y,Z at the point; any other count of items, and a
+    mass that is not above zero (a massless payload is no payload), are refused."""
+    assert check_payload(None) is None
+    assert check_payload(("base_link", 2)) == {"link": "base_link", "mass_kg": 2.0, "xyz_m": [0.0, 0.0, 0.0]}
+    assert check_payload(["base_link", "1.5", 0.1, -0.2, 0.3]) == {"link": "base_link", "mass_kg": 1.5,
+                                                                   "xyz_m": [0.1, -0.2, 0.3]}
+    for bad in (("base_link",), ("base_link", 1.0, 0.0), ("base_link", 1.0, 0.0, 0.0, 0.0, 0.0), ("", 1.0),
+                ("base_link", 0.0), ("base_link", -1.0), ("base_link", math.inf), ("base_link", 1.0, math.nan, 0, 0)):
+        with pytest.raises(nh.SimulationError) as err:
+            check_payload(bad)
+        assert err.value.option == "plant_payload" and err.value.value == bad
+
+
+def test_negative_sensor_noise_is_refused_with_the_levels_read():
+    with pytest.raises(nh.SimulationError) as err:
+        check_sensor_noise(("0.01", 0, -2e-3))
+    assert err.value.option == "sensor_noise" and err.value.value == [0.01, 0.0, -2e-3]
+    assert "cannot be negative" in str(err.value)
