@@ -4,6 +4,7 @@ computed-torque layer's exact exponential, the logged fields, and the refusals."
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -337,6 +338,18 @@ def test_pi_refuses_an_actuation_that_is_not_one_loop_per_motion_direction(plana
     with pytest.raises(nh.VehicleError):
         KinematicPIDController(paper)
     FierroLewisController(paper)  # computed torque works through the force split with any B
+
+
+@pytest.mark.parametrize("K4", [[10.0, 0.0], [10.0, -1.0], [10.0]])
+def test_fierro_lewis_refuses_k4_that_is_not_one_positive_rate_per_velocity(K4):
+    """K4 is the decay rate of each of the k = 2 velocity errors of a differential drive with no free joint: a
+    zero or negative rate, or a count other than k, is refused with the gains as given."""
+    robot = nh.load_robot("diffdrive")
+    paper, _ = _paper(robot)
+    gains = dataclasses.replace(matched_gains(PAPER_GAINS, 10.0, nh.Circle()), K4=np.array(K4))
+    with pytest.raises(nh.GainError) as err:
+        FierroLewisController(paper, gains)
+    assert err.value.gain == "K4" and err.value.value == K4 and "K4 must be 2 positive values" in str(err.value)
 
 
 @pytest.mark.parametrize("name", ["fierro-lewis", "kinematic-pid"])
