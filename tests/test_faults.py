@@ -14,8 +14,14 @@ import yourdfpy
 import nonholo_pin as nh
 from nonholo_pin.control.baselines import make_controller
 from nonholo_pin.model.perturb import find_chassis_link, perturbed_robot, perturbed_urdf
-from nonholo_pin.sim.faults import (SampledController, SensorNoise, check_control_rate, check_faults, check_payload,
-                                    check_sensor_noise)
+from nonholo_pin.sim.faults import (
+    SampledController,
+    SensorNoise,
+    check_control_rate,
+    check_faults,
+    check_payload,
+    check_sensor_noise,
+)
 from nonholo_pin.sim.scenario import run_tracking
 
 

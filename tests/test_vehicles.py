@@ -579,6 +579,11 @@ def test_non_coaxial_pair_alone_is_refused(tmp_path):
     with pytest.raises(nh.VehicleError, match=r"'wheel_left_joint' and 'wheel_right_joint' are not coaxial") as info:
         nh.load_robot(path)
     assert info.value.found == "2 fixed (wheel_left_joint, wheel_right_joint), 0 steered, 0 casters"
+    # the left wheel's spin axis: its joint's z axis turned by rpy (-pi/2, 0, 0), +y; the line between the wheel
+    # centres (0, 0.2) and (0.1, -0.2), from the right wheel to the left, normalised
+    lat = np.array([-0.1, 0.4]) / math.hypot(0.1, 0.4)
+    assert (f"(axis of 'wheel_left_joint': [0.0, 1.0, 0.0], line between centres: "
+            f"{np.round(lat, 4).tolist()})") in str(info.value)
 
 
 def test_wheels_off_one_ground_plane_are_refused(tmp_path):
@@ -590,6 +595,8 @@ def test_wheels_off_one_ground_plane_are_refused(tmp_path):
     path.write_text(ET.tostring(tree, encoding="unicode"))
     with pytest.raises(nh.VehicleError, match=r"do not share one ground plane.*spread 0\.02 m") as info:
         nh.load_robot(path)
+    # each wheel's lowest point below the base origin: centre height 0 minus its radius
+    assert "(contact heights wheel_left_joint -0.1000 m, wheel_right_joint -0.1200 m; " in str(info.value)
     assert "wheel_left_joint" in info.value.found and "wheel_right_joint" in info.value.found
     # the same with the wheels named: the geometry is still refused
     with pytest.raises(nh.VehicleError, match="do not share one ground plane"):
@@ -698,3 +705,27 @@ def test_configuration_from_a_whole_number_array_is_a_float_copy(name, s):
     q = robot.vehicle.configuration(q_int, np.array(s))
     assert q.dtype == float and not q_int.any()
     np.testing.assert_allclose(robot.vehicle.state(q), s, rtol=0, atol=1e-12)
+
+
+def test_the_steering_range_is_checked_on_both_sides_of_its_middle():
+    """The kinematics check's steering samples: the steering joint at -0.9, -0.45, 0.45 and 0.9 of its half range
+    about the middle of its limits (carlike.urdf: lower -1, upper 1 rad), every other coordinate as given."""
+    robot = nh.load_robot("carlike")
+    q0 = robot.neutral()
+    samples = robot.vehicle._steering_samples(q0)
+    idx = robot.model.joints[robot.model.getJointId(STEER)].idx_q
+    assert [float(q[idx]) for q in samples] == pytest.approx([-0.9, -0.45, 0.45, 0.9], abs=1e-15)
+    for q in samples:
+        assert np.array_equal(np.delete(q, idx), np.delete(q0, idx))
+
+
+def test_a_powered_caster_base_is_refused_as_driving_none_of_its_wheels():
+    """mpo_700 (tests/data/robots): four driven wheels below vertical joints they are offset from; the refusal says what
+    the base is and that the rolling model drives none of its wheels."""
+    path = Path(__file__).parent / "data" / "robots" / "mpo_700" / "neo_mpo_700-2" / "robot_model" / "mpo_700"
+    with pytest.raises(nh.VehicleError) as info:
+        nh.load_robot(path / "mpo_700.urdf.xacro")
+    assert re.search(r"4 wheels \(.*\) each below a vertical joint it is offset from along its own axis .*: a "
+                     r"powered-caster base: turning such a joint moves its wheels' contact points sideways, so they "
+                     r"are not steered wheels on their steering axes, and the rolling model here drives none of "
+                     r"them\. ", str(info.value)), str(info.value)
