@@ -117,9 +117,13 @@ def test_non_hurwitz_poles_are_refused(poles):
 
 
 def test_bad_gains_are_refused():
-    with pytest.raises(nh.GainError, match="k1 must be a positive"):
+    """Each refusal names the gain (``.gain``) and carries what was given (``.value``)."""
+    with pytest.raises(nh.GainError, match="k1 must be a positive") as info:
         gains_from_poles([-1, -1], k1=0.0)
-    with pytest.raises(nh.GainError, match="conjugate pairs"):
+    assert (info.value.gain, info.value.value) == ("k1", 0.0)
+    with pytest.raises(nh.GainError, match="conjugate pairs") as info:
         gains_from_poles([-1 + 1j, -2])
-    with pytest.raises(nh.GainError, match="n - 1 >= 2 poles"):
+    assert (info.value.gain, info.value.value) == ("poles", [-1 + 1j, -2 + 0j])
+    with pytest.raises(nh.GainError, match="n - 1 >= 2 poles") as info:
         gains_from_poles([-1])
+    assert (info.value.gain, info.value.value) == ("poles", [-1 + 0j])

@@ -232,3 +232,17 @@ def test_a_car_pushed_at_its_base_in_world_axes_splits_its_forces_state_by_state
     run = run_tracking(robot, ref, law, duration=0.3, offset=(0.0, 0.05, 0.02))
     assert run.summary["max_lambda_mismatch_N"] <= 1e-6
     assert np.isfinite(run.arrays["tau"]).all() and np.abs(run.arrays["tau"]).max() > 0.0
+
+
+def test_an_unknown_adaptive_law_is_refused_with_the_laws_there_are():
+    """The adaptive wrapper of the paper's law: an unknown ``law`` names the option, the value and the known laws
+    (the two the class documents: the nominal-gain law and certainty equivalence)."""
+    from nonholo_pin.control.adaptive import AdaptiveController
+
+    robot = nh.load_robot("diffdrive")
+    paper = nh.MotionForceController(robot, nh.Circle())
+    with pytest.raises(nh.OptionError) as info:
+        AdaptiveController(paper, ["chassis"], law="other")
+    assert (info.value.option, info.value.value) == ("adapt_law", "other")
+    assert tuple(info.value.known) == ("nominal-gain", "ce")
+    assert "unknown adaptive law 'other'; known: nominal-gain, ce" in str(info.value)
