@@ -47,7 +47,8 @@ PKG = "src/nonholo_pin/"
 #: group -> (modules under src/nonholo_pin, the test files that cover them)
 GROUPS = {
     "loads": (["model/loads.py", "model/friction.py", "model/supports.py", "sim/run_arrays.py"],
-              ["tests/test_supports.py", "tests/test_postprocessing.py", "tests/test_limits.py"]),
+              ["tests/test_supports.py", "tests/test_postprocessing.py", "tests/test_limits.py",
+               "tests/test_ackermann.py"]),
     "geometry": (["model/detection.py", "model/wheels.py"],
                  ["tests/test_wheels.py", "tests/test_loading.py", "tests/test_vehicles.py"]),
     "vehicles": (["model/vehicles.py", "model/cars.py", "model/recognition.py", "model/axles.py", "model/steering.py",

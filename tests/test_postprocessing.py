@@ -411,3 +411,15 @@ def test_stack_outputs_equals_field_by_field(mix):
     assert set(got) == set(expected)
     for f in expected:
         np.testing.assert_array_equal(got[f], expected[f], err_msg=f"{mix}: {f}")
+
+
+def test_the_summary_records_the_start_offset_the_run_began_from():
+    """summary.json's ``offset``: the (dx m, dy m, dth rad) the run started off the reference, the same numbers
+    the first logged state shows against the circle's start pose (0, -R) heading +x (closed form)."""
+    robot = nh.load_robot("diffdrive")
+    circle = nh.Circle()
+    run = scenario.run_tracking(robot, circle, duration=0.01, offset=(0.1, -0.2, 0.05), feasibility="off")
+    assert run.summary["offset"] == [0.1, -0.2, 0.05]
+    q0 = run.arrays["q"][0]
+    assert q0[:2] == pytest.approx([0.1, -circle.radius - 0.2], abs=1e-12)
+    assert math.atan2(q0[3], q0[2]) == pytest.approx(0.05, abs=1e-12)
