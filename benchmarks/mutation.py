@@ -73,10 +73,12 @@ GROUPS = {
     "mujoco": (["sim/mujoco_model.py", "sim/mujoco_plant.py"],
                ["tests/test_mujoco_plant.py", "--deselect=tests/test_mujoco_plant.py::"
                 "test_a_collision_mesh_that_cannot_be_found_is_warned_about_at_the_callers_line"]),
-    # the serial track runs that test compares with go through the CLI in a subprocess, which imports the
-    # unmutated package: its robot paths are not the mutated copy's, so it cannot pass in the workspace
+    # the serial track runs and the loopback cluster's `dask worker` those two tests compare with run in processes
+    # of their own, which import the unmutated package: their robot paths are not the mutated copy's, so they
+    # cannot pass in the workspace
     "sweep": (["cli/sweep_cases.py", "cli/sweep_runner.py", "sim/cluster.py"],
-              ["tests/test_sweep.py", "--deselect=tests/test_sweep.py::test_rows_equal_serial_track_runs_bit_for_bit"]),
+              ["tests/test_sweep.py", "--deselect=tests/test_sweep.py::test_rows_equal_serial_track_runs_bit_for_bit",
+               "--deselect=tests/test_sweep.py::test_loopback_cluster_gives_the_serial_rows"]),
 }
 
 STATUS = {1: "killed", 3: "killed", 0: "survived", 5: "no tests", 33: "no tests", 34: "skipped", 36: "timeout",
