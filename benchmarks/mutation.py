@@ -71,7 +71,8 @@ GROUPS = {
     # mutmut's trampolines add a frame between a caller and the mutated function: a warning's stacklevel lands in
     # trampoline.py there, so the test of the caller's line cannot pass in the workspace
     "mujoco": (["sim/mujoco_model.py", "sim/mujoco_plant.py"],
-               ["tests/test_mujoco_plant.py", "--deselect=tests/test_mujoco_plant.py::"
+               ["tests/test_mujoco_plant.py", "tests/test_mujoco_compile_error.py",
+                "--deselect=tests/test_mujoco_plant.py::"
                 "test_a_collision_mesh_that_cannot_be_found_is_warned_about_at_the_callers_line"]),
     # the serial track runs and the loopback cluster's `dask worker` those two tests compare with run in processes
     # of their own, which import the unmutated package: their robot paths are not the mutated copy's, so they
