@@ -74,12 +74,16 @@ GROUPS = {
                ["tests/test_mujoco_plant.py", "tests/test_mujoco_compile_error.py",
                 "--deselect=tests/test_mujoco_plant.py::"
                 "test_a_collision_mesh_that_cannot_be_found_is_warned_about_at_the_callers_line"]),
-    # the serial track runs and the loopback cluster's `dask worker` those two tests compare with run in processes
-    # of their own, which import the unmutated package: their robot paths are not the mutated copy's, so they
-    # cannot pass in the workspace
+    # the serial track runs and the loopback cluster's `dask worker` two tests compare with run in processes of
+    # their own, which import the unmutated package: their robot paths are not the mutated copy's; the local
+    # clusters' worker processes do not finish inside mutmut's forked runner (mutants of a branch Linux never takes
+    # time out there): those tests cannot pass in the workspace
     "sweep": (["cli/sweep_cases.py", "cli/sweep_runner.py", "sim/cluster.py"],
-              ["tests/test_sweep.py", "--deselect=tests/test_sweep.py::test_rows_equal_serial_track_runs_bit_for_bit",
-               "--deselect=tests/test_sweep.py::test_loopback_cluster_gives_the_serial_rows"]),
+              ["tests/test_sweep.py"] + [f"--deselect=tests/test_sweep.py::{t}" for t in (
+                  "test_rows_equal_serial_track_runs_bit_for_bit", "test_loopback_cluster_gives_the_serial_rows",
+                  "test_local_cluster_of_two_workers_gives_the_serial_rows",
+                  "test_local_cluster_workers_start_as_asked_with_one_thread_per_pool",
+                  "test_forked_and_spawned_workers_give_the_same_rows")]),
 }
 
 STATUS = {1: "killed", 3: "killed", 0: "survived", 5: "no tests", 33: "no tests", 34: "skipped", 36: "timeout",

@@ -565,3 +565,17 @@ def test_a_sweep_without_dask_names_the_pip_install(tmp_path, monkeypatch):
         with dask_client(1):
             pass
     assert info.value.extra == "sweep" and info.value.fix == 'pip install "nonholo_pin[sweep]"'
+
+
+def test_resume_reads_only_rows_that_were_written_whole(tmp_path):
+    """results.csv as a stopped sweep can leave it: a whole row (status ok, an empty error cell), a row cut before
+    its error cell, and a row whose status is neither ok nor error; only the whole one counts as done, the two
+    others run again."""
+    path = tmp_path / "results.csv"
+    path.write_text("case,kz,settling_time_s,status,error\n"
+                    "0,10.0,1.5,ok,\n"
+                    "1,5.0,2.0,ok\n"
+                    "2,2.5,,running,\n", encoding="utf-8")
+    done = sweep_runner.read_results(path, [{"kz": "10.0"}, {"kz": "5.0"}, {"kz": "2.5"}])
+    assert list(done) == [0]
+    assert done[0] == {"case": "0", "kz": "10.0", "settling_time_s": "1.5", "status": "ok", "error": ""}
