@@ -579,3 +579,28 @@ def test_resume_reads_only_rows_that_were_written_whole(tmp_path):
     done = sweep_runner.read_results(path, [{"kz": "10.0"}, {"kz": "5.0"}, {"kz": "2.5"}])
     assert list(done) == [0]
     assert done[0] == {"case": "0", "kz": "10.0", "settling_time_s": "1.5", "status": "ok", "error": ""}
+
+
+def test_refusals_of_the_case_table_name_the_parameter_and_options():
+    """A grid given to cross_product directly with a value twice names that parameter; every swept option that is
+    also fixed in the base command is named (sorted, comma-separated); an argv track does not accept names its
+    first unknown flag (without its "=value") and carries the rest as given."""
+    with pytest.raises(errors.SweepError, match="--kz: a value given twice") as info:
+        sweep_cases.cross_product([], {"offset": [(0.0, 0.0, 0.0)], "kz": [(1.0,), (1.0,)]})
+    assert info.value.parameter == "kz"
+    grid = sweep_cases.parse_grid({"offset": "0,0,0", "kz": "1,2", "friction": "0.3,0.8"})
+    with pytest.raises(errors.SweepError, match="--friction, --kz is swept") as info:
+        sweep_cases.cross_product(["--kz", "3", "--friction=0.5"], grid)
+    assert info.value.option == "--friction, --kz"
+    with pytest.raises(errors.SweepError, match="track does not accept --bogus=1 x") as info:
+        sweep_cases.parse_case(["--robot", "diffdrive", "--bogus=1", "x"])
+    assert (info.value.option, info.value.value) == ("--bogus", ["--bogus=1", "x"])
+
+
+def test_worker_processes_fork_on_linux_and_spawn_elsewhere():
+    """The local cluster's default start method (docs/sweeps.md): fork where the platform has it cheaply (Linux:
+    the workers inherit the imports), spawn elsewhere."""
+    from nonholo_pin.sim import cluster
+
+    assert cluster.default_start_method() == ("fork" if sys.platform.startswith("linux") else "spawn")
+    assert cluster.default_start_method() in cluster.WORKER_START_METHODS
