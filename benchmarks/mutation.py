@@ -180,16 +180,20 @@ def run_group(group: str, per_module: int, seed: int, children: int, resume: boo
 def _record(ws: Path, group: str, per_module: int, seed: int, seconds: float, chosen: dict[str, list[str]],
             resumed: bool) -> dict:
     """The group's result.json from mutmut's results for the sample (``not checked``: a mutant a stopped run left
-    without a result; the report leaves those out of the kill rate and says how many)."""
-    record = {"group": group, "per_module": per_module, "seed": seed, "seconds": seconds, "reruns": [],
-              "modules": {}, "resumed": resumed}
+    without a result; the report leaves those out of the kill rate and says how many). ``resumed``: the last
+    record's first results, reruns and time are kept (a sample grown with --resume keeps its history)."""
+    old = json.loads(p.read_text()) if resumed and (p := ws / "result.json").exists() else {}
+    record = {"group": group, "per_module": per_module, "seed": seed, "seconds": seconds + old.get("seconds", 0.0),
+              "reruns": old.get("reruns", []), "modules": {}, "resumed": resumed}
     for module, ns in chosen.items():
         meta = _meta(ws, module)
         codes = meta.get("exit_code_by_key", {})
+        first = old.get("modules", {}).get(module, {}).get("first_run", {})
         record["modules"][module] = {
             "generated": len(codes),
             "sampled": {n: STATUS.get(codes.get(n), "suspicious") for n in ns},
-            "first_run": {n: STATUS.get(codes.get(n), "suspicious") for n in ns},
+            "first_run": {n: first[n] if first.get(n, "not checked") != "not checked"
+                          else STATUS.get(codes.get(n), "suspicious") for n in ns},
             "spans": {n: meta.get("source_span_by_key", {}).get(n) for n in ns},
         }
     (ws / "result.json").write_text(json.dumps(record, indent=1))
