@@ -246,3 +246,17 @@ def test_an_unknown_adaptive_law_is_refused_with_the_laws_there_are():
     assert (info.value.option, info.value.value) == ("adapt_law", "other")
     assert tuple(info.value.known) == ("nominal-gain", "ce")
     assert "unknown adaptive law 'other'; known: nominal-gain, ce" in str(info.value)
+
+
+def test_adaptation_gains_for_bodies_not_adapted_are_refused_naming_each():
+    """Gains given per body for bodies ``adapt`` does not name: every such name in the message (sorted, comma
+    separated) and in ``.value``, the bodies adapted in ``.known``."""
+    from nonholo_pin.control.adapted_bodies import adapted_bodies
+
+    robot = nh.load_robot("diffdrive")
+    with pytest.raises(nh.OptionError) as info:
+        adapted_bodies(robot, ["chassis"], gain={"chassis": 1.0, "wheel_right_link": 2.0, "wheel_left_link": 3.0})
+    assert "--adapt-gain for wheel_left_link, wheel_right_link, which --adapt does not name (chassis)" in str(
+        info.value)
+    assert (info.value.option, info.value.value, tuple(info.value.known)) == (
+        "adapt_gain", ["wheel_left_link", "wheel_right_link"], ("chassis",))
