@@ -7,7 +7,8 @@
 What it does, per group of modules (:data:`GROUPS`: the modules and the test files that cover them):
 
 1. a workspace ``build/mutation/<group>/`` (links to src/, tests/, urdf/, examples/ and a pyproject.toml whose
-   ``[tool.mutmut]`` is the project's with ``only_mutate`` and the test selection narrowed to the group);
+   ``[tool.mutmut]`` is the project's with ``only_mutate`` and the test selection narrowed to the group; a few
+   tests that cannot pass inside mutmut's runner are left out there, GROUPS says which and why);
 2. mutmut generates every mutant of the group's modules (its mutation operators on every function);
 3. a sample of ``--per-module`` mutants of each module, drawn with ``random.Random(f"{seed}:{module}")`` from
    the sorted mutant names (reproducible: the same source, seed and size give the same mutants);
@@ -18,7 +19,7 @@ What it does, per group of modules (:data:`GROUPS`: the modules and the test fil
    sampled, killed, survived, timed out and the kill rate; every survivor with file:line, its diff and the
    explanation of why it is not killed (benchmarks/mutation_notes.toml: equivalent, or why not).
 
-The full set (about 13,000 mutants over these modules) is for a bigger machine: ``mutmut run`` in the repository
+The full set (about 19,000 mutants over these modules) is for a bigger machine: ``mutmut run`` in the repository
 root with the project's ``[tool.mutmut]`` (pyproject.toml) runs all of them against every covering test file.
 Not part of the test suite: it is slow (the stats run alone runs the group's test files once).
 """
