@@ -277,7 +277,7 @@ def report(path: Path) -> str:
         *rows,
         "",
         "Runs: " + "; ".join(f"{r['group']} {r['seconds'] / 60:.0f} min ({r['per_module']} a module, seed "
-                             f"{r['seed']}" + (", stopped and resumed: the wall time is not all of it"
+                             f"{r['seed']}" + (", grown or resumed with --resume: the minutes its runs recorded"
                                                if r.get("resumed") else "")
                              + (f", {nc} not run before the run was stopped" if (nc := sum(
                                  list(m["sampled"].values()).count("not checked") for m in r["modules"].values()))
