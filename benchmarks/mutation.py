@@ -7,7 +7,8 @@
 What it does, per group of modules (:data:`GROUPS`: the modules and the test files that cover them):
 
 1. a workspace ``build/mutation/<group>/`` (links to src/, tests/, urdf/, examples/ and a pyproject.toml whose
-   ``[tool.mutmut]`` is the project's with ``only_mutate`` and the test selection narrowed to the group);
+   ``[tool.mutmut]`` is the project's with ``only_mutate`` and the test selection narrowed to the group; a few
+   tests that cannot pass inside mutmut's runner are left out there, GROUPS says which and why);
 2. mutmut generates every mutant of the group's modules (its mutation operators on every function);
 3. a sample of ``--per-module`` mutants of each module, drawn with ``random.Random(f"{seed}:{module}")`` from
    the sorted mutant names (reproducible: the same source, seed and size give the same mutants);
@@ -18,7 +19,7 @@ What it does, per group of modules (:data:`GROUPS`: the modules and the test fil
    sampled, killed, survived, timed out and the kill rate; every survivor with file:line, its diff and the
    explanation of why it is not killed (benchmarks/mutation_notes.toml: equivalent, or why not).
 
-The full set (about 13,000 mutants over these modules) is for a bigger machine: ``mutmut run`` in the repository
+The full set (about 19,000 mutants over these modules) is for a bigger machine: ``mutmut run`` in the repository
 root with the project's ``[tool.mutmut]`` (pyproject.toml) runs all of them against every covering test file.
 Not part of the test suite: it is slow (the stats run alone runs the group's test files once).
 """
@@ -47,7 +48,8 @@ PKG = "src/nonholo_pin/"
 #: group -> (modules under src/nonholo_pin, the test files that cover them)
 GROUPS = {
     "loads": (["model/loads.py", "model/friction.py", "model/supports.py", "sim/run_arrays.py"],
-              ["tests/test_supports.py", "tests/test_postprocessing.py", "tests/test_limits.py"]),
+              ["tests/test_supports.py", "tests/test_postprocessing.py", "tests/test_limits.py",
+               "tests/test_ackermann.py"]),
     "geometry": (["model/detection.py", "model/wheels.py"],
                  ["tests/test_wheels.py", "tests/test_loading.py", "tests/test_vehicles.py"]),
     "vehicles": (["model/vehicles.py", "model/cars.py", "model/recognition.py", "model/axles.py", "model/steering.py",
@@ -67,8 +69,22 @@ GROUPS = {
                     "control/path_file.py"],
                    ["tests/test_references.py", "tests/test_path_reference.py"]),
     "faults": (["sim/faults.py"], ["tests/test_faults.py"]),
-    "mujoco": (["sim/mujoco_model.py", "sim/mujoco_plant.py"], ["tests/test_mujoco_plant.py"]),
-    "sweep": (["cli/sweep_cases.py", "cli/sweep_runner.py", "sim/cluster.py"], ["tests/test_sweep.py"]),
+    # mutmut's trampolines add a frame between a caller and the mutated function: a warning's stacklevel lands in
+    # trampoline.py there, so the test of the caller's line cannot pass in the workspace
+    "mujoco": (["sim/mujoco_model.py", "sim/mujoco_plant.py"],
+               ["tests/test_mujoco_plant.py", "tests/test_mujoco_compile_error.py",
+                "--deselect=tests/test_mujoco_plant.py::"
+                "test_a_collision_mesh_that_cannot_be_found_is_warned_about_at_the_callers_line"]),
+    # the serial track runs and the loopback cluster's `dask worker` two tests compare with run in processes of
+    # their own, which import the unmutated package: their robot paths are not the mutated copy's; the local
+    # clusters' worker processes do not finish inside mutmut's forked runner (mutants of a branch Linux never takes
+    # time out there): those tests cannot pass in the workspace
+    "sweep": (["cli/sweep_cases.py", "cli/sweep_runner.py", "sim/cluster.py"],
+              ["tests/test_sweep.py"] + [f"--deselect=tests/test_sweep.py::{t}" for t in (
+                  "test_rows_equal_serial_track_runs_bit_for_bit", "test_loopback_cluster_gives_the_serial_rows",
+                  "test_local_cluster_of_two_workers_gives_the_serial_rows",
+                  "test_local_cluster_workers_start_as_asked_with_one_thread_per_pool",
+                  "test_forked_and_spawned_workers_give_the_same_rows")]),
 }
 
 STATUS = {1: "killed", 3: "killed", 0: "survived", 5: "no tests", 33: "no tests", 34: "skipped", 36: "timeout",
@@ -165,16 +181,20 @@ def run_group(group: str, per_module: int, seed: int, children: int, resume: boo
 def _record(ws: Path, group: str, per_module: int, seed: int, seconds: float, chosen: dict[str, list[str]],
             resumed: bool) -> dict:
     """The group's result.json from mutmut's results for the sample (``not checked``: a mutant a stopped run left
-    without a result; the report leaves those out of the kill rate and says how many)."""
-    record = {"group": group, "per_module": per_module, "seed": seed, "seconds": seconds, "reruns": [],
-              "modules": {}, "resumed": resumed}
+    without a result; the report leaves those out of the kill rate and says how many). ``resumed``: the last
+    record's first results, reruns and time are kept (a sample grown with --resume keeps its history)."""
+    old = json.loads(p.read_text()) if resumed and (p := ws / "result.json").exists() else {}
+    record = {"group": group, "per_module": per_module, "seed": seed, "seconds": seconds + old.get("seconds", 0.0),
+              "reruns": old.get("reruns", []), "modules": {}, "resumed": resumed}
     for module, ns in chosen.items():
         meta = _meta(ws, module)
         codes = meta.get("exit_code_by_key", {})
+        first = old.get("modules", {}).get(module, {}).get("first_run", {})
         record["modules"][module] = {
             "generated": len(codes),
             "sampled": {n: STATUS.get(codes.get(n), "suspicious") for n in ns},
-            "first_run": {n: STATUS.get(codes.get(n), "suspicious") for n in ns},
+            "first_run": {n: first[n] if first.get(n, "not checked") != "not checked"
+                          else STATUS.get(codes.get(n), "suspicious") for n in ns},
             "spans": {n: meta.get("source_span_by_key", {}).get(n) for n in ns},
         }
     (ws / "result.json").write_text(json.dumps(record, indent=1))
@@ -257,7 +277,7 @@ def report(path: Path) -> str:
         *rows,
         "",
         "Runs: " + "; ".join(f"{r['group']} {r['seconds'] / 60:.0f} min ({r['per_module']} a module, seed "
-                             f"{r['seed']}" + (", stopped and resumed: the wall time is not all of it"
+                             f"{r['seed']}" + (", grown or resumed with --resume: the minutes its runs recorded"
                                                if r.get("resumed") else "")
                              + (f", {nc} not run before the run was stopped" if (nc := sum(
                                  list(m["sampled"].values()).count("not checked") for m in r["modules"].values()))
