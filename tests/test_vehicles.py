@@ -690,7 +690,8 @@ def test_cylinders_welded_to_the_base_are_hinted_only_when_no_wheel_rolls():
     assert what == ("wheels on a joint that is not a vertical swivel on the base (rw hangs on the passive joint "
                     "'bogie'; no wheel on the base, but cylinders on fixed joints (axle): if they are wheels, make "
                     "their joints continuous)")
-    assert "move with respect to the base" in why
+    assert why.startswith("such a joint lets the wheels move with respect to the base, so the base's motion does "
+                          "not fix their contact points")
     what, _ = unsupported_base(WheelLayout(fixed=(_wheel("w", "fixed"),), steered=(), casters=(), rockers=(rocker,),
                                            welded=("axle",)))
     assert what == "wheels on a joint that is not a vertical swivel on the base (rw hangs on the passive joint 'bogie')"
@@ -729,3 +730,49 @@ def test_a_powered_caster_base_is_refused_as_driving_none_of_its_wheels():
                      r"powered-caster base: turning such a joint moves its wheels' contact points sideways, so they "
                      r"are not steered wheels on their steering axes, and the rolling model here drives none of "
                      r"them\. ", str(info.value)), str(info.value)
+
+
+def _car_layout(theta):
+    """An Ackermann layout written by hand, turned by theta (rad) in the base frame: rear axle through the origin,
+    front axle 0.3 m ahead, track 0.2 m; joints named for where they sit (front_left is on the left of forward)."""
+    from nonholo_pin.model.detection import DetectedWheel, WheelLayout
+
+    c, s = np.cos(theta), np.sin(theta)
+    Rz = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+    def wheel(name, role, x, y):
+        return DetectedWheel(name, role, 0.05, Rz @ np.array([x, y, 0.05]), Rz @ np.array([0.0, 1.0, 0.0]))
+
+    return WheelLayout(fixed=(wheel("rear_right", "fixed", 0.0, -0.1), wheel("rear_left", "fixed", 0.0, 0.1)),
+                       steered=(wheel("front_right", "steered", 0.3, -0.1), wheel("front_left", "steered", 0.3, 0.1)),
+                       casters=())
+
+
+@pytest.mark.parametrize("theta", [0.0, 0.5 * np.pi, 2.0, -2.5])
+def test_an_ackermann_front_axle_is_found_left_and_right_however_the_car_is_turned(theta):
+    """The front pair's sides, wheelbase and steering-axis distance of a car turned in its base frame are the
+    construction's (left of forward = +90 degrees from it), whatever the turn; ordered() lists the joints rear
+    left, rear right, front left, front right."""
+    from nonholo_pin.model.cars import Ackermann
+
+    layout = _car_layout(theta)
+    left, right, L, W = Ackermann._front(layout)
+    assert (left.joint, right.joint) == ("front_left", "front_right")
+    assert L == pytest.approx(0.3, abs=1e-12) and W == pytest.approx(0.2, abs=1e-12)
+    assert Ackermann.ordered(layout) == ["rear_left", "rear_right", "front_left", "front_right"]
+
+
+def test_coaxial_groups_are_the_wheels_on_each_axle_line():
+    """Four wheels on two axle lines (x = 0 and x = 0.5, axes along y) and one whose axis is turned: the groups
+    hold the wheels themselves, each axle's in the order met."""
+    from nonholo_pin.model.axles import coaxial_groups
+    from nonholo_pin.model.detection import DetectedWheel
+
+    def wheel(name, x, y, axis=(0.0, 1.0, 0.0)):
+        return DetectedWheel(name, "fixed", 0.1, np.array([x, y, 0.1]), np.array(axis))
+
+    a, b, c, d = wheel("a", 0.0, 0.2), wheel("b", 0.5, 0.2), wheel("c", 0.0, -0.2), wheel("d", 0.5, -0.2)
+    e = wheel("e", 1.0, 0.0, axis=(1.0, 0.0, 0.0))
+    groups = coaxial_groups([a, b, c, d, e])
+    assert [[w.joint for w in g] for g in groups] == [["a", "c"], ["b", "d"], ["e"]]
+    assert all(w is x for g, h in zip(groups, [[a, c], [b, d], [e]]) for w, x in zip(g, h))
