@@ -67,7 +67,7 @@ GROUPS = {
     "baselines": (["control/baselines.py"], ["tests/test_baselines.py", "tests/test_compare.py"]),
     "references": (["control/references.py", "control/presets.py", "control/path.py", "control/path_curve.py",
                     "control/path_file.py"],
-                   ["tests/test_references.py", "tests/test_path_reference.py"]),
+                   ["tests/test_references.py", "tests/test_path_reference.py", "tests/test_errors.py"]),
     "faults": (["sim/faults.py"], ["tests/test_faults.py"]),
     # mutmut's trampolines add a frame between a caller and the mutated function: a warning's stacklevel lands in
     # trampoline.py there, so the test of the caller's line cannot pass in the workspace

@@ -74,7 +74,7 @@ def test_a_build_older_than_its_source_is_not_used(monkeypatch):
         source_sha256 = "0" * 64
 
     monkeypatch.setattr(compiled_control, "_control_kernel", Stale)
-    assert "is older than" in compiled_control.unavailable_reason()
+    assert compiled_control.unavailable_reason().startswith("the compiled control step is older than")
     robot = nh.load_robot("diffdrive")
     ref = make_reference("circle", vehicle=robot.vehicle)
     assert MotionForceController(robot, ref).kernel == "python"  # auto: the Python step

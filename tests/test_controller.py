@@ -231,6 +231,17 @@ def test_joint_sinusoids_past_a_joint_limit_are_refused_with_the_urdf_limits():
     inside = JointTarget.sinusoids(robot, q0, {"arm_6_joint": (0.04, 0.9), "arm_1_joint": (-0.2, 0.5)})
     assert inside(0.0, len(names))[0][names.index("arm_6_joint")] == 1.37
 
+    # a range that reaches a limit exactly stays inside it (the joint touches the limit, never beyond): arm_6 to its
+    # upper limit, arm_1 to its lower one (0.25 is exact in binary, so c +- 0.25 lands on the limit to the bit)
+    hi6, lo1 = float(limit["arm_6_joint"].get("upper")), float(limit["arm_1_joint"].get("lower"))
+    centres[names.index("arm_6_joint")], centres[names.index("arm_1_joint")] = hi6 - 0.25, lo1 + 0.25
+    q1 = robot.set_free_positions(robot.neutral(), centres)
+    assert (hi6 - 0.25) + 0.25 == hi6 and (lo1 + 0.25) - 0.25 == lo1
+    JointTarget.sinusoids(robot, q1, {"arm_6_joint": (0.25, 0.9), "arm_1_joint": (-0.25, 0.5)})
+    for joint, move in (("arm_6_joint", (0.25 + 1e-9, 0.9)), ("arm_1_joint", (-0.25 - 1e-9, 0.5))):
+        with pytest.raises(nh.OptionError, match=joint):
+            JointTarget.sinusoids(robot, q1, {joint: move})
+
 
 @pytest.mark.parametrize("kz", [[3.0], [3.0, 3.0, 3.0]])
 def test_the_free_joints_shared_law_is_the_cascade_written_out(kz):

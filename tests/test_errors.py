@@ -134,6 +134,9 @@ def test_options_that_would_be_ignored_or_are_unknown_are_option_errors():
     with pytest.raises(nh.OptionError, match="unknown reference 'spiral'") as info:
         make_reference("spiral")
     assert (info.value.option, info.value.value) == ("reference", "spiral") and "circle" in info.value.known
+    with pytest.raises(nh.OptionError, match="--reference path needs --path FILE") as info:
+        make_reference("path")
+    assert info.value.option == "path"
     with pytest.raises(nh.OptionError, match="joint target names") as info:
         nh.JointTarget.sinusoids(robot, robot.neutral(), {"elbow": (0.1, 1.0)})
     assert (info.value.option, info.value.value, info.value.known) == ("moves", ["elbow"], [])
