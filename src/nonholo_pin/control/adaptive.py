@@ -29,7 +29,7 @@ from .adapted_bodies import (
     reduced_samples,
 )
 from .cascade import virtual_control_floats
-from .controller import ControlOutput, MotionForceController, kernel_frame, refuse_u1d
+from .controller import ControlOutput, MotionForceController, kernel_frame, refuse_u1d, step_log
 from .references import U1_MIN
 
 __all__ = ["AdaptiveController", "AdaptiveOutput", "AdaptedBody", "adapted_bodies", "equivalent_parameters",
@@ -451,17 +451,10 @@ class AdaptiveController:
             if self.hold_position is None:
                 self.hold_position = qf.copy()
             q_d, qd_d, qdd_d = self.paper.joint_target(t, nf, self.hold_position)
-            if plan.free_law is not None:
-                uc_f, z_f, nu_dot[2:] = plan.free_law.dot(np.array((qf, qfd, q_d, qd_d, qdd_d)))
-            else:
-                Kq = plan.Kq
-                uc_f = qd_d - Kq * (qf - q_d)
-                z_f = qfd - uc_f
-                nu_dot[2:] = (qdd_d - Kq * (qfd - qd_d)) - plan.Kz[2:] * z_f
-            flat = np.concatenate((np.array(x + y + [u1, u2]), qfd, np.array((uc1, uc2)), uc_f, np.array((z1, z2)),
-                                   z_f, np.array(x_d)))
+            uc_f, z_f = plan.free_joint_law(qf, qfd, q_d, qd_d, qdd_d, nu_dot)
+            flat = step_log(x, y, u1, u2, uc1, uc2, z1, z2, x_d, qfd, uc_f, z_f)
         else:
-            flat = np.array([*x, *y, u1, u2, uc1, uc2, z1, z2, *x_d])
+            flat = step_log(x, y, u1, u2, uc1, uc2, z1, z2, x_d)
         a_des = plan.R.dot(nu_dot)
         model = self._model
         w = pin.rnea(model, self._data, q, v, a_des)

@@ -111,6 +111,20 @@ class ControlPlan:
     views: tuple
     steering: SteeringPlan | None
 
+    def free_joint_law(self, qf, qfd, q_d, qd_d, qdd_d, nu_dot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(u_c,f, z_f) of the free joints' law at their positions qf, rates qfd and targets (q_d, q_d', q_d'')
+        (each (nf,)), writing their nu'_f into ``nu_dot[2:]``: one 3 x 5 map when they share one Kz
+        (:attr:`free_law`), else u_c,f = q_d' - Kq (q_f - q_d), z_f = q_f' - u_c,f and
+        nu'_f = q_d'' - Kq (q_f' - q_d') - Kz_f z_f."""
+        if self.free_law is not None:
+            uc_f, z_f, nu_dot[2:] = self.free_law.dot(np.array((qf, qfd, q_d, qd_d, qdd_d)))
+        else:
+            Kq = self.Kq
+            uc_f = qd_d - Kq * (qf - q_d)
+            z_f = qfd - uc_f
+            nu_dot[2:] = (qdd_d - Kq * (qfd - qd_d)) - self.Kz[2:] * z_f
+        return uc_f, z_f
+
 
 def _free_law(Kq: float, kz: np.ndarray) -> np.ndarray | None:
     """The free joints' law as one 3 x 5 map, when they share one Kz:

@@ -96,6 +96,14 @@ class ControlOutput:
     saturated: bool = False
 
 
+def step_log(x, y, u1, u2, uc1, uc2, z1, z2, x_d, qfd=None, uc_f=None, z_f=None) -> np.ndarray:
+    """A step's logged vector, the order :class:`ControlOutput`'s views read: x, y, (u1, u2) and the free joints'
+    rates, (u_c1, u_c2) and u_c,f, (z1, z2) and z_f, x_d (the free joints' parts where they are given)."""
+    if qfd is None:
+        return np.array([*x, *y, u1, u2, uc1, uc2, z1, z2, *x_d])
+    return np.concatenate((np.array(x + y + [u1, u2]), qfd, np.array((uc1, uc2)), uc_f, np.array((z1, z2)), z_f,
+                           np.array(x_d)))
+
 
 class MotionForceController:
     """tau = f(t, q, v): the cascaded-backstepping motion/force tracking law.
@@ -401,17 +409,10 @@ class MotionForceController:
             if self.hold_position is None:
                 self.hold_position = qf.copy()
             q_d, qd_d, qdd_d = target or self.joint_target(t, nf, self.hold_position)
-            if plan.free_law is not None:  # one Kz for every free joint: (u_c,f; z_f; nu'_f) = C (q_f; ...; q_d'')
-                uc_f, z_f, nu_dot[2:] = plan.free_law.dot(np.array((qf, qfd, q_d, qd_d, qdd_d)))
-            else:
-                Kq = self.Kq
-                uc_f = qd_d - Kq * (qf - q_d)
-                z_f = qfd - uc_f
-                nu_dot[2:] = (qdd_d - Kq * (qfd - qd_d)) - self.Kz[2:] * z_f
-            flat = np.concatenate((np.array(x + y + [u1, u2]), qfd, np.array((uc1, uc2)), uc_f, np.array((z1, z2)), z_f,
-                                   np.array(x_d)))
+            uc_f, z_f = plan.free_joint_law(qf, qfd, q_d, qd_d, qdd_d, nu_dot)
+            flat = step_log(x, y, u1, u2, uc1, uc2, z1, z2, x_d, qfd, uc_f, z_f)
         else:
-            flat = np.array([*x, *y, u1, u2, uc1, uc2, z1, z2, *x_d])
+            flat = step_log(x, y, u1, u2, uc1, uc2, z1, z2, x_d)
         if R_const is not None:
             a = R_const.dot(nu_dot)
         elif steer is not None:
